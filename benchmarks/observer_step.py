@@ -25,10 +25,10 @@ from filterpy.kalman import ExtendedKalmanFilter
 
 from observers import log as cols
 from observers.adaptive_ekf import AdaptiveEKF
-from truthsim.bench import build_maneuver
-from truthsim.sensors import SensorSettings, measure
-from truthsim.simulate import SimulationSettings, simulate
-from truthsim.single_track import LinearSingleTrack
+from truthsim.models.single_track import LinearSingleTrack
+from truthsim.pipeline.runner import build_maneuver
+from truthsim.pipeline.sensors import SensorSettings, measure
+from truthsim.pipeline.simulate import SimulationSettings, simulate
 from truthsim.vehicle import load_vehicle
 
 

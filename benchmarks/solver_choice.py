@@ -1,10 +1,10 @@
 """Which solve_ivp method and tolerances for the 7-DOF two-track truth (SPEC §3b)?
 
-The wheel-spin modes of :class:`truthsim.two_track.TwoTrackModel` are stiff (Jacobian
+The wheel-spin modes of :class:`truthsim.models.two_track.TwoTrackModel` are stiff (Jacobian
 eigenvalues down to about −450 1/s at 80 km/h, growing as 1/speed), the body modes are slow
 (−1 … −10 1/s). This script drives the sine "passing" manoeuvre of SPEC §5 (80 km/h,
 60 deg at the steering wheel, 10 s; peak lateral acceleration about 0.7 g, so the tyres are
-well into their nonlinear range) through :func:`truthsim.simulate.simulate` — the same
+well into their nonlinear range) through :func:`truthsim.pipeline.simulate.simulate` — the same
 loop as every run, one solve_ivp call per 10 ms control interval with the default seeded
 steer noise — with each method and relative tolerance (absolute tolerance rtol / 100), and
 prints, against a tight reference run (Radau, rtol 1e-10, atol 1e-12):
@@ -31,9 +31,9 @@ import numpy as np
 
 from maneuvers import DoubleLaneChange, Maneuver, Overtaking, SinePassing
 from observers import log as cols
-from truthsim.plant import SolverSettings
-from truthsim.simulate import SimulationSettings, simulate
-from truthsim.two_track import TwoTrackModel
+from truthsim.models.base import SolverSettings
+from truthsim.models.two_track import TwoTrackModel
+from truthsim.pipeline.simulate import SimulationSettings, simulate
 from truthsim.vehicle import VehicleParameters, load_vehicle
 
 METHODS = ("RK45", "RK23", "DOP853", "LSODA", "Radau", "BDF")

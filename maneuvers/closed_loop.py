@@ -31,7 +31,8 @@ lateral acceleration (0.6 g) takes passenger-car tyres well into their nonlinear
 
 from __future__ import annotations
 
-from ._checks import positive
+from checks import positive
+
 from .base import ConstantSpeedManeuver, ReferencePath, VehiclePose
 from .driver import DriverSettings, PathFollowingDriver
 from .iso3888 import STANDARDS, ConeLayout, cone_layout

@@ -50,7 +50,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._checks import non_negative, positive
+from checks import non_negative, positive
+
 from .base import ReferencePath, VehiclePose
 from .paths import path_curvature, point_at_station, project_onto_path
 

@@ -15,7 +15,8 @@ import numbers
 from collections.abc import Mapping
 from pathlib import Path
 
-from ._checks import positive
+from checks import positive
+
 from .base import Maneuver
 from .closed_loop import DoubleLaneChange, Overtaking
 from .driver import DriverSettings

@@ -47,7 +47,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ._checks import non_negative, number, positive
+from checks import non_negative, number, positive
+
 from .base import ReferencePath
 
 #: the standards this module knows, as accepted by :func:`cone_layout`

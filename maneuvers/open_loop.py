@@ -15,7 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ._checks import non_negative, number, positive
+from checks import non_negative, number, positive
+
 from .base import ConstantSpeedManeuver, Maneuver, VehiclePose
 
 

@@ -13,7 +13,6 @@ builds one from a plain mapping (a suite file's ``settings:``), rejecting unknow
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import math
 import time as wall_clock
 from abc import ABC, abstractmethod
@@ -24,6 +23,7 @@ from typing import Any, ClassVar, NamedTuple
 import numpy as np
 import pandas as pd
 
+from checks import near_miss, positive
 from observers import log as cols
 from observers.model import SingleTrackParameters
 
@@ -214,10 +214,9 @@ def settings_from_mapping(settings_type: type, data: Mapping[str, Any], owner: s
     known = {f.name: f for f in dataclasses.fields(settings_type)}
     for key in data:
         if key not in known:
-            hint = difflib.get_close_matches(str(key), list(known), n=1)
-            suggestion = f" (did you mean {hint[0]!r}?)" if hint else ""
             raise ObserverSettingsError(
-                f"{owner}: unknown setting {key!r}{suggestion}; known settings: {', '.join(known)}"
+                f"{owner}: unknown setting {key!r}{near_miss(key, known)}; "
+                f"known settings: {', '.join(known)}"
             )
     values = {}
     for key, value in data.items():
@@ -250,7 +249,4 @@ def require_positive_settings(settings: Any, owner: str, lengths: Mapping[str, i
 def require_positive(owner: str, **values: float) -> None:
     """Raise ObserverSettingsError naming the first value that is not a positive number."""
     for name, value in values.items():
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ObserverSettingsError(f"{owner}: {name} = {value!r}: expected a positive number")
-        if not (math.isfinite(value) and value > 0):
-            raise ObserverSettingsError(f"{owner}: {name} = {value!r}: expected a positive number")
+        positive(f"{owner}: {name}", value, error=ObserverSettingsError)

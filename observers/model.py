@@ -12,6 +12,8 @@ from typing import Protocol
 
 import numpy as np
 
+from checks import positive
+
 
 @dataclass(frozen=True)
 class SingleTrackParameters:
@@ -37,11 +39,7 @@ class SingleTrackParameters:
             "cornering_stiffness_front",
             "cornering_stiffness_rear",
         ):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ValueError(f"{name} = {value!r}: expected a positive number")
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} = {value!r}: expected a positive number")
+            positive(name, getattr(self, name))
 
     @property
     def wheelbase(self) -> float:

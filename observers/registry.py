@@ -13,9 +13,9 @@ loaded lazily: listing names costs nothing, importing happens on first use.
 
 from __future__ import annotations
 
-import difflib
 from importlib.metadata import EntryPoint, entry_points
 
+from checks import near_miss
 from observers.base import Observer
 
 GROUP = "truthsim.observers"
@@ -38,10 +38,8 @@ def get_observer(name: str) -> type[Observer]:
     """The observer class registered as ``name``."""
     registered = _entry_points()
     if name not in registered:
-        hint = difflib.get_close_matches(name, list(registered), n=1)
-        suggestion = f" (did you mean {hint[0]!r}?)" if hint else ""
         raise UnknownObserverError(
-            f"no observer named {name!r}{suggestion}; registered: "
+            f"no observer named {name!r}{near_miss(name, registered)}; registered: "
             f"{', '.join(sorted(registered)) or 'none (is truthsim installed?)'}"
         )
     loaded = registered[name].load()

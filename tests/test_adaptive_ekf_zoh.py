@@ -17,9 +17,9 @@ from observers.metrics import mahalanobis_cutoff, mahalanobis_distance
 from observers.model import single_track_derivatives
 from observers.registry import describe_observers, get_observer
 from tests.conftest import PAPER_VEHICLE, SineSteer
-from truthsim.sensors import SensorSettings, measure
-from truthsim.simulate import SimulationSettings, simulate
-from truthsim.single_track import LinearSingleTrack
+from truthsim.models.single_track import LinearSingleTrack
+from truthsim.pipeline.sensors import SensorSettings, measure
+from truthsim.pipeline.simulate import SimulationSettings, simulate
 
 V = PAPER_VEHICLE
 DT = 0.01

@@ -14,8 +14,8 @@ import pandas as pd
 import pytest
 
 from observers import log as cols
-from truthsim.bench import RESULT_COLUMNS, run_suite
-from truthsim.suite import load_suite
+from truthsim.pipeline.runner import RESULT_COLUMNS, run_suite
+from truthsim.pipeline.suite import load_suite
 
 SHORT_SUITE = """\
 name: short

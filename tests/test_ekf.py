@@ -14,9 +14,9 @@ from observers.base import ObserverSettingsError
 from observers.fixed_ekf import FixedStiffnessEKF
 from observers.registry import UnknownObserverError, get_observer, observer_names
 from tests.conftest import PAPER_VEHICLE, SineSteer
-from truthsim.sensors import SensorSettings, measure
-from truthsim.simulate import SimulationSettings, simulate
-from truthsim.single_track import DiscreteLinearSingleTrack, LinearSingleTrack
+from truthsim.models.single_track import DiscreteLinearSingleTrack, LinearSingleTrack
+from truthsim.pipeline.sensors import SensorSettings, measure
+from truthsim.pipeline.simulate import SimulationSettings, simulate
 
 STATES = [
     np.array([0.01, 0.1, 0.02, -0.3, 1.1e5, 1.5e5]),

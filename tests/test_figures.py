@@ -1,4 +1,4 @@
-"""truthsim.figures: which files are drawn, that they are PNGs, and that the plotted data are
+"""truthsim.output.figures: which files are drawn, that they are PNGs, and that the plotted data are
 the quantities they claim to be (cut-off lines, ±3σ bands, a_y = u (β̇ + r), cones, tyre
 curves, the suite-level sweep and error bars)."""
 
@@ -14,11 +14,12 @@ import pytest
 from observers import log as cols
 from observers.metrics import MetricSettings, mahalanobis_cutoff, score
 from observers.registry import get_observer
-from truthsim import bench, figures
-from truthsim.bench import BenchResult, CaseRun
-from truthsim.sensors import measure, sensor_settings_from_mapping
-from truthsim.simulate import SimulationSettings, simulate
-from truthsim.suite import Case, ObserverEntry, Suite
+from truthsim.output import figures
+from truthsim.pipeline import runner as bench
+from truthsim.pipeline.runner import BenchResult, CaseRun
+from truthsim.pipeline.sensors import measure, sensor_settings_from_mapping
+from truthsim.pipeline.simulate import SimulationSettings, simulate
+from truthsim.pipeline.suite import Case, ObserverEntry, Suite
 from truthsim.vehicle import load_vehicle
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -84,7 +85,7 @@ def _suite(cases, seeds=SEEDS) -> Suite:
 def _by_hand(suite: Suite, case: Case, seed: int) -> CaseRun:
     """The runner's steps for one (case, seed), for pieces of the runner still in progress."""
     from maneuvers.factory import from_spec
-    from truthsim.truth_models import make_truth_model
+    from truthsim.models.registry import make_truth_model
 
     vehicle = load_vehicle("paper-sedan")
     truth_seed, sensor_seed = bench.case_seeds(seed, case.name)
@@ -98,7 +99,7 @@ def _by_hand(suite: Suite, case: Case, seed: int) -> CaseRun:
     try:
         plant = make_truth_model(case.truth, vehicle)
     except AttributeError:  # truth_models may name a constructor two_track does not have yet
-        from truthsim.two_track import TwoTrackModel
+        from truthsim.models.two_track import TwoTrackModel
 
         plant = TwoTrackModel(vehicle)
     settings = SimulationSettings(
@@ -370,9 +371,9 @@ def test_same_result_same_bytes(result, tmp_path):
 
 def test_regime_figure_plots_errors_against_peak_lateral_acceleration(tmp_path):
     """The linear-vs-nonlinear study: one point per case at its peak a_y, sorted."""
-    from truthsim.bench import run_suite
-    from truthsim.figures import regime_data, regime_figure
-    from truthsim.suite import load_suite
+    from truthsim.output.figures import regime_data, regime_figure
+    from truthsim.pipeline.runner import run_suite
+    from truthsim.pipeline.suite import load_suite
 
     cases = "".join(
         f"  - name: step-{angle}\n"

@@ -228,7 +228,7 @@ def test_iso3888_2_cone_positions():
 
 
 def test_cone_layout_rejects_bad_width():
-    with pytest.raises(ValueError, match="vehicle_width must be > 0 m, got -1.8"):
+    with pytest.raises(ValueError, match=r"vehicle_width = -1.8: expected a positive number \[m\]"):
         iso3888_1_layout(-1.8)
 
 
@@ -465,7 +465,7 @@ def test_from_spec_errors(spec, message):
 
 
 def test_from_spec_rejects_bad_vehicle_numbers():
-    with pytest.raises(ValueError, match="steering_ratio must be > 0"):
+    with pytest.raises(ValueError, match="steering_ratio = .*: expected a positive number"):
         from_spec({"type": "sine-passing"}, wheelbase=2.5, steering_ratio=0.0, vehicle_width=1.8)
 
 

@@ -1,4 +1,4 @@
-"""Tests of the 7-DOF two-track truth model (truthsim.two_track, SPEC §3b).
+"""Tests of the 7-DOF two-track truth model (truthsim.models.two_track, SPEC §3b).
 
 Physics checks (closed forms, the linear single-track limit, symmetry, the ISO 3888-1 lane
 change), robustness checks (low speed, solver failure) and a stored regression of the
@@ -18,13 +18,11 @@ import pytest
 from maneuvers import DoubleLaneChange, Maneuver, SinePassing, StepSteer
 from maneuvers.base import VehiclePose
 from observers import log as cols
-from truthsim import bench
+from truthsim.pipeline import runner as bench
 from truthsim.errors import ConfigError, SimulationError
-from truthsim.plant import POSITION_X, POSITION_Y, YAW_ANGLE, ControlInput, SolverSettings
-from truthsim.simulate import SimulationSettings, simulate
-from truthsim.single_track import LinearSingleTrack
-from truthsim.steady_state import measure_understeer_gradient
-from truthsim.two_track import (
+from truthsim.models.base import POSITION_X, POSITION_Y, YAW_ANGLE, ControlInput, SolverSettings
+from truthsim.models.single_track import LinearSingleTrack
+from truthsim.models.two_track import (
     CORNERING_STIFFNESS_FRONT_SECANT,
     CORNERING_STIFFNESS_FRONT_TANGENT,
     CORNERING_STIFFNESS_REAR_SECANT,
@@ -34,6 +32,8 @@ from truthsim.two_track import (
     WHEELS,
     TwoTrackModel,
 )
+from truthsim.pipeline.simulate import SimulationSettings, simulate
+from truthsim.pipeline.understeer import measure_understeer_gradient
 from truthsim.vehicle import GRAVITY, load_vehicle
 from tyres import LinearTyre, MagicFormulaTyre
 

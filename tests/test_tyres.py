@@ -483,7 +483,7 @@ def test_linear_tyre():
     assert scaled.forces(6000.0, 0.01, 0.0)[1] == pytest.approx(-1200.0, rel=1e-15)
     with pytest.raises(ValueError, match=r"cornering_stiffness = -1\.0"):
         LinearTyre(-1.0, 100e3)
-    with pytest.raises(TypeError, match="slip_stiffness"):
+    with pytest.raises(ValueError, match="slip_stiffness = .stiff.: expected a positive number"):
         LinearTyre(80e3, "stiff")
 
 

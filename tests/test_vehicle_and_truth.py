@@ -11,10 +11,10 @@ from observers import log as cols
 from observers.model import steady_state_yaw_rate_gain
 from tests.conftest import PAPER_VEHICLE, SineSteer
 from truthsim.errors import ConfigError, SimulationError
-from truthsim.plant import SolverSettings
-from truthsim.sensors import SensorSettings, measure
-from truthsim.simulate import SimulationSettings, simulate
-from truthsim.single_track import DiscreteLinearSingleTrack, LinearSingleTrack
+from truthsim.models.base import SolverSettings
+from truthsim.models.single_track import DiscreteLinearSingleTrack, LinearSingleTrack
+from truthsim.pipeline.sensors import SensorSettings, measure
+from truthsim.pipeline.simulate import SimulationSettings, simulate
 from truthsim.vehicle import load_vehicle, vehicle_from_file
 
 PAPER_YAML = """\

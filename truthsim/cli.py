@@ -59,9 +59,9 @@ def _parse_assignments(pairs: list[str] | None, flag: str) -> dict:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    from truthsim.bench import run_suite
-    from truthsim.report import console_table, write_report
-    from truthsim.suite import load_suite
+    from truthsim.output.report import console_table, write_report
+    from truthsim.pipeline.runner import run_suite
+    from truthsim.pipeline.suite import load_suite
 
     suite = load_suite(args.suite)
     out = Path(args.out) if args.out else Path("truthsim-results") / suite.name
@@ -90,12 +90,12 @@ def cmd_observers(args: argparse.Namespace) -> int:
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     from observers.log import TRUE_PREFIX
-    from truthsim.bench import build_maneuver
     from truthsim.errors import ConfigError
-    from truthsim.report import write_frame
-    from truthsim.sensors import SensorSettings, measure
-    from truthsim.simulate import SimulationSettings, simulate
-    from truthsim.truth_models import make_truth_model
+    from truthsim.models.registry import make_truth_model
+    from truthsim.output.files import write_frame
+    from truthsim.pipeline.runner import build_maneuver
+    from truthsim.pipeline.sensors import SensorSettings, measure
+    from truthsim.pipeline.simulate import SimulationSettings, simulate
     from truthsim.vehicle import load_vehicle
 
     vehicle = load_vehicle(args.vehicle)
@@ -127,7 +127,7 @@ def cmd_estimate(args: argparse.Namespace) -> int:
     from observers.log import read_log, truth_columns
     from observers.metrics import METRIC_NAMES, score
     from observers.registry import get_observer
-    from truthsim.report import write_frame, write_text
+    from truthsim.output.files import write_frame, write_text
     from truthsim.vehicle import load_vehicle
 
     vehicle = load_vehicle(args.vehicle)
@@ -153,8 +153,8 @@ def cmd_estimate(args: argparse.Namespace) -> int:
 
 
 def cmd_understeer(args: argparse.Namespace) -> int:
-    from truthsim.steady_state import measure_understeer_gradient
-    from truthsim.truth_models import make_truth_model
+    from truthsim.models.registry import make_truth_model
+    from truthsim.pipeline.understeer import measure_understeer_gradient
     from truthsim.vehicle import load_vehicle
 
     vehicle = load_vehicle(args.vehicle)

@@ -38,8 +38,9 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike
 
+from checks import positive
+
 from .base import TyreModel
-from .linear import _check_positive
 
 __all__ = ["DugoffLateral", "DugoffTyre", "dugoff_lateral_force"]
 
@@ -127,11 +128,11 @@ class DugoffTyre(TyreModel):
         slip_stiffness: float,
         friction_coefficient: float,
     ) -> None:
-        self.nominal_cornering_stiffness = _check_positive(
+        self.nominal_cornering_stiffness = positive(
             "cornering_stiffness", cornering_stiffness, "N/rad"
         )
-        self.nominal_slip_stiffness = _check_positive("slip_stiffness", slip_stiffness, "N")
-        self.friction_coefficient = _check_positive(
+        self.nominal_slip_stiffness = positive("slip_stiffness", slip_stiffness, "N")
+        self.friction_coefficient = positive(
             "friction_coefficient", friction_coefficient, "-"
         )
 

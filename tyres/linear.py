@@ -10,24 +10,14 @@ Sign convention: ISO, see :mod:`tyres.base`.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numpy.typing import ArrayLike
+
+from checks import positive
 
 from .base import TyreModel
 
 __all__ = ["LinearTyre"]
-
-
-def _check_positive(name: str, value: object, unit: str) -> float:
-    """``value`` as a float; ValueError/TypeError naming the field unless finite and > 0."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise TypeError(f"{name} = {value!r}: expected a positive number [{unit}]")
-    number = float(value)
-    if not math.isfinite(number) or number <= 0.0:
-        raise ValueError(f"{name} = {value!r}: expected a finite number > 0 [{unit}]")
-    return number
 
 
 class LinearTyre(TyreModel):
@@ -48,14 +38,14 @@ class LinearTyre(TyreModel):
         slip_stiffness: float,
         reference_load: float | None = None,
     ) -> None:
-        self.nominal_cornering_stiffness = _check_positive(
+        self.nominal_cornering_stiffness = positive(
             "cornering_stiffness", cornering_stiffness, "N/rad"
         )
-        self.nominal_slip_stiffness = _check_positive("slip_stiffness", slip_stiffness, "N")
+        self.nominal_slip_stiffness = positive("slip_stiffness", slip_stiffness, "N")
         self.reference_load = (
             None
             if reference_load is None
-            else _check_positive("reference_load", reference_load, "N")
+            else positive("reference_load", reference_load, "N")
         )
 
     def __repr__(self) -> str:

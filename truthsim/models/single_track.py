@@ -21,7 +21,7 @@ import pandas as pd
 from maneuvers.base import VehiclePose
 from observers import log as cols
 from observers.model import SingleTrackParameters, single_track_derivatives
-from truthsim.plant import (
+from truthsim.models.base import (
     POSITION_X,
     POSITION_Y,
     YAW_ANGLE,

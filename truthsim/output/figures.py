@@ -1,7 +1,7 @@
 """Figures of a benchmark run, in the spirit of Reina & Messina (2019) (SPEC §6, §7).
 
 :func:`write_figures` draws PNG files into a folder, for every case of a
-:class:`~truthsim.bench.BenchResult` (its first seed only, so the count stays bounded), named
+:class:`~truthsim.pipeline.runner.BenchResult` (its first seed only, so the count stays bounded), named
 ``<case>__<figure>.png``:
 
     sideslip       β [deg] of the truth and of every observer, and each observer's β error
@@ -31,7 +31,7 @@ a :class:`matplotlib.figure.Figure` (or ``None``) so it can be inspected before 
 Rendering: the figures are plain :class:`~matplotlib.figure.Figure` objects on an Agg canvas
 and never pass through ``pyplot``, so no display is needed, the process-wide backend is left
 alone, and no figure stays registered (nothing to leak over many cases). Files are written
-atomically (:func:`truthsim.report.atomic_write`) without a version stamp in the metadata, so
+atomically (:func:`truthsim.output.files.atomic_write`) without a version stamp in the metadata, so
 the same result gives the same bytes.
 """
 
@@ -50,13 +50,13 @@ from matplotlib.figure import Figure
 from observers import log as cols
 from observers.base import ObserverRun
 from observers.metrics import mahalanobis_cutoff, mahalanobis_distance
-from truthsim.plant import POSITION_X, POSITION_Y
-from truthsim.report import atomic_write
+from truthsim.models.base import POSITION_X, POSITION_Y
+from truthsim.output.files import atomic_write
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
-    from truthsim.bench import BenchResult, CaseRun
+    from truthsim.pipeline.runner import BenchResult, CaseRun
 
 #: resolution of the PNG files [dots per inch]
 DPI = 110

@@ -5,24 +5,24 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from truthsim.errors import ConfigError, near_miss
-from truthsim.plant import Plant
+from truthsim.models.base import Plant
 from truthsim.vehicle import VehicleParameters
 
 
 def _linear(vehicle: VehicleParameters) -> Plant:
-    from truthsim.single_track import LinearSingleTrack
+    from truthsim.models.single_track import LinearSingleTrack
 
     return LinearSingleTrack(vehicle.single_track())
 
 
 def _linear_discrete(vehicle: VehicleParameters) -> Plant:
-    from truthsim.single_track import DiscreteLinearSingleTrack
+    from truthsim.models.single_track import DiscreteLinearSingleTrack
 
     return DiscreteLinearSingleTrack(vehicle.single_track())
 
 
 def _two_track(vehicle: VehicleParameters) -> Plant:
-    from truthsim.two_track import TwoTrackModel
+    from truthsim.models.two_track import TwoTrackModel
 
     return TwoTrackModel(vehicle)
 

@@ -30,8 +30,8 @@ import pandas as pd
 from maneuvers import RampSteer
 from observers import log as cols
 from truthsim.errors import ConfigError
-from truthsim.plant import Plant
-from truthsim.simulate import SimulationSettings, simulate
+from truthsim.models.base import Plant
+from truthsim.pipeline.simulate import SimulationSettings, simulate
 from truthsim.vehicle import GRAVITY
 
 #: rad/(m/s^2) -> deg/g

@@ -24,11 +24,11 @@ from observers.metrics import METRIC_NAMES, MetricSettings, score
 from observers.model import SingleTrackParameters
 from observers.registry import get_observer
 from truthsim.errors import ConfigError
-from truthsim.plant import POSITION_X, POSITION_Y, YAW_ANGLE
-from truthsim.sensors import measure, sensor_settings_from_mapping
-from truthsim.simulate import SimulationSettings, simulate
-from truthsim.suite import Case, Suite
-from truthsim.truth_models import make_truth_model
+from truthsim.models.base import POSITION_X, POSITION_Y, YAW_ANGLE
+from truthsim.models.registry import make_truth_model
+from truthsim.pipeline.sensors import measure, sensor_settings_from_mapping
+from truthsim.pipeline.simulate import SimulationSettings, simulate
+from truthsim.pipeline.suite import Case, Suite
 from truthsim.vehicle import GRAVITY, VehicleParameters, load_vehicle
 
 #: the published columns of results.csv, in order (new columns go after these)

@@ -4,7 +4,7 @@ A suite file (see ``benchmarks/suites/paper-linear.yaml`` for a complete one)::
 
     name: paper-linear                 # defaults to the file name
     description: one line
-    truth: linear-single-track         # a truthsim.truth_models name; a case may override it
+    truth: linear-single-track         # a truthsim.models.registry name; a case may override it
     vehicle: paper-sedan               # built-in name or path (relative to the suite file)
     seeds: [1]
     sample_rate_hz: 100                # optional, default 100
@@ -37,12 +37,12 @@ from typing import Any
 import yaml
 
 from truthsim.errors import ConfigError, near_miss
-from truthsim.truth_models import TRUTH_MODELS
+from truthsim.models.registry import TRUTH_MODELS
 
 # an installed wheel carries the suites in truthsim/suites; a source checkout (editable
 # install) reads them from benchmarks/suites
-PACKAGED_SUITES = Path(__file__).parent / "suites"
-SOURCE_SUITES = Path(__file__).resolve().parents[1] / "benchmarks" / "suites"
+PACKAGED_SUITES = Path(__file__).parents[1] / "suites"
+SOURCE_SUITES = Path(__file__).resolve().parents[2] / "benchmarks" / "suites"
 DEFAULT_SUITE = "paper-linear"
 
 

@@ -112,7 +112,14 @@ from scipy.optimize import brentq
 from maneuvers.base import VehiclePose
 from observers import log as cols
 from truthsim.errors import ConfigError
-from truthsim.plant import POSITION_X, POSITION_Y, YAW_ANGLE, ControlInput, Plant, SolverSettings
+from truthsim.models.base import (
+    POSITION_X,
+    POSITION_Y,
+    YAW_ANGLE,
+    ControlInput,
+    Plant,
+    SolverSettings,
+)
 from truthsim.vehicle import GRAVITY, VehicleParameters
 from tyres.base import TyreModel
 

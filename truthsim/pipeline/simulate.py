@@ -19,7 +19,7 @@ from scipy.integrate import solve_ivp
 
 from maneuvers.base import Maneuver
 from truthsim.errors import ConfigError, SimulationError
-from truthsim.plant import ControlInput, Plant
+from truthsim.models.base import ControlInput, Plant
 
 
 @dataclass(frozen=True)

@@ -7,16 +7,13 @@ interrupted run never leaves a half-written file behind.
 from __future__ import annotations
 
 import math
-import os
-import tempfile
-from collections.abc import Callable
 from pathlib import Path
 
 import pandas as pd
 
 from observers.log import TRUE_PREFIX
-from truthsim.bench import RESULT_COLUMNS, BenchResult
-from truthsim.errors import ConfigError
+from truthsim.output.files import write_frame, write_text
+from truthsim.pipeline.runner import RESULT_COLUMNS, BenchResult
 
 #: metrics shown in results.md and on the console: column, header, decimals
 SUMMARY_METRICS = (
@@ -34,43 +31,6 @@ SUMMARY_METRICS = (
     ("nis_outlier_share", "NIS > cut", 3),
     ("us_per_step", "µs/step", 1),
 )
-CSV_FLOAT_FORMAT = "%.10g"
-
-
-def atomic_write(path: Path, write: Callable[[Path], None]) -> None:
-    """Call ``write(tmp)`` on a temporary file beside ``path``, then rename it to ``path``."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, tmp_name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(handle)
-    tmp = Path(tmp_name)
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-
-
-def write_frame(frame: pd.DataFrame, path: Path) -> None:
-    """CSV or Parquet (by suffix), atomically."""
-    if path.suffix == ".parquet":
-        try:
-            import pyarrow  # noqa: F401 - pandas' Parquet engine
-        except ImportError:
-            raise ConfigError(
-                f"{path}: Parquet output needs pyarrow: pip install 'truthsim[parquet]'"
-            ) from None
-        atomic_write(path, lambda tmp: frame.to_parquet(tmp, index=False))
-    else:
-        atomic_write(
-            path, lambda tmp: frame.to_csv(tmp, index=False, float_format=CSV_FLOAT_FORMAT)
-        )
-
-
-def write_text(text: str, path: Path) -> None:
-    atomic_write(path, lambda tmp: tmp.write_text(text))
-
-
 def write_report(result: BenchResult, out: Path, figures: bool = True) -> list[Path]:
     """Write every output of a benchmark into ``out``; returns the files written."""
     out.mkdir(parents=True, exist_ok=True)
@@ -92,7 +52,7 @@ def write_report(result: BenchResult, out: Path, figures: bool = True) -> list[P
             write_frame(run.to_frame(), folder / f"{label}.csv")
             written.append(folder / f"{label}.csv")
     if figures:
-        from truthsim.figures import write_figures
+        from truthsim.output.figures import write_figures
 
         written += write_figures(result, out / "figures")
     return written
