@@ -13,11 +13,11 @@ from scipy.linalg import expm
 from observers import log as cols
 from observers.adaptive_ekf import AdaptiveEKF
 from observers.adaptive_ekf_zoh import AdaptiveEKFZOH, phi1_2x2, system_matrix
-from observers.metrics import mahalanobis_cutoff, mahalanobis_distance
 from observers.model import single_track_derivatives
 from observers.registry import describe_observers, get_observer
 from tests.conftest import PAPER_VEHICLE, SineSteer
 from truthsim.models.single_track import LinearSingleTrack
+from truthsim.pipeline.metrics import mahalanobis_cutoff, mahalanobis_distance
 from truthsim.pipeline.sensors import SensorSettings, measure
 from truthsim.pipeline.simulate import SimulationSettings, simulate
 

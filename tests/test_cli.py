@@ -14,7 +14,8 @@ import pandas as pd
 import pytest
 
 from observers import log as cols
-from truthsim.pipeline.runner import RESULT_COLUMNS, run_suite
+from truthsim.pipeline.metrics import RESULT_COLUMNS
+from truthsim.pipeline.runner import run_suite
 from truthsim.pipeline.suite import load_suite
 
 SHORT_SUITE = """\
@@ -42,6 +43,11 @@ PUBLISHED_COLUMNS = [
     "cr_mean_rel_error_pct", "cf_final_error_pct", "cr_final_error_pct", "cf_settling_time_s",
     "cr_settling_time_s", "mahalanobis_outlier_share", "nis_outlier_share", "us_per_step",
 ]  # fmt: skip
+#: the columns added after the published ones (issue #3), in the order they were added
+ADDED_COLUMNS = [
+    "truth", "observer_type", "peak_lateral_acceleration_g", "cone_hits",
+    "cf_mean_rel_error_vs_secant_pct", "cr_mean_rel_error_vs_secant_pct",
+]  # fmt: skip
 
 
 def truthsim(*args: str, cwd: Path) -> subprocess.CompletedProcess:
@@ -67,8 +73,10 @@ def test_bench_end_to_end_through_the_installed_script(tmp_path, short_suite):
     assert "[2/2] step" in done.stderr  # progress
     assert "adaptive-ekf" in done.stdout and "β RMSE" in done.stdout  # console table
     results = pd.read_csv(out / "results.csv")
-    assert list(results.columns[: len(PUBLISHED_COLUMNS)]) == PUBLISHED_COLUMNS
-    assert list(RESULT_COLUMNS) == PUBLISHED_COLUMNS
+    assert list(results.columns) == PUBLISHED_COLUMNS + ADDED_COLUMNS
+    assert list(RESULT_COLUMNS[: len(PUBLISHED_COLUMNS + ADDED_COLUMNS)]) == (
+        PUBLISHED_COLUMNS + ADDED_COLUMNS
+    )
     assert len(results) == 4
     adaptive = results[(results.case == "sine") & (results.observer == "adaptive-ekf")].iloc[0]
     fixed = results[(results.case == "sine") & (results.observer == "fixed-ekf")].iloc[0]

@@ -12,13 +12,10 @@ import numpy as np
 import pytest
 
 from observers import log as cols
-from observers.metrics import MetricSettings, mahalanobis_cutoff, score
-from observers.registry import get_observer
 from truthsim.output import figures
 from truthsim.pipeline import runner as bench
+from truthsim.pipeline.metrics import mahalanobis_cutoff
 from truthsim.pipeline.runner import BenchResult, CaseRun
-from truthsim.pipeline.sensors import measure, sensor_settings_from_mapping
-from truthsim.pipeline.simulate import SimulationSettings, simulate
 from truthsim.pipeline.suite import Case, ObserverEntry, Suite
 from truthsim.vehicle import load_vehicle
 
@@ -82,53 +79,14 @@ def _suite(cases, seeds=SEEDS) -> Suite:
     )
 
 
-def _by_hand(suite: Suite, case: Case, seed: int) -> CaseRun:
-    """The runner's steps for one (case, seed), for pieces of the runner still in progress."""
-    from maneuvers.factory import from_spec
-    from truthsim.models.registry import make_truth_model
-
-    vehicle = load_vehicle("paper-sedan")
-    truth_seed, sensor_seed = bench.case_seeds(seed, case.name)
-    maneuver = from_spec(
-        case.maneuver,
-        wheelbase=vehicle.wheelbase,
-        steering_ratio=vehicle.steering_ratio,
-        vehicle_width=vehicle.body.width,
-        base_dir=suite.base_dir,
-    )
-    try:
-        plant = make_truth_model(case.truth, vehicle)
-    except AttributeError:  # truth_models may name a constructor two_track does not have yet
-        from truthsim.models.two_track import TwoTrackModel
-
-        plant = TwoTrackModel(vehicle)
-    settings = SimulationSettings(
-        sample_rate=suite.sample_rate, steer_noise_std=suite.steer_noise_std, seed=truth_seed
-    )
-    truth = simulate(plant, maneuver, vehicle.steering_ratio, settings)
-    log = measure(truth, sensor_settings_from_mapping(suite.sensors), seed=sensor_seed)
-    observer_vehicle = bench.observer_parameters(vehicle, truth)
-    by_state = {c: truth[c].to_numpy() for c in truth.columns}
-    runs, metrics = {}, {}
-    for entry in suite.observers:
-        observer = get_observer(entry.name).from_settings(observer_vehicle, entry.settings)
-        runs[entry.label] = observer.run(log)
-        metrics[entry.label] = score(runs[entry.label], by_state, MetricSettings())
-    return CaseRun(case, seed, truth, log, runs, metrics, math.nan, maneuver)
-
-
 @pytest.fixture(scope="module")
 def result() -> BenchResult:
-    """The tiny suite through the real runner, case by case; a case the runner cannot run
-    yet (work in progress elsewhere) is assembled from the same steps by hand."""
+    """The tiny suite through the real runner, case by case (one seed on the 7-DOF truth)."""
     suite = _suite(CASES)
     case_runs = []
     for case in CASES:
         seeds = SEEDS if case.truth != "two-track-7dof" else SEEDS[:1]
-        try:
-            case_runs += bench.run_suite(replace(suite, cases=(case,)), seeds=seeds).case_runs
-        except Exception:  # any unfinished piece of the runner: build the case by hand
-            case_runs += [_by_hand(suite, case, seed) for seed in seeds]
+        case_runs += bench.run_suite(replace(suite, cases=(case,)), seeds=seeds).case_runs
     return BenchResult(suite, load_vehicle("paper-sedan"), case_runs)
 
 

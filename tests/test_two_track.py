@@ -18,7 +18,6 @@ import pytest
 from maneuvers import DoubleLaneChange, Maneuver, SinePassing, StepSteer
 from maneuvers.base import VehiclePose
 from observers import log as cols
-from truthsim.pipeline import runner as bench
 from truthsim.errors import ConfigError, SimulationError
 from truthsim.models.base import POSITION_X, POSITION_Y, YAW_ANGLE, ControlInput, SolverSettings
 from truthsim.models.single_track import LinearSingleTrack
@@ -32,6 +31,7 @@ from truthsim.models.two_track import (
     WHEELS,
     TwoTrackModel,
 )
+from truthsim.pipeline import runner as bench
 from truthsim.pipeline.simulate import SimulationSettings, simulate
 from truthsim.pipeline.understeer import measure_understeer_gradient
 from truthsim.vehicle import GRAVITY, load_vehicle

@@ -2,6 +2,7 @@
 
     truthsim bench [--suite NAME|FILE] [--out DIR] [--seed N ...] [--observer NAME ...]
     truthsim observers
+    truthsim truth-models
     truthsim simulate --maneuver TYPE|FILE [-p KEY=VALUE ...] [--truth NAME] [--vehicle V]
                       [--seed N] --out FILE.csv|FILE.parquet
     truthsim estimate --log FILE --vehicle V --observer NAME [--set KEY=VALUE ...] --out DIR
@@ -78,13 +79,24 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _print_names(rows: list[tuple[str, str]]) -> None:
+    """(name, description) rows as two aligned columns."""
+    width = max((len(name) for name, _ in rows), default=0)
+    for name, description in rows:
+        print(f"{name.ljust(width)}  {description}")
+
+
 def cmd_observers(args: argparse.Namespace) -> int:
     from observers.registry import describe_observers
 
-    rows = describe_observers()
-    width = max(len(name) for name, _ in rows)
-    for name, description in rows:
-        print(f"{name.ljust(width)}  {description}")
+    _print_names(describe_observers())
+    return 0
+
+
+def cmd_truth_models(args: argparse.Namespace) -> int:
+    from truthsim.models.registry import describe_truth_models
+
+    _print_names(describe_truth_models())
     return 0
 
 
@@ -111,8 +123,10 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         spec, base_dir = {"type": args.maneuver}, Path.cwd()
     spec.update(_parse_assignments(args.param, "-p"))
     maneuver = build_maneuver(spec, vehicle, base_dir)
-    plant = make_truth_model(args.truth, vehicle)
-    truth = simulate(plant, maneuver, vehicle.steering_ratio, SimulationSettings(seed=args.seed))
+    truth_model = make_truth_model(args.truth, vehicle)
+    truth = simulate(
+        truth_model, maneuver, vehicle.steering_ratio, SimulationSettings(seed=args.seed)
+    )
     log = measure(truth, SensorSettings(), seed=(args.seed, 1))
     for column in truth.columns:
         if column != "t [s]":
@@ -125,9 +139,9 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 def cmd_estimate(args: argparse.Namespace) -> int:
     from observers.log import read_log, truth_columns
-    from observers.metrics import METRIC_NAMES, score
     from observers.registry import get_observer
     from truthsim.output.files import write_frame, write_text
+    from truthsim.pipeline.metrics import OBSERVER_METRICS, score
     from truthsim.vehicle import load_vehicle
 
     vehicle = load_vehicle(args.vehicle)
@@ -143,7 +157,9 @@ def cmd_estimate(args: argparse.Namespace) -> int:
     truth = truth_columns(log, run.state_names)
     metrics = score(run, truth)
     lines = [
-        f"{name} = {metrics[name]:.6g}" for name in METRIC_NAMES if not math.isnan(metrics[name])
+        f"{m.name} = {metrics[m.name]:.6g}"
+        for m in OBSERVER_METRICS
+        if not math.isnan(metrics[m.name])
     ]
     write_text("\n".join(lines) + "\n", out / f"{args.observer}_metrics.txt")
     scored = ", ".join(truth) if truth else "none (NIS and cost only)"
@@ -158,9 +174,9 @@ def cmd_understeer(args: argparse.Namespace) -> int:
     from truthsim.vehicle import load_vehicle
 
     vehicle = load_vehicle(args.vehicle)
-    plant = make_truth_model(args.truth, vehicle)
+    truth_model = make_truth_model(args.truth, vehicle)
     result = measure_understeer_gradient(
-        plant, vehicle.wheelbase, vehicle.steering_ratio, speed=args.speed_kph / 3.6
+        truth_model, vehicle.wheelbase, vehicle.steering_ratio, speed=args.speed_kph / 3.6
     )
     low, high = result.lateral_acceleration_range
     print(
@@ -189,6 +205,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     observers = sub.add_parser("observers", help="list the registered observers")
     observers.set_defaults(func=cmd_observers)
+
+    truth_models = sub.add_parser("truth-models", help="list the registered truth models")
+    truth_models.set_defaults(func=cmd_truth_models)
 
     simulate = sub.add_parser("simulate", help="run a truth model on a manoeuvre")
     simulate.add_argument("--maneuver", required=True, help="manoeuvre type or YAML spec file")

@@ -132,9 +132,7 @@ class DugoffTyre(TyreModel):
             "cornering_stiffness", cornering_stiffness, "N/rad"
         )
         self.nominal_slip_stiffness = positive("slip_stiffness", slip_stiffness, "N")
-        self.friction_coefficient = positive(
-            "friction_coefficient", friction_coefficient, "-"
-        )
+        self.friction_coefficient = positive("friction_coefficient", friction_coefficient, "-")
 
     def __repr__(self) -> str:
         return (

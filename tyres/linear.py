@@ -43,9 +43,7 @@ class LinearTyre(TyreModel):
         )
         self.nominal_slip_stiffness = positive("slip_stiffness", slip_stiffness, "N")
         self.reference_load = (
-            None
-            if reference_load is None
-            else positive("reference_load", reference_load, "N")
+            None if reference_load is None else positive("reference_load", reference_load, "N")
         )
 
     def __repr__(self) -> str:

@@ -1,33 +1,114 @@
-"""The plant (truth model) interface the simulation loop drives (SPEC §3).
+"""The truth-model interface: what the simulation loop drives and what the runner, the metrics
+and the figures may ask a truth model (SPEC §3).
 
-A plant is a continuous-time ODE ``dx/dt = f(t, x, control)`` that the loop in
-:mod:`truthsim.pipeline.simulate` integrates with ``scipy.integrate.solve_ivp`` over each 10 ms control
-interval, holding the control constant (zero-order hold), or — for the discrete reference truth
-— a map ``x_{k+1} = F(x_k, control_k)``. After the run, the plant turns the sampled states into
-the ground-truth DataFrame whose column names (``"sideslip [rad]"`` …) are shared with the
-observers' state names, so metrics can match estimate to truth by name.
+A truth model is a continuous-time ODE ``dx/dt = f(t, x, control)`` that the loop in
+:mod:`truthsim.pipeline.simulate` integrates with scipy's adaptive solvers over each sample
+interval, holding the control constant (zero-order hold), or — for the discrete reference
+truth — a map ``x_{k+1} = F(x_k, control_k)``. After the run, the model turns the sampled
+states into the ground-truth DataFrame. Its column names are shared: the observers' state
+names (``"sideslip [rad]"`` …, :mod:`observers.log`) so metrics match estimate to truth by
+name, the pose and input columns below (every truth frame has them), and the model's own
+further columns, which it declares in :attr:`TruthModel.signals`.
+
+Truth models are registered through the entry-point group ``truthsim.truth_models``
+(:mod:`truthsim.models.registry`), the built-ins as well as third-party ones.
 """
 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 import pandas as pd
 
+from checks import positive
 from maneuvers.base import VehiclePose
+from observers import log as cols
+from observers.model import SingleTrackParameters
 from truthsim.errors import ConfigError
+
+if TYPE_CHECKING:
+    from truthsim.vehicle import VehicleParameters
 
 #: earth-frame position and heading columns every truth model writes (for drivers and plots)
 POSITION_X = "position_x [m]"
 POSITION_Y = "position_y [m]"
 YAW_ANGLE = "yaw_angle [rad]"
+#: input columns the simulation loop adds to every truth frame (after the model's columns)
+STEERING_WHEEL_ANGLE = "steering_wheel_angle [rad]"
+STEER_ANGLE_COMMAND = "steer_angle_command [rad]"
+TARGET_SPEED = "target_speed [m/s]"
+#: the columns of every truth frame: the core truth, the pose, then the loop's inputs
+COMMON_TRUTH_COLUMNS = cols.CORE_TRUTH_COLUMNS + (POSITION_X, POSITION_Y, YAW_ANGLE)
+
+
+@dataclass(frozen=True)
+class AxleSignals:
+    """Column names of one axle's tyre-level truth (a model with tyres declares them).
+
+    slip_angle: mean slip angle of the axle's wheels [rad]; secant_stiffness:
+    −ΣF_y / α of the axle [N/rad]; tangent_stiffness: −∂ΣF_y/∂α [N/rad];
+    wheel_slip_angles, wheel_lateral_forces: per wheel of the axle [rad], [N];
+    reference_stiffness: the observer-state column it is the instantaneous value of
+    (``cornering_stiffness_front [N/rad]`` or ``…_rear``).
+    """
+
+    reference_stiffness: str
+    slip_angle: str
+    secant_stiffness: str
+    tangent_stiffness: str
+    wheel_slip_angles: tuple[str, ...]
+    wheel_lateral_forces: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class TruthSignals:
+    """The columns of a truth model's truth frame, declared by the model.
+
+    columns: every column :meth:`TruthModel.truth` returns, in order; it must hold the
+    :data:`COMMON_TRUTH_COLUMNS`. axles: ``"front"`` and ``"rear"`` -> :class:`AxleSignals`
+    for a model with tyre-level truth, empty otherwise; every column an axle names must be
+    among ``columns``.
+    """
+
+    columns: tuple[str, ...] = COMMON_TRUTH_COLUMNS
+    axles: Mapping[str, AxleSignals] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        missing = [c for c in COMMON_TRUTH_COLUMNS if c not in self.columns]
+        if missing:
+            raise ConfigError(f"TruthSignals.columns lacks the common column(s) {missing}")
+        for axle, signals in self.axles.items():
+            named = (
+                signals.reference_stiffness,
+                signals.slip_angle,
+                signals.secant_stiffness,
+                signals.tangent_stiffness,
+                *signals.wheel_slip_angles,
+                *signals.wheel_lateral_forces,
+            )
+            missing = [c for c in named if c not in self.columns]
+            if missing:
+                raise ConfigError(
+                    f"TruthSignals.axles[{axle!r}] names column(s) {missing} that are not in "
+                    "its columns"
+                )
+
+    def secant_stiffness(self, state_name: str) -> str | None:
+        """The instantaneous secant-stiffness column of the axle whose reference stiffness is
+        ``state_name``; None when the model has no tyre-level truth."""
+        for signals in self.axles.values():
+            if signals.reference_stiffness == state_name:
+                return signals.secant_stiffness
+        return None
 
 
 @dataclass(frozen=True)
 class ControlInput:
-    """What the plant receives during one control interval.
+    """What the truth model receives during one control interval.
 
     steer_angle: road-wheel angle actually applied [rad] (command plus process noise);
     target_speed: set point of the speed-hold controller [m/s].
@@ -55,39 +136,61 @@ class SolverSettings:
             raise ConfigError(
                 f"solver method = {self.method!r}: expected one of {', '.join(SOLVE_IVP_METHODS)}"
             )
-        for name in ("rtol", "atol", "max_step"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
-                raise ConfigError(f"solver {name} = {value!r}: expected a positive number")
+        for name in ("rtol", "atol"):
+            positive(f"solver {name}", getattr(self, name), error=ConfigError)
+        if not (isinstance(self.max_step, (int, float)) and self.max_step > 0):
+            raise ConfigError(
+                f"solver max_step = {self.max_step!r}: expected a positive number [s] or inf"
+            )
 
 
-class Plant(ABC):
-    """A truth model of the vehicle."""
+class TruthModel(ABC):
+    """A truth model of the vehicle (module docstring).
 
-    #: identifier used in suite files, e.g. ``"linear-single-track"``
-    name: str = ""
-    #: one-line description shown by the CLI
-    description: str = ""
-    #: True for a plant stepped by :meth:`advance` (discrete map) instead of solve_ivp
-    discrete: bool = False
+    A subclass sets ``name``, ``description`` and ``signals``, builds itself from a vehicle in
+    :meth:`from_vehicle`, says what the observers are told in :meth:`observer_parameters`,
+    and supplies the dynamics: :meth:`initial_state`, :meth:`derivatives` (or, if
+    ``discrete``, :meth:`advance`), :meth:`pose` and :meth:`truth`.
+    """
+
+    #: identifier used in suite files, e.g. ``"linear-single-track"`` (the entry-point name)
+    name: ClassVar[str] = ""
+    #: one-line description shown by ``truthsim truth-models``
+    description: ClassVar[str] = ""
+    #: True for a model stepped by :meth:`advance` (discrete map) instead of an ODE solver
+    discrete: ClassVar[bool] = False
+    #: the columns of the truth frame (see :class:`TruthSignals`)
+    signals: ClassVar[TruthSignals] = TruthSignals()
     solver: SolverSettings = SolverSettings()
+
+    @classmethod
+    @abstractmethod
+    def from_vehicle(cls, vehicle: VehicleParameters) -> TruthModel:
+        """The model of ``vehicle`` with its default options (what a suite case gets)."""
+
+    @abstractmethod
+    def observer_parameters(self) -> SingleTrackParameters:
+        """The vehicle as the observers are told it: its single-track parameters, with the
+        nominal axle cornering stiffness set to this model's reference stiffness — the value
+        its truth columns ``cornering_stiffness_front/rear [N/rad]`` carry and stiffness
+        estimates are scored against (SPEC §3)."""
 
     @abstractmethod
     def initial_state(self, speed: float) -> np.ndarray:
         """State at t = 0 driving straight at ``speed`` [m/s]."""
 
     def start_interval(self, state: np.ndarray, control: ControlInput) -> np.ndarray:
-        """State to integrate from when ``control`` starts; plants whose speed is an input
+        """State to integrate from when ``control`` starts; models whose speed is an input
         (the linear truths) set it here. The default changes nothing."""
         return state
 
     def derivatives(self, time: float, state: np.ndarray, control: ControlInput) -> np.ndarray:
-        """Time derivative of the state (continuous plants)."""
-        raise NotImplementedError(f"plant {self.name!r} is discrete: use advance()")
+        """Time derivative of the state (continuous models)."""
+        raise NotImplementedError(f"truth model {self.name!r} is discrete: use advance()")
 
     def advance(self, state: np.ndarray, control: ControlInput, step: float) -> np.ndarray:
-        """State one control interval later (discrete plants)."""
-        raise NotImplementedError(f"plant {self.name!r} is continuous: use derivatives()")
+        """State one control interval later (discrete models)."""
+        raise NotImplementedError(f"truth model {self.name!r} is continuous: use derivatives()")
 
     @abstractmethod
     def pose(self, time: float, state: np.ndarray) -> VehiclePose:
@@ -101,9 +204,8 @@ class Plant(ABC):
         steer_angle: np.ndarray,
         target_speed: np.ndarray,
     ) -> pd.DataFrame:
-        """Ground-truth columns at the sample times.
+        """Ground-truth columns at the sample times: exactly ``signals.columns``, in order.
 
         ``states`` is (n, n_states), the state at each sample; ``steer_angle`` and
-        ``target_speed`` are the controls held from each sample to the next. Must contain at
-        least the columns in :data:`observers.log.CORE_TRUTH_COLUMNS`.
+        ``target_speed`` are the controls held from each sample to the next.
         """

@@ -1,54 +1,47 @@
-"""The truth models a suite or ``truthsim simulate`` can name (SPEC §3)."""
+"""The truth models a suite or ``truthsim simulate`` can name (SPEC §3), registered through
+the entry-point group ``truthsim.truth_models`` — the built-ins (``pyproject.toml``) as well as
+third-party ones. A package that declares, in its own pyproject::
+
+    [project.entry-points."truthsim.truth_models"]
+    my-truth = "my_package.module:MyTruthModel"
+
+shows up in ``truthsim truth-models`` and can be named in a suite's ``truth:``. The entry must
+name a subclass of :class:`truthsim.models.base.TruthModel`; it is loaded on first use.
+"""
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from typing import TYPE_CHECKING
 
-from truthsim.errors import ConfigError, near_miss
-from truthsim.models.base import Plant
-from truthsim.vehicle import VehicleParameters
+from observers.registry import EntryPointRegistry
+from truthsim.errors import ConfigError
+from truthsim.models.base import TruthModel
 
+if TYPE_CHECKING:
+    from truthsim.vehicle import VehicleParameters
 
-def _linear(vehicle: VehicleParameters) -> Plant:
-    from truthsim.models.single_track import LinearSingleTrack
+GROUP = "truthsim.truth_models"
 
-    return LinearSingleTrack(vehicle.single_track())
-
-
-def _linear_discrete(vehicle: VehicleParameters) -> Plant:
-    from truthsim.models.single_track import DiscreteLinearSingleTrack
-
-    return DiscreteLinearSingleTrack(vehicle.single_track())
+TRUTH_MODELS: EntryPointRegistry[TruthModel] = EntryPointRegistry(
+    GROUP, TruthModel, "truth model", ConfigError
+)
 
 
-def _two_track(vehicle: VehicleParameters) -> Plant:
-    from truthsim.models.two_track import TwoTrackModel
-
-    return TwoTrackModel(vehicle)
-
-
-#: name -> (factory, one-line description)
-TRUTH_MODELS: dict[str, tuple[Callable[[VehicleParameters], Plant], str]] = {
-    "linear-single-track": (
-        _linear,
-        "linear bicycle model (SPEC §2 equations), continuous, integrated with solve_ivp",
-    ),
-    "linear-single-track-discrete": (
-        _linear_discrete,
-        "the paper observer's own Euler-discretised bicycle model (SPEC §7 reference truth)",
-    ),
-    "two-track-7dof": (
-        _two_track,
-        "7-DOF two-track vehicle with PAC96 tyres and quasi-static load transfer (SPEC §3b)",
-    ),
-}
+def truth_model_names() -> list[str]:
+    """Names of all registered truth models, sorted."""
+    return TRUTH_MODELS.names()
 
 
-def make_truth_model(name: str, vehicle: VehicleParameters) -> Plant:
+def get_truth_model(name: str) -> type[TruthModel]:
+    """The truth-model class registered as ``name`` (ConfigError with a hint if unknown)."""
+    return TRUTH_MODELS.get(name)
+
+
+def make_truth_model(name: str, vehicle: VehicleParameters) -> TruthModel:
     """Build the truth model ``name`` for ``vehicle``."""
-    if name not in TRUTH_MODELS:
-        raise ConfigError(
-            f"unknown truth model {name!r}{near_miss(name, TRUTH_MODELS)}; "
-            f"known: {', '.join(TRUTH_MODELS)}"
-        )
-    return TRUTH_MODELS[name][0](vehicle)
+    return get_truth_model(name).from_vehicle(vehicle)
+
+
+def describe_truth_models() -> list[tuple[str, str]]:
+    """(name, one-line description) of every registered truth model."""
+    return TRUTH_MODELS.describe()

@@ -15,6 +15,8 @@ manoeuvre's target speed (constant-speed model).
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 import pandas as pd
 
@@ -26,9 +28,12 @@ from truthsim.models.base import (
     POSITION_Y,
     YAW_ANGLE,
     ControlInput,
-    Plant,
     SolverSettings,
+    TruthModel,
 )
+
+if TYPE_CHECKING:
+    from truthsim.vehicle import VehicleParameters
 
 # state layout: index -> meaning
 SIDESLIP, YAW_RATE, YAW, X, Y, SPEED = range(6)
@@ -36,7 +41,7 @@ SIDESLIP, YAW_RATE, YAW, X, Y, SPEED = range(6)
 SIDESLIP_RATE, YAW_ACCELERATION = 6, 7
 
 
-class LinearSingleTrack(Plant):
+class LinearSingleTrack(TruthModel):
     """Continuous linear single-track truth, SPEC §2 equations with the nominal stiffness.
 
     State: sideslip [rad], yaw rate [rad/s], yaw angle [rad], X, Y [m], speed [m/s].
@@ -52,6 +57,15 @@ class LinearSingleTrack(Plant):
 
     def __init__(self, vehicle: SingleTrackParameters) -> None:
         self.vehicle = vehicle
+
+    @classmethod
+    def from_vehicle(cls, vehicle: VehicleParameters) -> LinearSingleTrack:
+        """The model with the vehicle's single-track data and nominal axle stiffness."""
+        return cls(vehicle.single_track())
+
+    def observer_parameters(self) -> SingleTrackParameters:
+        """The model's own parameters: its nominal stiffness is the reference."""
+        return self.vehicle
 
     def initial_state(self, speed: float) -> np.ndarray:
         return np.array([0.0, 0.0, 0.0, 0.0, 0.0, speed])

@@ -109,16 +109,20 @@ import numpy as np
 import pandas as pd
 from scipy.optimize import brentq
 
+from checks import non_negative, positive
 from maneuvers.base import VehiclePose
 from observers import log as cols
+from observers.model import SingleTrackParameters
 from truthsim.errors import ConfigError
 from truthsim.models.base import (
     POSITION_X,
     POSITION_Y,
     YAW_ANGLE,
+    AxleSignals,
     ControlInput,
-    Plant,
     SolverSettings,
+    TruthModel,
+    TruthSignals,
 )
 from truthsim.vehicle import GRAVITY, VehicleParameters
 from tyres.base import TyreModel
@@ -180,6 +184,45 @@ PER_WHEEL_COLUMNS = (
     "wheel_speed_{} [rad/s]",
 )
 
+AXLE_COLUMNS = {
+    # axle: (slip angle, secant, tangent) columns
+    "front": (
+        SLIP_ANGLE_FRONT,
+        CORNERING_STIFFNESS_FRONT_SECANT,
+        CORNERING_STIFFNESS_FRONT_TANGENT,
+    ),
+    "rear": (SLIP_ANGLE_REAR, CORNERING_STIFFNESS_REAR_SECANT, CORNERING_STIFFNESS_REAR_TANGENT),
+}
+#: the truth frame of :meth:`TwoTrackModel.truth`, column by column (see its docstring)
+TRUTH_SIGNALS = TruthSignals(
+    columns=(
+        *cols.CORE_TRUTH_COLUMNS,
+        LONGITUDINAL_ACCELERATION,
+        POSITION_X,
+        POSITION_Y,
+        YAW_ANGLE,
+        LATERAL_VELOCITY_COLUMN,
+        DRIVE_TORQUE,
+        LOOP_RESIDUAL,
+        *(template.format(wheel) for template in PER_WHEEL_COLUMNS for wheel in WHEELS),
+        *(column for axle in AXLE_COLUMNS.values() for column in axle),
+    ),
+    axles={
+        axle: AxleSignals(
+            reference_stiffness=reference,
+            slip_angle=slip,
+            secant_stiffness=secant,
+            tangent_stiffness=tangent,
+            wheel_slip_angles=tuple(f"slip_angle_{w} [rad]" for w in wheels),
+            wheel_lateral_forces=tuple(f"lateral_force_{w} [N]" for w in wheels),
+        )
+        for axle, reference, wheels, (slip, secant, tangent) in (
+            ("front", cols.CORNERING_STIFFNESS_FRONT, WHEELS[:2], AXLE_COLUMNS["front"]),
+            ("rear", cols.CORNERING_STIFFNESS_REAR, WHEELS[2:], AXLE_COLUMNS["rear"]),
+        )
+    },
+)
+
 #: below this axle slip angle [rad] the secant stiffness (0/0 at α = 0) is replaced by the
 #: tangent stiffness
 SECANT_SLIP_ANGLE_GUARD = 1e-3
@@ -202,20 +245,6 @@ TANGENT_SLIP_ANGLE_STEP = 1e-5
 DEFAULT_SOLVER = SolverSettings(method="RK23", rtol=1e-3, atol=1e-5)
 
 
-def _require_positive(name: str, value: object) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ConfigError(f"{name} = {value!r}: expected a positive number")
-    if not (math.isfinite(value) and value > 0.0):
-        raise ConfigError(f"{name} = {value!r}: expected a positive number")
-
-
-def _require_non_negative(name: str, value: object) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ConfigError(f"{name} = {value!r}: expected a number >= 0")
-    if not (math.isfinite(value) and value >= 0.0):
-        raise ConfigError(f"{name} = {value!r}: expected a number >= 0")
-
-
 @dataclass(frozen=True)
 class SpeedHoldGains:
     """Gains of the speed-hold PI controller (module docstring for the law).
@@ -233,7 +262,7 @@ class SpeedHoldGains:
 
     def __post_init__(self) -> None:
         for name in ("proportional", "integral", "max_acceleration"):
-            _require_positive(f"SpeedHoldGains.{name}", getattr(self, name))
+            positive(f"SpeedHoldGains.{name}", getattr(self, name), error=ConfigError)
 
 
 @dataclass(frozen=True)
@@ -257,7 +286,7 @@ class WheelStates:
     drive_torque: np.ndarray
 
 
-class TwoTrackModel(Plant):
+class TwoTrackModel(TruthModel):
     """7-DOF two-track vehicle with Magic Formula tyres, SPEC §3b (module docstring).
 
     vehicle: the vehicle, with a ``two_track`` section. tyre_front, tyre_rear: the tyre
@@ -273,6 +302,7 @@ class TwoTrackModel(Plant):
 
     name = "two-track-7dof"
     description = "7-DOF two-track model, Magic Formula tyres, quasi-static load transfer"
+    signals = TRUTH_SIGNALS
     #: RK23, rtol 1e-3, atol 1e-5: see the benchmark numbers at DEFAULT_SOLVER
     solver = DEFAULT_SOLVER
 
@@ -294,11 +324,13 @@ class TwoTrackModel(Plant):
         if not isinstance(vehicle, VehicleParameters):
             raise ConfigError(f"vehicle = {vehicle!r}: expected VehicleParameters")
         data = vehicle.require_two_track()
-        _require_non_negative("rolling_resistance_coefficient", rolling_resistance_coefficient)
-        _require_non_negative("drag_area", drag_area)
-        _require_positive("air_density", air_density)
-        _require_positive("low_speed_limit", low_speed_limit)
-        _require_positive("load_transfer_time_constant", load_transfer_time_constant)
+        non_negative(
+            "rolling_resistance_coefficient", rolling_resistance_coefficient, error=ConfigError
+        )
+        non_negative("drag_area", drag_area, error=ConfigError)
+        positive("air_density", air_density, error=ConfigError)
+        positive("low_speed_limit", low_speed_limit, error=ConfigError)
+        positive("load_transfer_time_constant", load_transfer_time_constant, error=ConfigError)
         if not (isinstance(ackermann_fraction, (int, float)) and 0.0 <= ackermann_fraction <= 1.0):
             raise ConfigError(
                 f"ackermann_fraction = {ackermann_fraction!r}: expected a number from 0 "
@@ -350,7 +382,17 @@ class TwoTrackModel(Plant):
         self._track_front = data.track_front
         self._track_rear = data.track_rear
 
-    # ---------------------------------------------------------------- Plant interface
+    # ---------------------------------------------------------------- TruthModel interface
+
+    @classmethod
+    def from_vehicle(cls, vehicle: VehicleParameters) -> TwoTrackModel:
+        """The model of ``vehicle`` (which needs a ``two_track`` section), default options."""
+        return cls(vehicle)
+
+    def observer_parameters(self) -> SingleTrackParameters:
+        """The vehicle's single-track data with the "actual" axle stiffness (SPEC §3b)."""
+        front, rear = self.static_cornering_stiffness()
+        return self.vehicle.with_cornering_stiffness(front, rear).single_track()
 
     def initial_state(self, speed: float) -> np.ndarray:
         """Straight running at ``speed`` [m/s]: v_y = r = 0, position 0, accelerations 0, and

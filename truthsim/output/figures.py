@@ -1,21 +1,23 @@
 """Figures of a benchmark run, in the spirit of Reina & Messina (2019) (SPEC §6, §7).
 
 :func:`write_figures` draws PNG files into a folder, for every case of a
-:class:`~truthsim.pipeline.runner.BenchResult` (its first seed only, so the count stays bounded), named
-``<case>__<figure>.png``:
+:class:`~truthsim.pipeline.runner.BenchResult` (its first seed only, so the count stays
+bounded), named ``<case>__<figure>.png``:
 
     sideslip       β [deg] of the truth and of every observer, and each observer's β error
-                   (paper Figs. 3 and 7); on the 7-DOF truth also r [deg/s] (Fig. 11)
+                   (paper Figs. 3 and 7); on a truth with tyre-level signals (the 7-DOF)
+                   also r [deg/s] (Fig. 11)
     mahalanobis    each observer's Mahalanobis distance M_k against its cut-off
                    sqrt(χ²_{m,0.99}), log scale (Fig. 4)
     stiffness      CF, CR estimates [kN/rad] with ±3σ bands and the truth's reference value;
-                   on the 7-DOF truth also its instantaneous secant / tangent axle stiffness
+                   on a truth with tyre-level signals also its instantaneous secant /
+                   tangent axle stiffness
                    (Figs. 5, 10)
     measurements   measured gyro / accelerometer samples, filtered r and filtered
                    a_y = u (β̇ + r), truth (Fig. 6)
     path           closed-loop cases: driven path, reference path and cones, equal aspect
-    tyre_curves    7-DOF truth: axle lateral force against axle slip angle, with the linear
-                   tyre line −C α (Fig. 9)
+    tyre_curves    truth with tyre-level signals: axle lateral force against axle slip
+                   angle, with the linear tyre line −C α (Fig. 9)
 
 and two suite-level figures, ``<suite>__<figure>.png``:
 
@@ -25,8 +27,11 @@ and two suite-level figures, ``<suite>__<figure>.png``:
                      the paper's values beside ours where the suite has them (Tables 2-3)
 
 A figure that needs data a case does not have (no stiffness state, no cones, no per-wheel
-forces …) is not drawn. Each builder in :data:`CASE_FIGURES` / :data:`SUITE_FIGURES` returns
-a :class:`matplotlib.figure.Figure` (or ``None``) so it can be inspected before saving.
+forces …) is not drawn; what a truth frame has, its truth model declares
+(:attr:`~truthsim.models.base.TruthModel.signals`). Metric names, units and titles come from
+the one metric table, :data:`truthsim.pipeline.metrics.METRICS`. Each builder in
+:data:`CASE_FIGURES` / :data:`SUITE_FIGURES` returns a :class:`matplotlib.figure.Figure` (or
+``None``) so it can be inspected before saving.
 
 Rendering: the figures are plain :class:`~matplotlib.figure.Figure` objects on an Agg canvas
 and never pass through ``pyplot``, so no display is needed, the process-wide backend is left
@@ -49,9 +54,15 @@ from matplotlib.figure import Figure
 
 from observers import log as cols
 from observers.base import ObserverRun
-from observers.metrics import mahalanobis_cutoff, mahalanobis_distance
-from truthsim.models.base import POSITION_X, POSITION_Y
+from truthsim.models.base import POSITION_X, POSITION_Y, AxleSignals
 from truthsim.output.files import atomic_write
+from truthsim.pipeline.metrics import (
+    METRICS_BY_NAME,
+    MetricSettings,
+    mahalanobis_cutoff,
+    mahalanobis_distance,
+    mean_over_seeds,
+)
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -60,34 +71,23 @@ if TYPE_CHECKING:
 
 #: resolution of the PNG files [dots per inch]
 DPI = 110
-#: confidence of the Mahalanobis cut-off (as in observers.metrics.MetricSettings)
-CONFIDENCE = 0.99
-#: the truth model with per-wheel tyre data
-TWO_TRACK = "two-track-7dof"
-#: the settling band of observers.metrics (±5 %), shaded on the stiffness sweep
-SETTLING_BAND_PCT = 5.0
-
-SECANT_TANGENT = {
-    "front": (
-        "cornering_stiffness_front_secant [N/rad]",
-        "cornering_stiffness_front_tangent [N/rad]",
-    ),
-    "rear": ("cornering_stiffness_rear_secant [N/rad]", "cornering_stiffness_rear_tangent [N/rad]"),
-}
+#: confidence of the Mahalanobis cut-off and the settling band (the metrics' defaults)
+CONFIDENCE = MetricSettings().confidence
+SETTLING_BAND_PCT = 100.0 * MetricSettings().settling_band
+#: axle -> (observer stiffness state, label)
 AXLES = {
-    # axle: (stiffness column, wheels, axle slip-angle column, label)
-    "front": (cols.CORNERING_STIFFNESS_FRONT, ("fl", "fr"), "slip_angle_front [rad]", "front"),
-    "rear": (cols.CORNERING_STIFFNESS_REAR, ("rl", "rr"), "slip_angle_rear [rad]", "rear"),
+    "front": (cols.CORNERING_STIFFNESS_FRONT, "front"),
+    "rear": (cols.CORNERING_STIFFNESS_REAR, "rear"),
 }
 #: the error metrics of the paper's Tables 2-3 (mean relative errors) and of SPEC §7 (RMSE),
-#: drawn by :func:`mean_errors_figure`: column, panel title, unit
+#: drawn by :func:`mean_errors_figure` (titles and units from the metric table)
 MEAN_ERROR_METRICS = (
-    ("yaw_rate_mean_rel_error_pct", "mean relative error of yaw rate r", "%"),
-    ("beta_mean_rel_error_pct", "mean relative error of sideslip β", "%"),
-    ("beta_rmse_deg", "RMSE of sideslip β", "deg"),
-    ("cf_mean_rel_error_pct", "mean relative error of front stiffness $C_F$", "%"),
-    ("cr_mean_rel_error_pct", "mean relative error of rear stiffness $C_R$", "%"),
-    ("yaw_rate_rmse_deg_s", "RMSE of yaw rate r", "deg/s"),
+    "yaw_rate_mean_rel_error_pct",
+    "beta_mean_rel_error_pct",
+    "beta_rmse_deg",
+    "cf_mean_rel_error_pct",
+    "cr_mean_rel_error_pct",
+    "yaw_rate_rmse_deg_s",
 )
 #: a bar chart whose largest and smallest values differ by more than this gets a log scale
 LOG_SCALE_RATIO = 30.0
@@ -246,8 +246,13 @@ def _settings_text(result: BenchResult, label: str) -> str:
     return ""
 
 
-def _is_two_track(case_run: CaseRun) -> bool:
-    return case_run.case.truth == TWO_TRACK
+def _axle_signals(case_run: CaseRun, axle: str) -> AxleSignals | None:
+    """The tyre-level columns of ``axle`` its truth model declares (None if it has none)."""
+    return case_run.truth_model.signals.axles.get(axle)
+
+
+def _has_tyre_signals(case_run: CaseRun) -> bool:
+    return bool(case_run.truth_model.signals.axles)
 
 
 def _limits(*arrays: np.ndarray, margin: float = 0.08) -> tuple[float, float] | None:
@@ -281,7 +286,7 @@ def sideslip_figure(result: BenchResult, case_run: CaseRun) -> Figure | None:
         return None
     time = case_run.truth[cols.TIME].to_numpy(dtype=float)
     truth_r = _column(case_run.truth, cols.YAW_RATE)
-    with_r = _is_two_track(case_run) and truth_r is not None
+    with_r = _has_tyre_signals(case_run) and truth_r is not None
     colours = observer_colours(result)
     figure, axes = _new_figure(3 if with_r else 2)
     beta_ax, error_ax = axes[0], axes[1]
@@ -411,7 +416,7 @@ def stiffness_figure(result: BenchResult, case_run: CaseRun) -> Figure | None:
     colours = observer_colours(result)
     time = case_run.truth[cols.TIME].to_numpy(dtype=float)
     figure, axes = _new_figure(2)
-    for ax, (axle, (name, _, _, text)) in zip(axes, AXLES.items(), strict=True):
+    for ax, (axle, (name, text)) in zip(axes, AXLES.items(), strict=True):
         symbol = "$C_F$" if axle == "front" else "$C_R$"
         shown = []
         truth = _column(case_run.truth, name)
@@ -425,9 +430,18 @@ def stiffness_figure(result: BenchResult, case_run: CaseRun) -> Figure | None:
                 label="truth (reference)",
             )
             shown.append(truth / 1e3)
-        for column, style, kind in zip(
-            SECANT_TANGENT[axle], (":", "-"), ("secant", "tangent"), strict=True
-        ):
+        signals = _axle_signals(case_run, axle)
+        instantaneous = (
+            ()
+            if signals is None
+            else zip(
+                (signals.secant_stiffness, signals.tangent_stiffness),
+                (":", "-"),
+                ("secant", "tangent"),
+                strict=True,
+            )
+        )
+        for column, style, kind in instantaneous:
             values = _column(case_run.truth, column)
             if values is not None:
                 ax.plot(
@@ -581,24 +595,23 @@ def path_figure(result: BenchResult, case_run: CaseRun) -> Figure | None:
 
 
 def tyre_curve_data(case_run: CaseRun) -> dict[str, tuple[np.ndarray, np.ndarray, float]]:
-    """7-DOF truth, per axle: (axle slip angle [rad], ΣF_y of its two tyres [N], reference C).
-
-    The axle slip angle is the truth's ``slip_angle_<axle>`` column if present, else the mean
-    of the two wheels' slip angles; C the truth's (constant) axle cornering stiffness. Axles
-    whose per-wheel columns are missing are left out.
+    """Per axle of a truth with tyre-level signals: (axle slip angle [rad], ΣF_y of its
+    wheels [N], reference C [N/rad]), from the columns its truth model declares
+    (:class:`~truthsim.models.base.AxleSignals`); C the truth's (constant) reference axle
+    stiffness. Axles whose columns are missing are left out.
     """
     truth = case_run.truth
     data = {}
-    for axle, (stiffness, wheels, slip_column, _) in AXLES.items():
-        forces = [_column(truth, f"lateral_force_{w} [N]") for w in wheels]
-        slips = [_column(truth, f"slip_angle_{w} [rad]") for w in wheels]
-        c = _column(truth, stiffness)
-        if any(v is None for v in forces + slips) or c is None:
+    for axle in AXLES:
+        signals = _axle_signals(case_run, axle)
+        if signals is None:
             continue
-        slip = _column(truth, slip_column)
-        if slip is None:
-            slip = 0.5 * (slips[0] + slips[1])
-        data[axle] = (slip, forces[0] + forces[1], float(np.mean(c)))
+        forces = [_column(truth, c) for c in signals.wheel_lateral_forces]
+        slip = _column(truth, signals.slip_angle)
+        c = _column(truth, signals.reference_stiffness)
+        if any(f is None for f in forces) or slip is None or c is None:
+            continue
+        data[axle] = (slip, np.sum(forces, axis=0), float(np.mean(c)))
     return data
 
 
@@ -731,8 +744,8 @@ def mean_error_table(result: BenchResult) -> dict[str, list[tuple[str, str, str,
     values (a metric that does not apply) are left out.
     """
     frame = result.results_frame()
-    names = [m for m, *_ in MEAN_ERROR_METRICS]
-    means = frame.groupby(["case", "observer"], sort=False)[names].mean()
+    names = list(MEAN_ERROR_METRICS)
+    means = mean_over_seeds(frame)
     table: dict[str, list[tuple[str, str, str, float]]] = {m: [] for m in names}
     for case in result.suite.cases:
         for metric in names:
@@ -758,8 +771,10 @@ def mean_errors_figure(result: BenchResult) -> Figure | None:
     case_order = [c.name for c in result.suite.cases]
     width = max(12.0, 3 * (0.55 * len(case_order) + 1.0))
     figure, axes = _new_figure(2, 3, width=width, row_height=3.6, sharex=False)
-    for ax, (metric, title, unit) in zip(axes, MEAN_ERROR_METRICS, strict=True):
-        rows = table[metric]
+    for ax, name in zip(axes, MEAN_ERROR_METRICS, strict=True):
+        entry = METRICS_BY_NAME[name]
+        title, unit = entry.description, entry.unit
+        rows = table[name]
         ax.set_title(title, fontsize=9)
         ax.set_ylabel(f"{'mean relative error' if unit == '%' else 'RMSE'} [{unit}]")
         ax.grid(True, axis="y", alpha=0.3)
@@ -816,24 +831,19 @@ def mean_errors_figure(result: BenchResult) -> Figure | None:
 
 #: lateral acceleration below which the paper finds the linear-tyre observer trustworthy [g]
 LINEAR_REGIME_LIMIT_G = 0.4
-REGIME_METRICS = (
-    ("beta_rmse_deg", "β RMSE [deg]"),
-    ("cf_final_error_pct", "CF final error [%]"),
-    ("cr_final_error_pct", "CR final error [%]"),
-)
+REGIME_METRICS = ("beta_rmse_deg", "cf_final_error_pct", "cr_final_error_pct")
 
 
 def regime_data(result: BenchResult) -> dict[str, tuple[np.ndarray, dict[str, np.ndarray]]]:
     """Per observer: (peak |a_y| [g] per case, sorted; metric name -> values), means over
     the seeds, from the results table."""
-    results = result.results_frame()
-    means = results.groupby(["observer", "case"], sort=False).mean(numeric_only=True)
+    means = mean_over_seeds(result.results_frame())
     data = {}
-    for label in dict.fromkeys(results["observer"]):
-        rows = means.loc[label].sort_values("peak_lateral_acceleration_g")
+    for label in dict.fromkeys(means.index.get_level_values("observer")):
+        rows = means.xs(label, level="observer").sort_values("peak_lateral_acceleration_g")
         data[label] = (
             rows["peak_lateral_acceleration_g"].to_numpy(),
-            {metric: rows[metric].to_numpy() for metric, _ in REGIME_METRICS},
+            {name: rows[name].to_numpy() for name in REGIME_METRICS},
         )
     return data
 
@@ -847,13 +857,13 @@ def regime_figure(result: BenchResult) -> Figure | None:
     colours = observer_colours(result)
     figure, axes = _new_figure(len(REGIME_METRICS), row_height=2.6)
     for label, (peak, metrics) in regime_data(result).items():
-        for ax, (metric, _) in zip(axes, REGIME_METRICS, strict=True):
-            if np.all(np.isnan(metrics[metric])):
+        for ax, name in zip(axes, REGIME_METRICS, strict=True):
+            if np.all(np.isnan(metrics[name])):
                 continue
-            ax.plot(peak, metrics[metric], "o-", color=colours.get(label), label=label, lw=1.2)
-    for ax, (_, ylabel) in zip(axes, REGIME_METRICS, strict=True):
+            ax.plot(peak, metrics[name], "o-", color=colours.get(label), label=label, lw=1.2)
+    for ax, name in zip(axes, REGIME_METRICS, strict=True):
         ax.axvline(LINEAR_REGIME_LIMIT_G, color="0.4", ls="--", lw=0.9)
-        ax.set_ylabel(ylabel)
+        ax.set_ylabel(METRICS_BY_NAME[name].header)
         ax.grid(True, alpha=0.3)
     axes[0].text(
         LINEAR_REGIME_LIMIT_G, 1.0, " 0.4 g: the paper's limit for the linear observer",

@@ -13,24 +13,19 @@ import pandas as pd
 
 from observers.log import TRUE_PREFIX
 from truthsim.output.files import write_frame, write_text
-from truthsim.pipeline.runner import RESULT_COLUMNS, BenchResult
+from truthsim.pipeline import metrics
+from truthsim.pipeline.metrics import METRICS, mean_over_seeds
+from truthsim.pipeline.runner import BenchResult
 
-#: metrics shown in results.md and on the console: column, header, decimals
-SUMMARY_METRICS = (
-    ("beta_rmse_deg", "β RMSE [deg]", 3),
-    ("yaw_rate_rmse_deg_s", "r RMSE [deg/s]", 3),
-    ("beta_mean_rel_error_pct", "β err [%]", 2),
-    ("yaw_rate_mean_rel_error_pct", "r err [%]", 2),
-    ("cf_mean_rel_error_pct", "CF err [%]", 2),
-    ("cr_mean_rel_error_pct", "CR err [%]", 2),
-    ("cf_final_error_pct", "CF final [%]", 2),
-    ("cr_final_error_pct", "CR final [%]", 2),
-    ("cf_settling_time_s", "CF settle [s]", 2),
-    ("cr_settling_time_s", "CR settle [s]", 2),
-    ("mahalanobis_outlier_share", "Mahal. > cut", 3),
-    ("nis_outlier_share", "NIS > cut", 3),
-    ("us_per_step", "µs/step", 1),
+#: the metrics of the paper's Tables 2-3 (mean relative errors), in the paper's order
+PAPER_TABLE_METRICS = (
+    "yaw_rate_mean_rel_error_pct",
+    "beta_mean_rel_error_pct",
+    "cf_mean_rel_error_pct",
+    "cr_mean_rel_error_pct",
 )
+
+
 def write_report(result: BenchResult, out: Path, figures: bool = True) -> list[Path]:
     """Write every output of a benchmark into ``out``; returns the files written."""
     out.mkdir(parents=True, exist_ok=True)
@@ -58,10 +53,6 @@ def write_report(result: BenchResult, out: Path, figures: bool = True) -> list[P
     return written
 
 
-def _mean_over_seeds(results: pd.DataFrame) -> pd.DataFrame:
-    return results.groupby(["case", "observer"], sort=False)[list(RESULT_COLUMNS[4:])].mean()
-
-
 def _format(value: float, decimals: int) -> str:
     return (
         "—"
@@ -80,21 +71,23 @@ def results_markdown(result: BenchResult, results: pd.DataFrame) -> str:
         suite.description,
         "",
         f"Vehicle `{result.vehicle.name}`; seeds {', '.join(map(str, seeds))}; metrics after a "
-        f"{suite.adaptation_window:g} s adaptation window (definitions: `observers/metrics.py`). "
+        f"{suite.adaptation_window:g} s adaptation window "
+        "(definitions: `truthsim/pipeline/metrics.py`). "
         "Values are means over the seeds. — = does not apply (e.g. stiffness of `fixed-ekf`) "
         "or, for settling times, never settled within ±5 %.",
         "",
         "## All cases",
         "",
     ]
-    means = _mean_over_seeds(results)
+    means = mean_over_seeds(results)
     truths = {c.name: c.truth for c in suite.cases}
-    header = ["case", "truth", "observer"] + [h for _, h, _ in SUMMARY_METRICS]
+    shown = [m for m in METRICS if m.in_markdown]
+    header = ["case", "truth", "observer"] + [m.header for m in shown]
     lines.append("| " + " | ".join(header) + " |")
     lines.append("|" + "---|" * len(header))
     for (case, observer), row in means.iterrows():
         cells = [case, truths[case], observer]
-        cells += [_format(row[c], d) for c, _, d in SUMMARY_METRICS]
+        cells += [_format(row[m.name], m.decimals) for m in shown]
         lines.append("| " + " | ".join(cells) + " |")
 
     lines += _mean_error_tables(suite, means)
@@ -123,23 +116,14 @@ def results_markdown(result: BenchResult, results: pd.DataFrame) -> str:
     return "\n".join(lines) + "\n"
 
 
-MEAN_ERROR_METRICS = (
-    ("yaw_rate_mean_rel_error_pct", "r"),
-    ("beta_mean_rel_error_pct", "β"),
-    ("cf_mean_rel_error_pct", "CF"),
-    ("cr_mean_rel_error_pct", "CR"),
-)
-
-
 def _mean_error_tables(suite, means: pd.DataFrame) -> list[str]:
     """The paper's Tables 2-3 layout: mean relative errors [%] per case, ours (paper)."""
     lines: list[str] = []
     labels = [o.label for o in suite.observers]
+    symbols = [metrics.metric(name).symbol for name in PAPER_TABLE_METRICS]
     for label in labels:
         cases = [
-            c
-            for c in suite.cases
-            if any(m in c.paper.get(label, {}) for m, _ in MEAN_ERROR_METRICS)
+            c for c in suite.cases if any(m in c.paper.get(label, {}) for m in PAPER_TABLE_METRICS)
         ]
         if not cases:
             continue
@@ -147,26 +131,26 @@ def _mean_error_tables(suite, means: pd.DataFrame) -> list[str]:
             "",
             f"## Mean relative errors of `{label}` [%] — ours (paper), cf. the paper's Tables 2-3",
             "",
-            "| case | " + " | ".join(name for _, name in MEAN_ERROR_METRICS) + " |",
-            "|---|" + "---|" * len(MEAN_ERROR_METRICS),
+            "| case | " + " | ".join(symbols) + " |",
+            "|---|" + "---|" * len(PAPER_TABLE_METRICS),
         ]
         for case in cases:
             paper = case.paper.get(label, {})
             cells = []
-            for metric, _ in MEAN_ERROR_METRICS:
-                ours = _format(means.loc[(case.name, label)][metric], 2)
-                cells.append(f"{ours} ({paper[metric]:g})" if metric in paper else ours)
+            for name in PAPER_TABLE_METRICS:
+                ours = _format(means.loc[(case.name, label)][name], 2)
+                cells.append(f"{ours} ({paper[name]:g})" if name in paper else ours)
             lines.append(f"| {case.name} | " + " | ".join(cells) + " |")
     return lines
 
 
 def console_table(results: pd.DataFrame) -> str:
-    """A compact fixed-width summary for the terminal."""
-    means = _mean_over_seeds(results)
-    shown = SUMMARY_METRICS[:8] + (SUMMARY_METRICS[12],)
-    headers = ["case", "observer"] + [h for _, h, _ in shown]
+    """A compact fixed-width summary for the terminal (the metrics marked ``on_console``)."""
+    means = mean_over_seeds(results)
+    shown = [m for m in METRICS if m.on_console]
+    headers = ["case", "observer"] + [m.header for m in shown]
     rows = [
-        [case, observer] + [_format(row[c], d) for c, _, d in shown]
+        [case, observer] + [_format(row[m.name], m.decimals) for m in shown]
         for (case, observer), row in means.iterrows()
     ]
     widths = [max(len(str(x)) for x in col) for col in zip(headers, *rows, strict=True)]

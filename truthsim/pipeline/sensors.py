@@ -18,7 +18,7 @@ import pandas as pd
 
 from observers import log as cols
 from truthsim.errors import ConfigError
-from truthsim.pipeline.simulate import STEER_ANGLE_COMMAND
+from truthsim.models.base import STEER_ANGLE_COMMAND
 
 
 @dataclass(frozen=True)

@@ -1,9 +1,9 @@
-"""The simulation loop: manoeuvre -> plant, sampled at a fixed rate (SPEC §3).
+"""The simulation loop: manoeuvre -> truth model, sampled at a fixed rate (SPEC §3).
 
 At every sample k (100 Hz by default) the loop asks the manoeuvre for the steering-wheel angle
 given the vehicle's pose, adds the seeded process noise to the road-wheel angle (SPEC §3a),
-and integrates the plant over one sample interval with that input held (zero-order hold),
-with ``scipy.integrate.solve_ivp`` (continuous plants) or the plant's own map (discrete
+and integrates the truth model over one sample interval with that input held (zero-order hold),
+with ``scipy.integrate.solve_ivp`` (continuous models) or the model's own map (discrete
 reference truth). Solver failure raises :class:`~truthsim.errors.SimulationError` with the
 solver's message and the time.
 """
@@ -19,7 +19,13 @@ from scipy.integrate import solve_ivp
 
 from maneuvers.base import Maneuver
 from truthsim.errors import ConfigError, SimulationError
-from truthsim.models.base import ControlInput, Plant
+from truthsim.models.base import (
+    STEER_ANGLE_COMMAND,
+    STEERING_WHEEL_ANGLE,
+    TARGET_SPEED,
+    ControlInput,
+    TruthModel,
+)
 
 
 @dataclass(frozen=True)
@@ -47,22 +53,17 @@ class SimulationSettings:
             raise ConfigError(f"steer_noise_std = {self.steer_noise_std!r}: expected a number >= 0")
 
 
-STEERING_WHEEL_ANGLE = "steering_wheel_angle [rad]"
-STEER_ANGLE_COMMAND = "steer_angle_command [rad]"
-TARGET_SPEED = "target_speed [m/s]"
-
-
 def simulate(
-    plant: Plant,
+    truth_model: TruthModel,
     maneuver: Maneuver,
     steering_ratio: float,
     settings: SimulationSettings = SimulationSettings(),
 ) -> pd.DataFrame:
-    """Run ``maneuver`` on ``plant``; return the ground truth sampled at ``sample_rate``.
+    """Run ``maneuver`` on ``truth_model``; return the ground truth sampled at ``sample_rate``.
 
-    Besides the plant's truth columns, the frame holds the commanded steering-wheel angle
+    Besides the truth model's truth columns, the frame holds the commanded steering-wheel angle
     and road-wheel angle (what a steering-angle sensor would read, without the process
-    noise) and the target speed. ``steer_angle [rad]`` is the angle the plant actually saw.
+    noise) and the target speed. ``steer_angle [rad]`` is the angle the truth model actually saw.
     """
     step = 1.0 / settings.sample_rate
     n_samples = int(round(maneuver.duration * settings.sample_rate)) + 1
@@ -71,25 +72,31 @@ def simulate(
     steer_noise = rng.normal(0.0, settings.steer_noise_std, n_samples)
 
     maneuver.reset()
-    state = plant.initial_state(maneuver.initial_speed)
+    state = truth_model.initial_state(maneuver.initial_speed)
     states = np.empty((n_samples, state.size))
     steering_wheel = np.empty(n_samples)
     target_speed = np.empty(n_samples)
     for k in range(n_samples):
         t = time[k]
         target_speed[k] = maneuver.target_speed(t)
-        steering_wheel[k] = maneuver.steering_wheel_angle(plant.pose(t, state))
+        steering_wheel[k] = maneuver.steering_wheel_angle(truth_model.pose(t, state))
         control = ControlInput(
             steer_angle=steering_wheel[k] / steering_ratio + steer_noise[k],
             target_speed=target_speed[k],
         )
-        state = plant.start_interval(state, control)
+        state = truth_model.start_interval(state, control)
         states[k] = state
         if k < n_samples - 1:
-            state = _advance(plant, t, state, control, step)
+            state = _advance(truth_model, t, state, control, step)
 
     command = steering_wheel / steering_ratio
-    truth = plant.truth(time, states, command + steer_noise, target_speed)
+    truth = truth_model.truth(time, states, command + steer_noise, target_speed)
+    if tuple(truth.columns) != truth_model.signals.columns:
+        raise SimulationError(
+            f"truth model {truth_model.name!r}: its truth frame has the columns "
+            f"{list(truth.columns)}, but the model declares {list(truth_model.signals.columns)} "
+            "(TruthModel.signals)"
+        )
     truth[STEERING_WHEEL_ANGLE] = steering_wheel
     truth[STEER_ANGLE_COMMAND] = command
     truth[TARGET_SPEED] = target_speed
@@ -97,15 +104,15 @@ def simulate(
 
 
 def _advance(
-    plant: Plant, time: float, state: np.ndarray, control: ControlInput, step: float
+    truth_model: TruthModel, time: float, state: np.ndarray, control: ControlInput, step: float
 ) -> np.ndarray:
-    if plant.discrete:
-        new_state = plant.advance(state, control, step)
+    if truth_model.discrete:
+        new_state = truth_model.advance(state, control, step)
     else:
-        solver = plant.solver
+        solver = truth_model.solver
         try:
             solution = solve_ivp(
-                plant.derivatives,
+                truth_model.derivatives,
                 (time, time + step),
                 state,
                 method=solver.method,
@@ -117,18 +124,18 @@ def _advance(
         except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
             # e.g. an implicit method's LU factorisation of a NaN Jacobian
             raise SimulationError(
-                f"{plant.name}: solve_ivp ({solver.method}) raised between t = {time:.3f} s and "
-                f"{time + step:.3f} s: {exc}"
+                f"{truth_model.name}: solve_ivp ({solver.method}) raised between "
+                f"t = {time:.3f} s and {time + step:.3f} s: {exc}"
             ) from exc
         if not solution.success:
             raise SimulationError(
-                f"{plant.name}: solve_ivp ({solver.method}) failed between t = {time:.3f} s and "
-                f"{time + step:.3f} s: {solution.message}"
+                f"{truth_model.name}: solve_ivp ({solver.method}) failed between "
+                f"t = {time:.3f} s and {time + step:.3f} s: {solution.message}"
             )
         new_state = solution.y[:, -1]
     if not np.all(np.isfinite(new_state)):
         raise SimulationError(
-            f"{plant.name}: the state became non-finite after t = {time:.3f} s "
+            f"{truth_model.name}: the state became non-finite after t = {time:.3f} s "
             f"(steer {control.steer_angle:.4f} rad, target speed {control.target_speed:.2f} m/s)"
         )
     return new_state

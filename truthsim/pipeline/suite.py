@@ -36,8 +36,9 @@ from typing import Any
 
 import yaml
 
-from truthsim.errors import ConfigError, near_miss
-from truthsim.models.registry import TRUTH_MODELS
+from checks import near_miss
+from truthsim.errors import ConfigError
+from truthsim.models.registry import truth_model_names
 
 # an installed wheel carries the suites in truthsim/suites; a source checkout (editable
 # install) reads them from benchmarks/suites
@@ -151,10 +152,11 @@ def _number(data: dict, key: str, default: float, where: str, minimum: float = 0
 
 
 def _truth_name(value: Any, where: str) -> str:
-    if value not in TRUTH_MODELS:
+    known = truth_model_names()
+    if value not in known:
         raise ConfigError(
-            f"{where}.truth = {value!r}: unknown truth model{near_miss(str(value), TRUTH_MODELS)};"
-            f" known: {', '.join(TRUTH_MODELS)}"
+            f"{where}.truth = {value!r}: unknown truth model{near_miss(value, known)}; "
+            f"known: {', '.join(known)}"
         )
     return str(value)
 

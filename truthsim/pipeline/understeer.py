@@ -30,7 +30,7 @@ import pandas as pd
 from maneuvers import RampSteer
 from observers import log as cols
 from truthsim.errors import ConfigError
-from truthsim.models.base import Plant
+from truthsim.models.base import TruthModel
 from truthsim.pipeline.simulate import SimulationSettings, simulate
 from truthsim.vehicle import GRAVITY
 
@@ -116,7 +116,7 @@ def understeer_gradient(
 
 
 def measure_understeer_gradient(
-    plant: Plant,
+    truth_model: TruthModel,
     wheelbase: float,
     steering_ratio: float,
     *,
@@ -126,7 +126,7 @@ def measure_understeer_gradient(
     min_lateral_acceleration: float = 0.05 * GRAVITY,
     max_lateral_acceleration: float = 0.3 * GRAVITY,
 ) -> UndersteerMeasurement:
-    """Drive a constant-speed ramp steer on ``plant`` and fit K (module docstring).
+    """Drive a constant-speed ramp steer on ``truth_model`` and fit K (module docstring).
 
     speed u [m/s]; steering_rate: steering-wheel angle rate [rad/s] (5 deg/s: 0.25 deg/s
     at the road wheel for the paper car); duration [s] of the run (the ramp starts after
@@ -134,7 +134,7 @@ def measure_understeer_gradient(
     reach ``max_lateral_acceleration``.
     """
     maneuver = RampSteer(speed=speed, rate=steering_rate, duration=duration, start_time=1.0)
-    truth = simulate(plant, maneuver, steering_ratio, SimulationSettings(steer_noise_std=0.0))
+    truth = simulate(truth_model, maneuver, steering_ratio, SimulationSettings(steer_noise_std=0.0))
     reached = float(np.max(np.abs(truth[cols.LATERAL_ACCELERATION])))
     if reached < max_lateral_acceleration:
         raise ConfigError(
