@@ -9,18 +9,21 @@ throughout, degrees and km/h only in spec-dict keys ending ``_deg`` / ``_kph``.
     closed loop   DoubleLaneChange (ISO 3888-1 / -2), Overtaking
     driver        PathFollowingDriver, DriverSettings
     cones         cone_layout, iso3888_1_layout, iso3888_2_layout, count_cone_hits
-    from YAML     from_spec, KINDS, SPEC_KEYS
+    from YAML     from_spec, MANEUVER_TYPES (one entry per type), KINDS, SPEC_KEYS
 """
 
 from .base import Maneuver, ReferencePath, VehiclePose
 from .closed_loop import DoubleLaneChange, Overtaking
 from .driver import DriverSettings, PathFollowingDriver
 from .factory import (
-    DRIVER_SPEC_KEYS,
+    DRIVER_KEYS,
     KINDS,
+    MANEUVER_TYPES,
     REQUIRED,
     SPEC_KEYS,
     ManeuverSpecError,
+    ManeuverType,
+    SpecKey,
     from_spec,
 )
 from .iso3888 import (
@@ -37,8 +40,9 @@ from .open_loop import RampSteer, SinePassing, SteeringTrace, StepSteer
 from .paths import Hold, lane_change_path, lateral_deviation, path_curvature
 
 __all__ = [
-    "DRIVER_SPEC_KEYS",
+    "DRIVER_KEYS",
     "KINDS",
+    "MANEUVER_TYPES",
     "REQUIRED",
     "SPEC_KEYS",
     "STANDARDS",
@@ -50,11 +54,13 @@ __all__ = [
     "Hold",
     "Maneuver",
     "ManeuverSpecError",
+    "ManeuverType",
     "Overtaking",
     "PathFollowingDriver",
     "RampSteer",
     "ReferencePath",
     "SinePassing",
+    "SpecKey",
     "SteeringTrace",
     "StepSteer",
     "VehiclePose",

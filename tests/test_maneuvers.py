@@ -4,6 +4,7 @@ closed-loop driver on a kinematic bicycle, and the spec factory."""
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -430,7 +431,7 @@ def test_from_spec_builds_every_kind(tmp_path):
         ({"speed_kph": 80}, "no 'type'"),
         (
             {"type": "sine-passing", "speed_kmh": 80},
-            "unknown key 'speed_kmh'; did you mean 'speed_kph'",
+            "unknown key 'speed_kmh' (did you mean 'speed_kph'?); known keys: speed_kph,",
         ),
         (
             {"type": "step-steer", "speed_kph": 80},
@@ -439,13 +440,16 @@ def test_from_spec_builds_every_kind(tmp_path):
         ({"type": "steering-trace"}, "missing required key 'file'"),
         (
             {"type": "sine-passing", "speed_kph": -80},
-            "speed_kph must be a finite number > 0, got -80",
+            "speed_kph = -80: expected a positive number",
         ),
-        ({"type": "sine-passing", "duration_s": "10"}, "duration_s must be a number, got '10'"),
-        ({"type": "double-lane-change", "standard": "iso3888-3"}, "standard must be one of"),
+        ({"type": "sine-passing", "duration_s": "10"}, "duration_s = '10': expected a positive"),
+        (
+            {"type": "double-lane-change", "standard": "iso3888-3"},
+            "standard = 'iso3888-3': expected one of iso3888-1, iso3888-2",
+        ),
         (
             {"type": "overtaking", "driver": {"preview_tme_s": 1}},
-            "driver: unknown key 'preview_tme_s'; did you mean",
+            "driver: unknown key 'preview_tme_s' (did you mean 'preview_time_s'?)",
         ),
         (
             {
@@ -460,7 +464,7 @@ def test_from_spec_builds_every_kind(tmp_path):
     ],
 )
 def test_from_spec_errors(spec, message):
-    with pytest.raises(ManeuverSpecError, match=message.replace("(", "\\(").replace(")", "\\)")):
+    with pytest.raises(ManeuverSpecError, match=re.escape(message)):
         from_spec(spec, **VEHICLE)
 
 
@@ -477,3 +481,40 @@ def test_factory_needs_the_width_only_for_a_lane_change():
     assert sine.initial_speed == pytest.approx(80 / 3.6)
     with pytest.raises(ManeuverSpecError, match="needs the vehicle's width"):
         from_spec({"type": "double-lane-change"}, wheelbase=2.26, steering_ratio=20.0)
+
+
+def test_a_new_manoeuvre_type_is_one_table_entry(monkeypatch):
+    """A manoeuvre class plus one MANEUVER_TYPES entry: from_spec then validates its keys,
+    applies the defaults, converts the units and builds it — no other edit."""
+    from maneuvers.factory import MANEUVER_TYPES, ManeuverType, SpecKey
+
+    entry = ManeuverType(
+        "slow-sine",
+        "a sine passing with a longer wavelength",
+        (
+            SpecKey("speed_kph", "speed", 36.0, to_si=lambda v: v / 3.6),
+            SpecKey("amplitude_deg", "amplitude", 10.0, "any", math.radians),
+            SpecKey("wavelength_m", "wavelength", 100.0),
+        ),
+        SinePassing,
+    )
+    monkeypatch.setitem(MANEUVER_TYPES, "slow-sine", entry)
+    built = from_spec({"type": "slow-sine", "amplitude_deg": 20}, **VEHICLE)
+    assert built == SinePassing(speed=10.0, amplitude=math.radians(20.0), wavelength=100.0)
+    with pytest.raises(ManeuverSpecError, match="unknown key 'wavelenght_m'"):
+        from_spec({"type": "slow-sine", "wavelenght_m": 5}, **VEHICLE)
+    with pytest.raises(ManeuverSpecError, match="wavelength_m = 0: expected a positive"):
+        from_spec({"type": "slow-sine", "wavelength_m": 0}, **VEHICLE)
+
+
+@pytest.mark.parametrize("kind", sorted(maneuvers.MANEUVER_TYPES))
+def test_every_spec_key_fills_an_argument_of_its_builder(kind):
+    """The table and the constructors agree: each key names a keyword of the builder."""
+    import inspect
+
+    entry = maneuvers.MANEUVER_TYPES[kind]
+    parameters = inspect.signature(entry.build).parameters
+    for key in entry.keys:
+        assert key.argument in parameters, (kind, key.name)
+    for name in entry.vehicle:
+        assert name in parameters, (kind, name)
