@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import difflib
-from collections.abc import Iterable
-
 
 class TruthsimError(Exception):
     """Base class of every error truthsim raises on purpose (bad input, solver failure)."""
@@ -20,9 +17,3 @@ class LogFormatError(TruthsimError, ValueError):
 
 class SimulationError(TruthsimError, RuntimeError):
     """The ODE solver failed; the message carries the solver's own message and the time."""
-
-
-def near_miss(name: str, known: Iterable[str]) -> str:
-    """A ' (did you mean X?)' suffix when ``name`` is close to one of ``known``, else ''."""
-    match = difflib.get_close_matches(name, list(known), n=1)
-    return f" (did you mean {match[0]!r}?)" if match else ""

@@ -13,7 +13,6 @@ Built-in vehicles live in ``truthsim/vehicles/*.yaml`` and are loaded by name
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -21,8 +20,9 @@ from typing import Any
 import yaml
 
 import tyres
+from checks import near_miss, number, positive
 from observers.model import SingleTrackParameters
-from truthsim.errors import ConfigError, near_miss
+from truthsim.errors import ConfigError
 
 BUILTIN_DIR = Path(__file__).parent / "vehicles"
 GRAVITY = 9.81  # m/s^2, used throughout truthsim
@@ -252,17 +252,11 @@ def _checked_fields(cls: type, data: Any, where: str, skip: set[str] = frozenset
             raise ConfigError(f"missing key {where}.{name}")
         value = data[name]
         if f.type in ("float", float):
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ConfigError(f"{where}.{name} = {value!r}: expected a number")
-            value = float(value)
-            if not math.isfinite(value):
-                raise ConfigError(f"{where}.{name} = {value!r}: expected a finite number")
+            value = number(f"{where}.{name}", value, error=ConfigError)
         out[name] = value
     return out
 
 
 def _require_positive(obj: object, names: tuple[str, ...]) -> None:
     for name in names:
-        value = getattr(obj, name)
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
-            raise ConfigError(f"{name} = {value!r}: expected a positive number")
+        positive(name, getattr(obj, name), error=ConfigError)

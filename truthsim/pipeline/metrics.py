@@ -37,6 +37,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
+from checks import near_miss, non_negative
 from observers import log as cols
 from observers.base import ObserverRun
 from truthsim.errors import ConfigError
@@ -55,10 +56,7 @@ class MetricSettings:
     confidence: float = 0.99
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.adaptation_window) and self.adaptation_window >= 0):
-            raise ConfigError(
-                f"adaptation_window = {self.adaptation_window!r}: expected a number >= 0 [s]"
-            )
+        non_negative("adaptation_window", self.adaptation_window, "s", error=ConfigError)
         if not 0 < self.settling_band < 1:
             raise ConfigError(f"settling_band = {self.settling_band!r}: expected 0 < band < 1")
         if not 0 < self.confidence < 1:
@@ -342,8 +340,6 @@ OBSERVER_METRICS: tuple[Metric, ...] = tuple(m for m in METRICS if m.kind == "ob
 def metric(name: str) -> Metric:
     """The table entry of the column ``name``."""
     if name not in METRICS_BY_NAME:
-        from checks import near_miss
-
         raise ConfigError(
             f"unknown metric {name!r}{near_miss(name, METRICS_BY_NAME)}; "
             f"known: {', '.join(METRICS_BY_NAME)}"

@@ -16,6 +16,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 import pandas as pd
 
+from checks import near_miss, non_negative, number
 from observers import log as cols
 from truthsim.errors import ConfigError
 from truthsim.models.base import STEER_ANGLE_COMMAND
@@ -39,11 +40,8 @@ class SensorSettings:
 
     def __post_init__(self) -> None:
         for f in fields(self):
-            value = getattr(self, f.name)
-            if not math.isfinite(value):
-                raise ConfigError(f"sensors.{f.name} = {value!r}: expected a finite number")
-            if f.name.endswith("_std") and value < 0:
-                raise ConfigError(f"sensors.{f.name} = {value!r}: expected a number >= 0")
+            check = non_negative if f.name.endswith("_std") else number
+            check(f"sensors.{f.name}", getattr(self, f.name), error=ConfigError)
 
 
 def measure(truth: pd.DataFrame, settings: SensorSettings, seed: int) -> pd.DataFrame:
@@ -80,8 +78,6 @@ def sensor_settings_from_mapping(data: dict | None) -> SensorSettings:
     Keys: gyro_noise_std_deg_s, accelerometer_noise_std_m_s2, gyro_bias_deg_s,
     accelerometer_bias_m_s2, steer_angle_noise_std_deg, speed_noise_std_m_s.
     """
-    from truthsim.errors import near_miss
-
     converters = {
         "gyro_noise_std_deg_s": ("gyro_noise_std", math.radians),
         "accelerometer_noise_std_m_s2": ("accelerometer_noise_std", float),
@@ -97,8 +93,6 @@ def sensor_settings_from_mapping(data: dict | None) -> SensorSettings:
                 f"unknown key sensors.{key}{near_miss(key, converters)}; "
                 f"expected: {', '.join(converters)}"
             )
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ConfigError(f"sensors.{key} = {value!r}: expected a number")
         name, convert = converters[key]
-        values[name] = convert(value)
+        values[name] = convert(number(f"sensors.{key}", value, error=ConfigError))
     return SensorSettings(**values)

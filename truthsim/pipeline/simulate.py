@@ -17,6 +17,7 @@ import numpy as np
 import pandas as pd
 from scipy.integrate import solve_ivp
 
+from checks import non_negative, positive
 from maneuvers.base import Maneuver
 from truthsim.errors import ConfigError, SimulationError
 from truthsim.models.base import (
@@ -47,10 +48,8 @@ class SimulationSettings:
     seed: int | tuple[int, ...] = 0
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.sample_rate) and self.sample_rate > 0):
-            raise ConfigError(f"sample_rate = {self.sample_rate!r}: expected a positive number")
-        if not (math.isfinite(self.steer_noise_std) and self.steer_noise_std >= 0):
-            raise ConfigError(f"steer_noise_std = {self.steer_noise_std!r}: expected a number >= 0")
+        positive("sample_rate", self.sample_rate, "Hz", error=ConfigError)
+        non_negative("steer_noise_std", self.steer_noise_std, "rad", error=ConfigError)
 
 
 def simulate(

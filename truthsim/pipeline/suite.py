@@ -36,7 +36,7 @@ from typing import Any
 
 import yaml
 
-from checks import near_miss
+from checks import near_miss, number
 from truthsim.errors import ConfigError
 from truthsim.models.registry import truth_model_names
 
@@ -143,9 +143,7 @@ def _check_keys(data: Any, known: set[str], where: str, required: set[str]) -> d
 
 
 def _number(data: dict, key: str, default: float, where: str, minimum: float = 0.0) -> float:
-    value = data.get(key, default)
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ConfigError(f"{where}.{key} = {value!r}: expected a number")
+    value = number(f"{where}.{key}", data.get(key, default), error=ConfigError)
     if value < minimum:
         raise ConfigError(f"{where}.{key} = {value!r}: expected a number >= {minimum}")
     return float(value)

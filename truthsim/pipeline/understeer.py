@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from checks import positive
 from maneuvers import RampSteer
 from observers import log as cols
 from truthsim.errors import ConfigError
@@ -76,8 +77,7 @@ def understeer_gradient(
     the fit uses the samples with min_lateral_acceleration ≤ |a_y| ≤
     max_lateral_acceleration [m/s^2].
     """
-    if not (math.isfinite(wheelbase) and wheelbase > 0):
-        raise ConfigError(f"wheelbase = {wheelbase!r}: expected a positive number [m]")
+    positive("wheelbase", wheelbase, "m", error=ConfigError)
     if not 0.0 <= min_lateral_acceleration < max_lateral_acceleration:
         raise ConfigError(
             f"lateral-acceleration window [{min_lateral_acceleration!r}, "
