@@ -100,8 +100,8 @@ class ObserverRun:
             data[name] = self.states[:, i]
             data[bound_column(name, "lower")] = self.states[:, i] - 3.0 * sigma[:, i]
             data[bound_column(name, "upper")] = self.states[:, i] + 3.0 * sigma[:, i]
-        data["nis [-]"] = self.normalised_innovation_squared()
-        data["updated [-]"] = self.updated.astype(int)
+        data[cols.NIS] = self.normalised_innovation_squared()
+        data[cols.UPDATED] = self.updated.astype(int)
         return pd.DataFrame(data)
 
 

@@ -51,6 +51,9 @@ CORE_TRUTH_COLUMNS = (
     CORNERING_STIFFNESS_REAR,
 )
 TRUE_PREFIX = "true_"
+#: columns of an observer's estimate table besides ``t [s]`` and the states (ObserverRun.to_frame)
+NIS = "nis [-]"
+UPDATED = "updated [-]"
 
 
 class LogError(ValueError):
@@ -116,6 +119,12 @@ def read_log(path: str | Path) -> pd.DataFrame:
     for column in checked:
         frame[column] = checked[column].to_numpy()
     return frame
+
+
+def with_truth(log: pd.DataFrame, truth: pd.DataFrame) -> pd.DataFrame:
+    """The log with every truth column but the time appended, each prefixed ``true_`` (the
+    format ``truthsim simulate`` writes and :func:`truth_columns` reads); rows aligned."""
+    return log.assign(**{TRUE_PREFIX + c: truth[c].to_numpy() for c in truth.columns if c != TIME})
 
 
 def truth_columns(log: pd.DataFrame, state_names: tuple[str, ...]) -> dict[str, np.ndarray]:

@@ -101,7 +101,7 @@ def cmd_truth_models(args: argparse.Namespace) -> int:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
-    from observers.log import TRUE_PREFIX
+    from observers.log import with_truth
     from truthsim.errors import ConfigError
     from truthsim.models.registry import make_truth_model
     from truthsim.output.files import write_frame
@@ -127,10 +127,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     truth = simulate(
         truth_model, maneuver, vehicle.steering_ratio, SimulationSettings(seed=args.seed)
     )
-    log = measure(truth, SensorSettings(), seed=(args.seed, 1))
-    for column in truth.columns:
-        if column != "t [s]":
-            log[TRUE_PREFIX + column] = truth[column].to_numpy()
+    log = with_truth(measure(truth, SensorSettings(), seed=(args.seed, 1)), truth)
     out = Path(args.out)
     write_frame(log, out)
     print(f"{len(log)} samples of {maneuver.kind} on {args.truth} written to {out}")

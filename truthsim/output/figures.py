@@ -52,6 +52,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from maneuvers import StepSteer
 from observers import log as cols
 from observers.base import ObserverRun
 from truthsim.models.base import POSITION_X, POSITION_Y, AxleSignals
@@ -686,7 +687,7 @@ def stiffness_sweep_figure(result: BenchResult) -> Figure | None:
     """CF, CR error [%] over time for every step-steer case (first seed), Fig. 8."""
     lines = []
     for case_run in first_seed_runs(result):
-        if case_run.case.maneuver.get("type") != "step-steer":
+        if not isinstance(case_run.maneuver, StepSteer):
             continue
         for label, run in _aligned_runs(case_run).items():
             pair = []

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from observers.log import TRUE_PREFIX
+from observers.log import with_truth
 from truthsim.output.files import write_frame, write_text
 from truthsim.pipeline import metrics
 from truthsim.pipeline.metrics import METRICS, mean_over_seeds
@@ -37,11 +37,7 @@ def write_report(result: BenchResult, out: Path, figures: bool = True) -> list[P
     written.append(out / "results.md")
     for case_run in result.case_runs:
         folder = out / "timeseries" / case_run.case.name / f"seed-{case_run.seed}"
-        combined = case_run.log.copy()
-        for column in case_run.truth.columns:
-            if column != "t [s]":
-                combined[TRUE_PREFIX + column] = case_run.truth[column].to_numpy()
-        write_frame(combined, folder / "log_and_truth.csv")
+        write_frame(with_truth(case_run.log, case_run.truth), folder / "log_and_truth.csv")
         written.append(folder / "log_and_truth.csv")
         for label, run in case_run.runs.items():
             write_frame(run.to_frame(), folder / f"{label}.csv")
