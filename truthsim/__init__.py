@@ -1,1 +1,52 @@
-"""truthsim: truth-model vehicle simulator and observer benchmark."""
+"""truthsim: a truth-model vehicle simulator and observer benchmark.
+
+The Python API (:mod:`truthsim.api`)::
+
+    import truthsim
+
+    vehicle = truthsim.load_vehicle("paper-sedan")
+    truth = truthsim.simulate("sine-passing", vehicle=vehicle, speed_kph=80, seed=1)
+    log = truthsim.measure(truth, seed=1)
+    run = truthsim.run_observer("adaptive-ekf", log, vehicle, initial_stiffness_fraction=0.7)
+    metrics = truthsim.score(run, truth)
+    result = truthsim.run_suite("paper-linear", out="truthsim-results/paper-linear")
+
+The names are imported on first use, so ``import truthsim`` (and the CLI) stays fast.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+__all__ = [
+    "load_suite",
+    "load_vehicle",
+    "measure",
+    "run_observer",
+    "run_suite",
+    "score",
+    "simulate",
+]
+
+if TYPE_CHECKING:
+    from truthsim.api import (
+        load_suite,
+        load_vehicle,
+        measure,
+        run_observer,
+        run_suite,
+        score,
+        simulate,
+    )
+
+
+def __getattr__(name: str) -> Any:
+    if name in __all__:
+        from truthsim import api
+
+        return getattr(api, name)
+    raise AttributeError(f"module 'truthsim' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)

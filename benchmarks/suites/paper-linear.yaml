@@ -9,7 +9,7 @@ truth: linear-single-track
 vehicle: paper-sedan
 seeds: [1]
 sample_rate_hz: 100
-steer_noise_std_deg: 0.03      # per-sample truth process noise = σ_δ √Δt (truthsim/simulate.py)
+steer_noise_std_deg: 0.03      # per-sample truth process noise = σ_δ √Δt (truthsim/pipeline/simulate.py)
 adaptation_window_s: 1.0
 sensors:
   gyro_noise_std_deg_s: 1.0

@@ -122,7 +122,7 @@ def load_suite(name_or_path: str | Path) -> Suite:
     except yaml.YAMLError as exc:
         raise ConfigError(f"{path}: not valid YAML: {exc}") from exc
     try:
-        return _suite_from_mapping(data, path)
+        return suite_from_mapping(data, path)
     except ConfigError as exc:
         raise ConfigError(f"suite file {path}: {exc}") from None
 
@@ -159,7 +159,9 @@ def _truth_name(value: Any, where: str) -> str:
     return str(value)
 
 
-def _suite_from_mapping(data: Any, path: Path) -> Suite:
+def suite_from_mapping(data: Any, path: Path) -> Suite:
+    """A suite from a mapping in the suite-file format; ``path`` stands for the file it came
+    from (its folder resolves relative paths, its stem is the default name)."""
     data = _check_keys(data, _SUITE_KEYS, "the suite", {"vehicle", "seeds", "observers", "cases"})
     default_truth = data.get("truth")
     seeds = data["seeds"]

@@ -1,0 +1,192 @@
+"""The Python API: the data path of the CLI as functions for a notebook or a script.
+
+    manoeuvre -> truth model -> sensors -> observer -> metrics (-> report)
+    simulate     simulate      measure    run_observer  score     run_suite
+
+Every function takes names (a truth model, an observer, a built-in vehicle or suite) or the
+objects themselves, and returns DataFrames or frozen dataclasses. The functions are thin:
+they validate, call the pipeline in :mod:`truthsim.pipeline` and return its results.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from maneuvers import Maneuver
+from observers.base import ObserverRun
+from observers.log import TRUE_PREFIX, truth_columns
+from observers.model import SingleTrackParameters
+from observers.registry import get_observer
+from truthsim.errors import ConfigError
+from truthsim.models.registry import make_truth_model
+from truthsim.pipeline.metrics import MetricSettings
+from truthsim.pipeline.metrics import score as score_run
+from truthsim.pipeline.runner import BenchResult, build_maneuver
+from truthsim.pipeline.runner import run_suite as run_loaded_suite
+from truthsim.pipeline.sensors import measure as measure_truth
+from truthsim.pipeline.sensors import sensor_settings_from_mapping
+from truthsim.pipeline.simulate import SimulationSettings
+from truthsim.pipeline.simulate import simulate as simulate_truth
+from truthsim.pipeline.suite import Suite, load_suite, suite_from_mapping
+from truthsim.vehicle import VehicleParameters, load_vehicle
+
+__all__ = [
+    "load_suite",
+    "load_vehicle",
+    "measure",
+    "run_observer",
+    "run_suite",
+    "score",
+    "simulate",
+]
+
+
+def _vehicle(vehicle: VehicleParameters | str | Path) -> VehicleParameters:
+    return vehicle if isinstance(vehicle, VehicleParameters) else load_vehicle(vehicle)
+
+
+def simulate(
+    maneuver: str | Mapping[str, Any] | Maneuver,
+    *,
+    vehicle: VehicleParameters | str | Path = "paper-sedan",
+    truth: str = "linear-single-track",
+    seed: int | tuple[int, ...] = 1,
+    sample_rate_hz: float = 100.0,
+    steer_noise_std_deg: float = 0.03,
+    base_dir: str | Path | None = None,
+    **maneuver_keys: Any,
+) -> pd.DataFrame:
+    """Drive a manoeuvre on a truth model; the ground truth at ``sample_rate_hz``.
+
+    maneuver: a type name (``"sine-passing"``) whose keys are given as keyword arguments
+    (``speed_kph=80``), a spec mapping as in a suite file, or a :class:`maneuvers.Maneuver`;
+    vehicle: a built-in name, a vehicle file or a VehicleParameters; truth: a registered truth
+    model (``truthsim truth-models``); seed of the steer process noise, whose standard
+    deviation is ``steer_noise_std_deg`` at the road wheel [deg] (SPEC §3a); base_dir: folder
+    a steering trace's relative file is read from. Columns: the truth model's declared
+    columns, then the steering-wheel angle, the commanded road-wheel angle and the target
+    speed (:mod:`truthsim.models.base`).
+    """
+    car = _vehicle(vehicle)
+    if isinstance(maneuver, Maneuver):
+        if maneuver_keys:
+            raise ConfigError(
+                f"simulate: manoeuvre keys {sorted(maneuver_keys)} given with a Maneuver "
+                "object; give a type name or a spec mapping instead"
+            )
+        built = maneuver
+    else:
+        spec = {"type": maneuver} if isinstance(maneuver, str) else dict(maneuver)
+        spec.update(maneuver_keys)
+        built = build_maneuver(spec, car, Path(base_dir) if base_dir else Path.cwd())
+    settings = SimulationSettings(
+        sample_rate=sample_rate_hz,
+        steer_noise_std=math.radians(steer_noise_std_deg),
+        seed=seed,
+    )
+    return simulate_truth(make_truth_model(truth, car), built, car.steering_ratio, settings)
+
+
+def measure(
+    truth: pd.DataFrame, *, seed: int | tuple[int, ...] = 1, **sensor_keys: float
+) -> pd.DataFrame:
+    """Sample the virtual sensors (SPEC §4) from a truth frame: a log in the format of
+    :mod:`observers.log`. sensor_keys: those of a suite's ``sensors`` mapping
+    (``gyro_noise_std_deg_s=1.0``, ``accelerometer_noise_std_m_s2=0.5``, ``gyro_bias_deg_s``,
+    ``accelerometer_bias_m_s2``, ``steer_angle_noise_std_deg``, ``speed_noise_std_m_s``)."""
+    return measure_truth(truth, sensor_settings_from_mapping(sensor_keys), seed=seed)
+
+
+def run_observer(
+    name: str,
+    log: pd.DataFrame,
+    vehicle: VehicleParameters | SingleTrackParameters | str | Path = "paper-sedan",
+    *,
+    truth_model: str | None = None,
+    **settings: Any,
+) -> ObserverRun:
+    """Run the registered observer ``name`` on a log (:mod:`observers.log` format).
+
+    vehicle: what the observer is told — a built-in name, a vehicle file, VehicleParameters
+    (its nominal axle stiffness) or SingleTrackParameters as they are; truth_model: tell it
+    that truth model's reference stiffness instead, as the benchmark does (e.g. the 7-DOF
+    truth's "actual" axle stiffness). settings: the observer's settings
+    (``initial_stiffness_fraction=0.7``). Returns the frozen :class:`ObserverRun`
+    (``.to_frame()`` for a DataFrame of estimates and 3σ bounds).
+    """
+    if isinstance(vehicle, SingleTrackParameters):
+        if truth_model is not None:
+            raise ConfigError("run_observer: truth_model needs the full vehicle, not its "
+                              "single-track parameters")  # fmt: skip
+        parameters = vehicle
+    elif truth_model is not None:
+        parameters = make_truth_model(truth_model, _vehicle(vehicle)).observer_parameters()
+    else:
+        parameters = _vehicle(vehicle).single_track()
+    return get_observer(name).from_settings(parameters, settings).run(log)
+
+
+def score(
+    run: ObserverRun,
+    truth: pd.DataFrame,
+    *,
+    truth_model: str | None = None,
+    adaptation_window_s: float = 1.0,
+) -> pd.Series:
+    """The metrics of one observer run (:data:`truthsim.pipeline.metrics.METRICS`, those of
+    kind ``"observer"``), by name; NaN where a metric does not apply.
+
+    truth: the truth frame of :func:`simulate`, or a log whose truth columns carry the
+    observer's state names or the ``true_`` prefix (as ``truthsim simulate`` writes);
+    truth_model: the truth model's name, for the scores against its declared signals (the
+    secant stiffness of the 7-DOF truth).
+    """
+    if len(truth) != run.time.size:
+        raise ConfigError(f"score: the truth has {len(truth)} rows, the run {run.time.size}")
+    if any(c.startswith(TRUE_PREFIX) for c in truth.columns):  # a log with truth columns
+        names = tuple(c.removeprefix(TRUE_PREFIX) for c in truth.columns)
+        columns = truth_columns(truth, names)
+    else:  # a truth frame: every column is truth
+        columns = {c: truth[c].to_numpy() for c in truth.columns}
+    signals = None
+    if truth_model is not None:
+        from truthsim.models.registry import get_truth_model
+
+        signals = get_truth_model(truth_model).signals
+    settings = MetricSettings(adaptation_window=adaptation_window_s)
+    return pd.Series(score_run(run, columns, settings, signals), name=run.observer)
+
+
+def run_suite(
+    suite: str | Path | Mapping[str, Any] | Suite,
+    *,
+    seeds: Sequence[int] | None = None,
+    observers: Sequence[str] | None = None,
+    out: str | Path | None = None,
+    figures: bool = True,
+) -> BenchResult:
+    """Run a benchmark suite: a built-in name, a suite file, a mapping in the suite-file
+    format (relative paths from the working directory) or a loaded :class:`Suite`.
+
+    seeds, observers: override the suite's seeds, keep only these observers (label or name);
+    out: write the report there (results.csv, results.md, time series, figures unless
+    ``figures=False``). Returns the :class:`BenchResult` (``.results_frame()``: the
+    results.csv table).
+    """
+    if isinstance(suite, Mapping):
+        loaded = suite_from_mapping(suite, Path.cwd() / "suite.yaml")
+    elif isinstance(suite, Suite):
+        loaded = suite
+    else:
+        loaded = load_suite(suite)
+    result = run_loaded_suite(loaded, seeds=seeds, observers=observers)
+    if out is not None:
+        from truthsim.output.report import write_report
+
+        write_report(result, Path(out), figures=figures)
+    return result
