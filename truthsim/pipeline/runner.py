@@ -32,7 +32,7 @@ from truthsim.pipeline.suite import Case, Suite
 from truthsim.vehicle import GRAVITY, VehicleParameters, builtin_vehicles, load_vehicle
 
 
-@dataclass
+@dataclass(frozen=True)
 class CaseRun:
     """Everything one (case, seed) produced: the truth model that ran, its truth frame, the
     sensor log, each observer's run and each observer's result row (both by label; a row maps
@@ -49,8 +49,10 @@ class CaseRun:
     cone_hits: float = math.nan
 
 
-@dataclass
+@dataclass(frozen=True)
 class BenchResult:
+    """A suite's run: the suite, the vehicle and every (case, seed) in order."""
+
     suite: Suite
     vehicle: VehicleParameters
     case_runs: list[CaseRun]
