@@ -35,16 +35,6 @@ from truthsim.pipeline.simulate import simulate as simulate_truth
 from truthsim.pipeline.suite import Suite, load_suite, suite_from_mapping
 from truthsim.vehicle import VehicleParameters, load_vehicle
 
-__all__ = [
-    "load_suite",
-    "load_vehicle",
-    "measure",
-    "run_observer",
-    "run_suite",
-    "score",
-    "simulate",
-]
-
 
 def _vehicle(vehicle: VehicleParameters | str | Path) -> VehicleParameters:
     return vehicle if isinstance(vehicle, VehicleParameters) else load_vehicle(vehicle)
