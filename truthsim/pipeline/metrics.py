@@ -196,6 +196,10 @@ def settling_time_s(context: RunContext, state: str) -> float:
     return settling_time(context.run.time, *pair, context.settings.settling_band)
 
 
+#: samples per block of the batched linear algebra
+_CHUNK = 50_000
+
+
 def mahalanobis_distance(
     run: ObserverRun, truth: Mapping[str, np.ndarray]
 ) -> tuple[np.ndarray, int]:
@@ -204,9 +208,16 @@ def mahalanobis_distance(
     if not used:
         return np.full(run.time.size, np.nan), 0
     error = run.states[:, used] - np.column_stack([truth[run.state_names[i]] for i in used])
-    covariance = run.covariances[:, used][:, :, used]
-    solved = np.linalg.solve(covariance, error[..., None])[..., 0]
-    return np.sqrt(np.einsum("ij,ij->i", error, solved)), len(used)
+    squared = np.empty(run.time.size)
+    every_state = used == list(range(len(run.state_names)))
+    for start in range(0, run.time.size, _CHUNK):  # bounded memory on hour-long logs
+        rows = slice(start, start + _CHUNK)
+        covariance = run.covariances[rows]
+        if not every_state:
+            covariance = covariance[:, used][:, :, used]
+        solved = np.linalg.solve(covariance, error[rows, :, None])[..., 0]
+        squared[rows] = np.einsum("ij,ij->i", error[rows], solved)
+    return np.sqrt(squared), len(used)
 
 
 def chi2_quantile(dimension: int, confidence: float = 0.99) -> float:
