@@ -4,9 +4,9 @@ checked on the source.
 Packages, bottom up: ``checks`` imports nothing of the project; ``tyres`` and ``maneuvers``
 only ``checks``; ``observers`` no simulator code (they must run on a real log: ``tyres`` for
 the Dugoff formula, and ``checks``); ``truthsim`` wires them. Inside ``truthsim`` the folders
-follow the data path: the foundations (``errors``, ``vehicle``) < ``models`` < ``pipeline`` <
-``output`` < ``api`` < ``cli`` (the package ``__init__`` exposes ``api`` lazily); a module may
-import its own layer and those below, never one above.
+follow the data path: the foundations (``errors``, ``config``, ``vehicle``) < ``models`` <
+``pipeline`` < ``output`` < ``api`` < ``cli`` (the package ``__init__`` exposes ``api``
+lazily); a module may import its own layer and those below, never one above.
 """
 
 from __future__ import annotations
@@ -28,6 +28,7 @@ ALLOWED = {
 #: truthsim's layers, bottom up (module prefix -> rank)
 TRUTHSIM_LAYERS = {
     "truthsim.errors": 0,
+    "truthsim.config": 0,
     "truthsim.vehicle": 0,
     "truthsim.models": 1,
     "truthsim.pipeline": 2,

@@ -159,13 +159,15 @@ def run_suite(
     observers: Sequence[str] | None = None,
     out: str | Path | None = None,
     figures: bool = True,
+    force: bool = False,
 ) -> BenchResult:
     """Run a benchmark suite: a built-in name, a suite file, a mapping in the suite-file
     format (relative paths from the working directory) or a loaded :class:`Suite`.
 
     seeds, observers: override the suite's seeds, keep only these observers (label or name);
     out: write the report there (results.csv, results.md, time series, figures unless
-    ``figures=False``). Returns the :class:`BenchResult` (``.results_frame()``: the
+    ``figures=False``), replacing the folder a previous run wrote (a folder truthsim did not
+    write only with ``force=True``). Returns the :class:`BenchResult` (``.results_frame()``: the
     results.csv table).
     """
     if isinstance(suite, Mapping):
@@ -174,9 +176,12 @@ def run_suite(
         loaded = suite
     else:
         loaded = load_suite(suite)
-    result = run_loaded_suite(loaded, seeds=seeds, observers=observers)
-    if out is not None:
-        from truthsim.output.report import write_report
+    if out is None:
+        return run_loaded_suite(loaded, seeds=seeds, observers=observers)
+    from truthsim.output.files import output_folder
+    from truthsim.output.report import write_report
 
-        write_report(result, Path(out), figures=figures)
+    with output_folder(Path(out), force=force) as staging:  # checked before the run
+        result = run_loaded_suite(loaded, seeds=seeds, observers=observers)
+        write_report(result, staging, figures=figures)
     return result

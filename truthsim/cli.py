@@ -20,8 +20,6 @@ import sys
 import time
 from pathlib import Path
 
-import yaml
-
 EXIT_USAGE = 2
 
 
@@ -48,6 +46,7 @@ def _user_errors() -> tuple[type[BaseException], ...]:
 
 def _parse_assignments(pairs: list[str] | None, flag: str) -> dict:
     """KEY=VALUE pairs; values are parsed as YAML scalars (numbers, true/false, lists)."""
+    from truthsim.config import parse_yaml
     from truthsim.errors import ConfigError
 
     values = {}
@@ -55,11 +54,12 @@ def _parse_assignments(pairs: list[str] | None, flag: str) -> dict:
         key, sep, raw = pair.partition("=")
         if not sep or not key:
             raise ConfigError(f"{flag} {pair!r}: expected KEY=VALUE")
-        values[key.strip()] = yaml.safe_load(raw)
+        values[key.strip()] = parse_yaml(raw, f"{flag} {pair}")
     return values
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
+    from truthsim.output.files import output_folder
     from truthsim.output.report import console_table, write_report
     from truthsim.pipeline.runner import run_suite
     from truthsim.pipeline.suite import load_suite
@@ -71,9 +71,10 @@ def cmd_bench(args: argparse.Namespace) -> int:
     def progress(message: str) -> None:
         print(f"{time.perf_counter() - started:7.1f} s  {message}", file=sys.stderr, flush=True)
 
-    result = run_suite(suite, seeds=args.seed, observers=args.observer, progress=progress)
-    progress("writing report")
-    write_report(result, out, figures=not args.no_figures)
+    with output_folder(out, force=args.force) as staging:
+        result = run_suite(suite, seeds=args.seed, observers=args.observer, progress=progress)
+        progress("writing report")
+        write_report(result, staging, figures=not args.no_figures)
     print(console_table(result.results_frame()))
     print(f"\nreport: {out / 'results.md'}   table: {out / 'results.csv'}")
     return 0
@@ -102,6 +103,7 @@ def cmd_truth_models(args: argparse.Namespace) -> int:
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     from observers.log import with_truth
+    from truthsim.config import read_yaml
     from truthsim.errors import ConfigError
     from truthsim.models.registry import make_truth_model
     from truthsim.output.files import write_frame
@@ -115,7 +117,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     if spec_path.suffix in (".yaml", ".yml"):
         if not spec_path.is_file():
             raise ConfigError(f"--maneuver {args.maneuver}: no such file")
-        spec = yaml.safe_load(spec_path.read_text())
+        spec = read_yaml(spec_path)
         base_dir = spec_path.parent
         if not isinstance(spec, dict):
             raise ConfigError(f"{spec_path}: expected a mapping with a 'type'")
@@ -137,7 +139,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 def cmd_estimate(args: argparse.Namespace) -> int:
     from observers.log import read_log, truth_columns
     from observers.registry import get_observer
-    from truthsim.output.files import write_frame, write_text
+    from truthsim.output.files import output_folder, write_frame, write_text
     from truthsim.pipeline.metrics import OBSERVER_METRICS, score
     from truthsim.vehicle import load_vehicle
 
@@ -147,20 +149,20 @@ def cmd_estimate(args: argparse.Namespace) -> int:
     observer = observer_class.from_settings(
         vehicle.single_track(), _parse_assignments(args.set, "--set")
     )
-    run = observer.run(log)
-    out = Path(args.out)
-    estimates = out / f"{args.observer}.csv"
-    write_frame(run.to_frame(), estimates)
-    truth = truth_columns(log, run.state_names)
-    metrics = score(run, truth)
-    lines = [
-        f"{m.name} = {metrics[m.name]:.6g}"
-        for m in OBSERVER_METRICS
-        if not math.isnan(metrics[m.name])
-    ]
-    write_text("\n".join(lines) + "\n", out / f"{args.observer}_metrics.txt")
+    truth = truth_columns(log, observer_class.state_names)  # checked before any estimate
+    with output_folder(Path(args.out), force=args.force) as staging:
+        run = observer.run(log)
+        metrics = score(run, truth)
+        lines = [
+            f"{m.name} = {metrics[m.name]:.6g}"
+            for m in OBSERVER_METRICS
+            if not math.isnan(metrics[m.name])
+        ]
+        write_frame(run.to_frame(), staging / f"{args.observer}.csv")
+        write_text("\n".join(lines) + "\n", staging / f"{args.observer}_metrics.txt")
     scored = ", ".join(truth) if truth else "none (NIS and cost only)"
-    print(f"{len(log)} samples -> {estimates}\ntruth columns scored: {scored}")
+    print(f"{len(log)} samples -> {Path(args.out) / f'{args.observer}.csv'}")
+    print(f"truth columns scored: {scored}")
     print("\n".join(lines))
     return 0
 
@@ -172,8 +174,14 @@ def cmd_understeer(args: argparse.Namespace) -> int:
 
     vehicle = load_vehicle(args.vehicle)
     truth_model = make_truth_model(args.truth, vehicle)
+    rate = None if args.steering_rate_deg_s is None else math.radians(args.steering_rate_deg_s)
     result = measure_understeer_gradient(
-        truth_model, vehicle.wheelbase, vehicle.steering_ratio, speed=args.speed_kph / 3.6
+        truth_model,
+        vehicle.wheelbase,
+        vehicle.steering_ratio,
+        speed=args.speed_kph / 3.6,
+        steering_rate=rate,
+        duration=args.duration_s,
     )
     low, high = result.lateral_acceleration_range
     print(
@@ -183,6 +191,28 @@ def cmd_understeer(args: argparse.Namespace) -> int:
         f"{result.samples} samples, residual {result.residual_rms:.1e} rad)"
     )
     return 0
+
+
+def _seed(text: str) -> int:
+    """An argparse type: a non-negative integer seed."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected an integer >= 0") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected an integer >= 0")
+    return value
+
+
+def _finite_number(text: str) -> float:
+    """An argparse type: a finite number (Python's float syntax, e.g. 8e1)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected a number") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r}: expected a finite number")
+    return value
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -195,9 +225,12 @@ def build_parser() -> argparse.ArgumentParser:
     bench = sub.add_parser("bench", help="run a benchmark suite and write a report folder")
     bench.add_argument("--suite", default="paper-linear", help="built-in name or YAML file")
     bench.add_argument("--out", help="report folder (default truthsim-results/SUITE)")
-    bench.add_argument("--seed", type=int, nargs="+", help="seed(s), overriding the suite's")
+    bench.add_argument("--seed", type=_seed, nargs="+", help="seed(s) >= 0, overriding the suite's")
     bench.add_argument("--observer", nargs="+", help="run only these observers (label or name)")
     bench.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    bench.add_argument(
+        "--force", action="store_true", help="replace --out even if truthsim did not write it"
+    )
     bench.set_defaults(func=cmd_bench)
 
     observers = sub.add_parser("observers", help="list the registered observers")
@@ -211,7 +244,9 @@ def build_parser() -> argparse.ArgumentParser:
     simulate.add_argument("-p", "--param", action="append", help="manoeuvre KEY=VALUE")
     simulate.add_argument("--truth", default="linear-single-track", help="truth model name")
     simulate.add_argument("--vehicle", default="paper-sedan", help="built-in name or YAML file")
-    simulate.add_argument("--seed", type=int, default=0)
+    simulate.add_argument(
+        "--seed", type=_seed, default=1, help="seed >= 0 of the noise (the suites' default: 1)"
+    )
     simulate.add_argument("--out", required=True, help="output file, .csv or .parquet")
     simulate.set_defaults(func=cmd_simulate)
 
@@ -221,6 +256,9 @@ def build_parser() -> argparse.ArgumentParser:
     estimate.add_argument("--observer", required=True, help="registered observer name")
     estimate.add_argument("--set", action="append", help="observer setting KEY=VALUE")
     estimate.add_argument("--out", default="truthsim-estimates", help="output folder")
+    estimate.add_argument(
+        "--force", action="store_true", help="replace --out even if truthsim did not write it"
+    )
     estimate.set_defaults(func=cmd_estimate)
 
     understeer = sub.add_parser(
@@ -228,7 +266,17 @@ def build_parser() -> argparse.ArgumentParser:
     )
     understeer.add_argument("--truth", default="two-track-7dof", help="truth model name")
     understeer.add_argument("--vehicle", default="paper-sedan", help="built-in name or YAML file")
-    understeer.add_argument("--speed-kph", type=float, default=80.0, help="constant speed")
+    understeer.add_argument(
+        "--speed-kph", type=_finite_number, default=80.0, help="constant speed [km/h]"
+    )
+    understeer.add_argument(
+        "--steering-rate-deg-s",
+        type=_finite_number,
+        help="steering-wheel rate of the ramp [deg/s] (default: the slowest that reaches 0.3 g)",
+    )
+    understeer.add_argument(
+        "--duration-s", type=_finite_number, default=6.0, help="length of the run [s]"
+    )
     understeer.set_defaults(func=cmd_understeer)
     return parser
 
@@ -239,6 +287,10 @@ def main(argv: list[str] | None = None) -> int:
         return args.func(args)
     except _user_errors() as exc:
         print(f"truthsim {args.command}: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except OSError as exc:  # a path that cannot be read or written (/proc, a folder, ...)
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"truthsim {args.command}: error: {where}{exc.strerror or exc}", file=sys.stderr)
         return EXIT_USAGE
 
 

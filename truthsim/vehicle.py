@@ -17,11 +17,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 import tyres
 from checks import near_miss, number, positive
 from observers.model import SingleTrackParameters
+from truthsim.config import read_yaml
 from truthsim.errors import ConfigError
 
 BUILTIN_DIR = Path(__file__).parent / "vehicles"
@@ -182,10 +181,7 @@ def load_vehicle(name_or_path: str | Path) -> VehicleParameters:
 
 def vehicle_from_file(path: Path) -> VehicleParameters:
     """Read and validate one vehicle YAML file; errors name the file and the field."""
-    try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: not valid YAML: {exc}") from exc
+    data = read_yaml(path)
     try:
         return vehicle_from_mapping(data, default_name=path.stem, base_dir=path.parent)
     except ConfigError as exc:

@@ -1,11 +1,22 @@
-"""Writing output files atomically: a temporary file beside the target, renamed into place,
-so an interrupted run never leaves a half-written file behind."""
+"""Writing outputs: whole files atomically, whole output folders by a swap.
+
+A file is written to a temporary name beside its target and renamed into place, so an
+interrupted run never leaves a half-written file. A run's output folder (``bench --out``,
+``estimate --out``) is written as a new temporary folder beside it and swapped in when the run
+has finished: the folder then holds exactly that run's files — never a previous run's figures
+or time series beside the new results — and a run that fails leaves the old folder as it was.
+A folder truthsim writes carries a marker file, :data:`OUTPUT_MARKER`; a non-empty folder
+without it is not replaced unless the user says ``--force``. Files and folders get the modes a
+plain ``open()`` / ``mkdir()`` would give them under the user's umask.
+"""
 
 from __future__ import annotations
 
 import os
+import shutil
 import tempfile
 from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -16,18 +27,80 @@ from truthsim.errors import ConfigError
 CSV_FLOAT_FORMAT = "%.10g"
 
 
+#: the file that marks a folder as a truthsim output folder (safe to replace)
+OUTPUT_MARKER = ".truthsim-output"
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def atomic_write(path: Path, write: Callable[[Path], None]) -> None:
-    """Call ``write(tmp)`` on a temporary file beside ``path``, then rename it to ``path``."""
+    """Call ``write(tmp)`` on a temporary file beside ``path``, then rename it to ``path``;
+    the file gets the mode ``open()`` would give it (0666 less the umask)."""
+    if path.is_dir():
+        raise ConfigError(f"{path}: is a folder; expected a file name")
     path.parent.mkdir(parents=True, exist_ok=True)
     handle, tmp_name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     os.close(handle)
     tmp = Path(tmp_name)
     try:
         write(tmp)
+        os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
     finally:
         if tmp.exists():
             tmp.unlink()
+
+
+def inside(root: Path, *parts: str) -> Path:
+    """``root / parts``, refused unless it resolves inside ``root`` (no ``..``, no absolute
+    part, no link out of it): every path a report writes goes through here."""
+    path = root.joinpath(*parts)
+    if not path.resolve().is_relative_to(root.resolve()):
+        raise ConfigError(f"{'/'.join(parts)!r}: would be written outside {root}")
+    return path
+
+
+@contextmanager
+def output_folder(out: Path, *, force: bool = False) -> Iterator[Path]:
+    """A new, empty staging folder for a run whose outputs belong in ``out``; when the block
+    ends without an error the staging folder replaces ``out`` (module docstring), else it is
+    removed and ``out`` is untouched. Refuses an existing file, and a non-empty folder without
+    the truthsim marker unless ``force``."""
+    out = Path(os.path.abspath(out))
+    if out == Path(out.anchor) or out == Path.home() or Path.cwd().is_relative_to(out):
+        raise ConfigError(
+            f"--out {out}: holds the working directory (or is the home or root folder); "
+            "an output folder is replaced by each run: choose a folder of its own"
+        )
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out {out}: is a file; expected a folder (it would be replaced)")
+    if out.is_dir() and not force and not (out / OUTPUT_MARKER).is_file():
+        if any(out.iterdir()):
+            raise ConfigError(
+                f"--out {out}: a non-empty folder that truthsim did not write; it would be "
+                "replaced: choose another folder, or pass --force to replace it"
+            )
+    out.parent.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.", suffix=".new"))
+    try:
+        os.chmod(staging, 0o777 & ~_umask())
+        yield staging
+        (staging / OUTPUT_MARKER).write_text("written by truthsim; replaced by its next run\n")
+        os.chmod(staging / OUTPUT_MARKER, 0o666 & ~_umask())
+        if out.exists():
+            retired = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.", suffix=".old"))
+            os.replace(out, retired / out.name)
+            os.replace(staging, out)
+            shutil.rmtree(retired, ignore_errors=True)
+        else:
+            os.replace(staging, out)
+    finally:
+        if staging.exists():
+            shutil.rmtree(staging, ignore_errors=True)
 
 
 #: rows formatted at a time by the CSV writer (bounds its memory on hour-long logs)

@@ -12,7 +12,7 @@ from pathlib import Path
 import pandas as pd
 
 from observers.log import with_truth
-from truthsim.output.files import write_frame, write_text
+from truthsim.output.files import inside, write_frame, write_text
 from truthsim.pipeline import metrics
 from truthsim.pipeline.metrics import METRICS, mean_over_seeds
 from truthsim.pipeline.runner import BenchResult
@@ -27,25 +27,28 @@ PAPER_TABLE_METRICS = (
 
 
 def write_report(result: BenchResult, out: Path, figures: bool = True) -> list[Path]:
-    """Write every output of a benchmark into ``out``; returns the files written."""
-    out.mkdir(parents=True, exist_ok=True)
+    """Write every output of a benchmark into the folder ``out`` (which must exist and is
+    normally a staging folder, :func:`~truthsim.output.files.output_folder`); returns the
+    files written. Every path is checked to lie inside ``out``."""
     written = []
     results = result.results_frame()
-    write_frame(results, out / "results.csv")
+    write_frame(results, inside(out, "results.csv"))
     written.append(out / "results.csv")
-    write_text(results_markdown(result, results), out / "results.md")
+    write_text(results_markdown(result, results), inside(out, "results.md"))
     written.append(out / "results.md")
     for case_run in result.case_runs:
-        folder = out / "timeseries" / case_run.case.name / f"seed-{case_run.seed}"
-        write_frame(with_truth(case_run.log, case_run.truth), folder / "log_and_truth.csv")
-        written.append(folder / "log_and_truth.csv")
+        folder = ("timeseries", case_run.case.name, f"seed-{case_run.seed}")
+        series = inside(out, *folder, "log_and_truth.csv")
+        write_frame(with_truth(case_run.log, case_run.truth), series)
+        written.append(series)
         for label, run in case_run.runs.items():
-            write_frame(run.to_frame(), folder / f"{label}.csv")
-            written.append(folder / f"{label}.csv")
+            path = inside(out, *folder, f"{label}.csv")
+            write_frame(run.to_frame(), path)
+            written.append(path)
     if figures:
         from truthsim.output.figures import write_figures
 
-        written += write_figures(result, out / "figures")
+        written += write_figures(result, inside(out, "figures"))
     return written
 
 

@@ -20,7 +20,7 @@ import pandas as pd
 
 import maneuvers
 from observers import log as cols
-from observers.base import ObserverRun
+from observers.base import Observer, ObserverRun
 from observers.registry import get_observer
 from truthsim.errors import ConfigError
 from truthsim.models.base import POSITION_X, POSITION_Y, YAW_ANGLE, TruthModel
@@ -28,7 +28,7 @@ from truthsim.models.registry import make_truth_model
 from truthsim.pipeline.metrics import METRICS, RESULT_COLUMNS, MetricSettings, RunContext
 from truthsim.pipeline.sensors import measure, sensor_settings_from_mapping
 from truthsim.pipeline.simulate import SimulationSettings, simulate
-from truthsim.pipeline.suite import Case, Suite
+from truthsim.pipeline.suite import Case, ObserverEntry, Suite
 from truthsim.vehicle import GRAVITY, VehicleParameters, builtin_vehicles, load_vehicle
 
 
@@ -97,8 +97,8 @@ def run_suite(
                 f"it has {', '.join(o.label for o in entries)}"
             )
         entries = tuple(o for o in entries if o.label in observers or o.name in observers)
-    observer_classes = {o.label: get_observer(o.name) for o in entries}
     vehicle = load_vehicle(_vehicle_reference(suite))
+    observer_classes = validate_suite(suite, vehicle, entries)
     seeds = tuple(seeds) if seeds else suite.seeds
     sensor_settings = sensor_settings_from_mapping(suite.sensors)
     metric_settings = MetricSettings(adaptation_window=suite.adaptation_window)
@@ -139,6 +139,22 @@ def run_suite(
                 CaseRun(case, seed, truth_model, truth, log, runs, metrics, maneuver, hits)
             )
     return BenchResult(suite, vehicle, case_runs)
+
+
+def validate_suite(
+    suite: Suite, vehicle: VehicleParameters, entries: Sequence[ObserverEntry]
+) -> dict[str, type[Observer]]:
+    """Check everything a run will need before the first case runs (so a typo in the last
+    case is not found minutes later): each case's manoeuvre and truth model can be built for
+    ``vehicle``, each observer is registered and takes its settings with every case's
+    observer parameters. Returns the observer classes by label."""
+    observer_classes = {o.label: get_observer(o.name) for o in entries}
+    for case in suite.cases:
+        build_maneuver(case.maneuver, vehicle, suite.base_dir, where=f"case {case.name}")
+        parameters = make_truth_model(case.truth, vehicle).observer_parameters()
+        for entry in entries:
+            observer_classes[entry.label].from_settings(parameters, entry.settings)
+    return observer_classes
 
 
 def simulate_case(

@@ -30,15 +30,16 @@ truth. Built-in suites live in ``benchmarks/suites`` (also shipped inside the pa
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from checks import near_miss, number
+from truthsim.config import read_yaml
 from truthsim.errors import ConfigError
 from truthsim.models.registry import truth_model_names
+from truthsim.pipeline.metrics import METRICS_BY_NAME
 
 # an installed wheel carries the suites in truthsim/suites; a source checkout (editable
 # install) reads them from benchmarks/suites
@@ -117,10 +118,7 @@ def find_suite(name_or_path: str | Path) -> Path:
 def load_suite(name_or_path: str | Path) -> Suite:
     """Read and validate a suite; errors name the file and the field."""
     path = find_suite(name_or_path)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: not valid YAML: {exc}") from exc
+    data = read_yaml(path)
     try:
         return suite_from_mapping(data, path)
     except ConfigError as exc:
@@ -147,6 +145,48 @@ def _number(data: dict, key: str, default: float, where: str, minimum: float = 0
     if value < minimum:
         raise ConfigError(f"{where}.{key} = {value!r}: expected a number >= {minimum}")
     return float(value)
+
+
+#: what a name that becomes part of a file path may hold (suite, case, observer label)
+PATH_PART = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,99}")
+
+
+def path_part(value: Any, where: str) -> str:
+    """``value`` as a name that is safe as one part of a file path: letters, digits, ``.``,
+    ``_`` and ``-``, starting with a letter or digit, at most 100 characters — so no
+    separator, no ``..``, no absolute path (the report writes ``timeseries/CASE/...``)."""
+    text = str(value)
+    if isinstance(value, bool) or not PATH_PART.fullmatch(text):
+        raise ConfigError(
+            f"{where} = {value!r}: expected a name of letters, digits, '.', '_' and '-' "
+            "(starting with a letter or digit, at most 100 characters): it names files"
+        )
+    return text
+
+
+def _paper_values(paper: Any, labels: list[str], where: str) -> dict[str, dict[str, float]]:
+    """A case's ``paper`` mapping: observer label -> {metric: number}, every label one of the
+    suite's observers and every metric a result column (near misses suggested)."""
+    if not isinstance(paper, dict):
+        raise ConfigError(f"{where} must be a mapping of observer label to values")
+    checked: dict[str, dict[str, float]] = {}
+    for label, values in paper.items():
+        if label not in labels:
+            raise ConfigError(
+                f"{where}: {label!r} is not an observer label of the suite"
+                f"{near_miss(label, labels)}; labels: {', '.join(labels)}"
+            )
+        if not isinstance(values, dict):
+            raise ConfigError(f"{where}.{label} must be a mapping of metric to value")
+        for metric, value in values.items():
+            if metric not in METRICS_BY_NAME:
+                raise ConfigError(
+                    f"{where}.{label}: unknown metric {metric!r}"
+                    f"{near_miss(metric, METRICS_BY_NAME)}; metrics: {', '.join(METRICS_BY_NAME)}"
+                )
+            number(f"{where}.{label}.{metric}", value, error=ConfigError)
+        checked[str(label)] = {str(m): float(v) for m, v in values.items()}
+    return checked
 
 
 def _truth_name(value: Any, where: str) -> str:
@@ -184,9 +224,8 @@ def suite_from_mapping(data: Any, path: Path) -> Suite:
         settings = entry.get("settings") or {}
         if not isinstance(settings, dict):
             raise ConfigError(f"observers[{i}].settings must be a mapping")
-        observers.append(
-            ObserverEntry(str(entry["name"]), str(entry.get("label", entry["name"])), settings)
-        )
+        label = path_part(entry.get("label", entry["name"]), f"observers[{i}].label")
+        observers.append(ObserverEntry(str(entry["name"]), label, settings))
     labels = [o.label for o in observers]
     if len(set(labels)) != len(labels):
         raise ConfigError(f"observers: labels must be unique, got {labels} (set 'label')")
@@ -202,12 +241,9 @@ def suite_from_mapping(data: Any, path: Path) -> Suite:
             raise ConfigError(f"{where}: no 'truth' here and no suite-level 'truth'")
         if not isinstance(entry["maneuver"], dict):
             raise ConfigError(f"{where}.maneuver must be a mapping with a 'type'")
-        paper = entry.get("paper") or {}
-        if not isinstance(paper, dict):
-            raise ConfigError(f"{where}.paper must be a mapping of observer label to values")
-        cases.append(
-            Case(str(entry["name"]), _truth_name(truth, where), dict(entry["maneuver"]), paper)
-        )
+        paper = _paper_values(entry.get("paper") or {}, labels, f"{where}.paper")
+        name = path_part(entry["name"], f"{where}.name")
+        cases.append(Case(name, _truth_name(truth, where), dict(entry["maneuver"]), paper))
     names = [c.name for c in cases]
     if len(set(names)) != len(names):
         raise ConfigError(f"cases: names must be unique, got {names}")
@@ -216,7 +252,7 @@ def suite_from_mapping(data: Any, path: Path) -> Suite:
     if not isinstance(sensors, dict):
         raise ConfigError("sensors must be a mapping")
     return Suite(
-        name=str(data.get("name", path.stem)),
+        name=path_part(data.get("name", path.stem), "name"),
         description=str(data.get("description", "")),
         vehicle=str(data["vehicle"]),
         seeds=tuple(seeds),

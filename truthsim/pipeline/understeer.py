@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from checks import positive
+from checks import number, positive
 from maneuvers import RampSteer
 from observers import log as cols
 from truthsim.errors import ConfigError
@@ -115,32 +115,79 @@ def understeer_gradient(
     )
 
 
+#: the slowest ramp used [rad/s at the steering wheel] (ISO 4138 asks for a slow ramp)
+MIN_STEERING_RATE = math.radians(5.0)
+#: the ramp is set to reach this multiple of the fit's largest |a_y| on the linear model
+RAMP_MARGIN = 1.3
+
+
+def ramp_steering_rate(
+    truth_model: TruthModel,
+    steering_ratio: float,
+    speed: float,
+    ramp_time: float,
+    max_lateral_acceleration: float,
+) -> float:
+    """A steering-wheel rate [rad/s] whose ramp reaches :data:`RAMP_MARGIN` × the largest
+    fitted |a_y| within ``ramp_time`` [s] at ``speed`` [m/s], by the linear steady state of
+    the truth model's reference single-track parameters, δ = (L/u² + K) a_y (Gillespie eq.
+    6-15); never below :data:`MIN_STEERING_RATE`. At 80 km/h that is the minimum; at
+    40-60 km/h the ramp is steeper, so it still reaches 0.3 g in the same run."""
+    parameters = truth_model.observer_parameters()
+    a, b = parameters.cg_to_front_axle, parameters.cg_to_rear_axle
+    length = parameters.wheelbase
+    gradient = (
+        parameters.mass
+        / length
+        * (b / parameters.cornering_stiffness_front - a / parameters.cornering_stiffness_rear)
+    )
+    road_wheel = (length / speed**2 + gradient) * RAMP_MARGIN * max_lateral_acceleration
+    return max(MIN_STEERING_RATE, steering_ratio * road_wheel / ramp_time)
+
+
 def measure_understeer_gradient(
     truth_model: TruthModel,
     wheelbase: float,
     steering_ratio: float,
     *,
     speed: float = 80.0 / 3.6,
-    steering_rate: float = math.radians(5.0),
+    steering_rate: float | None = None,
     duration: float = 6.0,
     min_lateral_acceleration: float = 0.05 * GRAVITY,
     max_lateral_acceleration: float = 0.3 * GRAVITY,
 ) -> UndersteerMeasurement:
     """Drive a constant-speed ramp steer on ``truth_model`` and fit K (module docstring).
 
-    speed u [m/s]; steering_rate: steering-wheel angle rate [rad/s] (5 deg/s: 0.25 deg/s
-    at the road wheel for the paper car); duration [s] of the run (the ramp starts after
-    1 s of straight running). No steer noise. Raises ConfigError when the ramp does not
-    reach ``max_lateral_acceleration``.
+    speed u [m/s] (at least 10 km/h); steering_rate: steering-wheel angle rate [rad/s], by
+    default :func:`ramp_steering_rate` (5 deg/s at 80 km/h: 0.25 deg/s at the road wheel for
+    the paper car); duration [s] of the run (the ramp starts after 1 s of straight running).
+    No steer noise. Raises ConfigError when the ramp does not reach
+    ``max_lateral_acceleration``.
     """
-    maneuver = RampSteer(speed=speed, rate=steering_rate, duration=duration, start_time=1.0)
+    number("speed", speed, "m/s", error=ConfigError)
+    if not speed >= 10.0 / 3.6:
+        raise ConfigError(
+            f"speed = {3.6 * speed:g} km/h: expected at least 10 km/h for a constant-speed "
+            "ramp steer (ISO 4138)"
+        )
+    positive("duration", duration, "s", error=ConfigError)
+    if not duration > 2.0:
+        raise ConfigError(f"duration = {duration!r} s: expected more than 2 s (1 s straight first)")
+    start_time = 1.0
+    if steering_rate is None:
+        steering_rate = ramp_steering_rate(
+            truth_model, steering_ratio, speed, duration - start_time, max_lateral_acceleration
+        )
+    positive("steering_rate", steering_rate, "rad/s", error=ConfigError)
+    maneuver = RampSteer(speed=speed, rate=steering_rate, duration=duration, start_time=start_time)
     truth = simulate(truth_model, maneuver, steering_ratio, SimulationSettings(steer_noise_std=0.0))
     reached = float(np.max(np.abs(truth[cols.LATERAL_ACCELERATION])))
     if reached < max_lateral_acceleration:
         raise ConfigError(
-            f"measure_understeer_gradient: the ramp reached |a_y| = {reached:.2f} m/s^2, less "
-            f"than max_lateral_acceleration = {max_lateral_acceleration:.2f} m/s^2: raise "
-            "steering_rate or duration"
+            f"understeer: the ramp ({math.degrees(steering_rate):.1f} deg/s at the steering "
+            f"wheel for {duration - start_time:g} s at {3.6 * speed:.0f} km/h) reached |a_y| = "
+            f"{reached / GRAVITY:.2f} g, less than the {max_lateral_acceleration / GRAVITY:.2f} g "
+            "the fit needs: raise the steering rate or the duration"
         )
     return understeer_gradient(
         truth,
