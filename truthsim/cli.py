@@ -72,12 +72,18 @@ def cmd_bench(args: argparse.Namespace) -> int:
         print(f"{time.perf_counter() - started:7.1f} s  {message}", file=sys.stderr, flush=True)
 
     with output_folder(out, force=args.force) as staging:
-        result = run_suite(suite, seeds=args.seed, observers=args.observer, progress=progress)
+        result = run_suite(
+            suite, seeds=args.seed, observers=args.observer, progress=progress, warn=_warn
+        )
         progress("writing report")
         write_report(result, staging, figures=not args.no_figures)
     print(console_table(result.results_frame()))
     print(f"\nreport: {out / 'results.md'}   table: {out / 'results.csv'}")
     return 0
+
+
+def _warn(message: str) -> None:
+    print(f"warning: {message}", file=sys.stderr, flush=True)
 
 
 def _print_names(rows: list[tuple[str, str]]) -> None:
@@ -110,6 +116,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from truthsim.pipeline.runner import build_maneuver
     from truthsim.pipeline.sensors import SensorSettings, measure
     from truthsim.pipeline.simulate import SimulationSettings, simulate
+    from truthsim.pipeline.truth_checks import truth_warnings
     from truthsim.vehicle import load_vehicle
 
     vehicle = load_vehicle(args.vehicle)
@@ -129,6 +136,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     truth = simulate(
         truth_model, maneuver, vehicle.steering_ratio, SimulationSettings(seed=args.seed)
     )
+    for warning in truth_warnings(truth_model, truth):
+        _warn(warning)
     log = with_truth(measure(truth, SensorSettings(), seed=(args.seed, 1)), truth)
     out = Path(args.out)
     write_frame(log, out)

@@ -161,6 +161,9 @@ class TruthModel(ABC):
     discrete: ClassVar[bool] = False
     #: the columns of the truth frame (see :class:`TruthSignals`)
     signals: ClassVar[TruthSignals] = TruthSignals()
+    #: the largest |a_y| [m/s^2] the model stands for (a linear-tyre model: 1 g); a run
+    #: beyond it is reported (:mod:`truthsim.pipeline.truth_checks`); None: no such limit
+    max_lateral_acceleration: ClassVar[float | None] = None
     solver: SolverSettings = SolverSettings()
 
     @classmethod

@@ -31,6 +31,7 @@ from truthsim.models.base import (
     SolverSettings,
     TruthModel,
 )
+from truthsim.vehicle import GRAVITY
 
 if TYPE_CHECKING:
     from truthsim.vehicle import VehicleParameters
@@ -51,6 +52,8 @@ class LinearSingleTrack(TruthModel):
 
     name = "linear-single-track"
     description = "linear bicycle model of SPEC §2, continuous, solve_ivp (RK45)"
+    #: no real tyre is linear up to 1 g: beyond it the run is reported
+    max_lateral_acceleration = 1.0 * GRAVITY
     # Tolerances: the truth's own integration error must sit far below what the observers
     # resolve (σ_gyro = 1 deg/s): rtol 1e-8 keeps it below 1e-7 rad in β.
     solver = SolverSettings(method="RK45", rtol=1e-8, atol=1e-10)

@@ -339,6 +339,10 @@ METRICS: tuple[Metric, ...] = (
            lambda c: vs_secant_pct(c, _CR),
            _WITH.format("rear stiffness") + ", on a truth with tyre-level signals",
            in_markdown=False),
+    Metric("truth_warnings", "truth warnings",
+           "what the truth did beyond its model's range (pipeline/truth_checks.py)", "-", 0,
+           _case_value("truth_warnings"), "every observer (a case value; empty: none)",
+           summary="first", kind="case", in_markdown=False),
 )  # fmt: skip
 
 METRICS_BY_NAME: dict[str, Metric] = {metric.name: metric for metric in METRICS}

@@ -29,6 +29,7 @@ from truthsim.pipeline.metrics import METRICS, RESULT_COLUMNS, MetricSettings, R
 from truthsim.pipeline.sensors import measure, sensor_settings_from_mapping
 from truthsim.pipeline.simulate import SimulationSettings, simulate
 from truthsim.pipeline.suite import Case, ObserverEntry, Suite
+from truthsim.pipeline.truth_checks import truth_warnings
 from truthsim.vehicle import GRAVITY, VehicleParameters, builtin_vehicles, load_vehicle
 
 
@@ -85,8 +86,12 @@ def run_suite(
     seeds: Sequence[int] | None = None,
     observers: Sequence[str] | None = None,
     progress: Callable[[str], None] | None = None,
+    warn: Callable[[str], None] | None = None,
 ) -> BenchResult:
-    """Run every case of ``suite`` for every seed; ``observers`` filters by label or name."""
+    """Run every case of ``suite`` for every seed; ``observers`` filters by label or name.
+
+    progress(message) is called before each (case, seed); warn(message) for each truth
+    warning (:mod:`truthsim.pipeline.truth_checks`), which also goes in results.csv."""
     entries = suite.observers
     if observers:
         known = {o.label for o in entries} | {o.name for o in entries}
@@ -115,10 +120,15 @@ def run_suite(
             observer_vehicle = truth_model.observer_parameters()
             truth_by_state = {c: truth[c].to_numpy() for c in truth.columns}
             hits = cone_hits(maneuver, truth, vehicle)
+            warnings = truth_warnings(truth_model, truth)
+            for warning in warnings:
+                if warn:
+                    warn(f"case {case.name}, seed {seed}: {warning}")
             case_values = {
                 "truth": case.truth,
                 "peak_lateral_acceleration_g": peak_lateral_acceleration_g(truth),
                 "cone_hits": hits,
+                "truth_warnings": "; ".join(warnings),
             }
             runs, metrics = {}, {}
             for entry in entries:
