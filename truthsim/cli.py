@@ -17,7 +17,6 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-import time
 from pathlib import Path
 
 EXIT_USAGE = 2
@@ -59,24 +58,26 @@ def _parse_assignments(pairs: list[str] | None, flag: str) -> dict:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
+    from truthsim.output.figures import figure_candidates
     from truthsim.output.files import output_folder
+    from truthsim.output.progress import Progress
     from truthsim.output.report import console_table, write_report
     from truthsim.pipeline.runner import run_suite
     from truthsim.pipeline.suite import load_suite
 
     suite = load_suite(args.suite)
     out = Path(args.out) if args.out else Path("truthsim-results") / suite.name
-    started = time.perf_counter()
-
-    def progress(message: str) -> None:
-        print(f"{time.perf_counter() - started:7.1f} s  {message}", file=sys.stderr, flush=True)
-
+    seeds = args.seed or suite.seeds
     with output_folder(out, force=args.force) as staging:
-        result = run_suite(
-            suite, seeds=args.seed, observers=args.observer, progress=progress, warn=_warn
-        )
-        progress("writing report")
-        write_report(result, staging, figures=not args.no_figures)
+        total = len(suite.cases) * len(seeds)
+        with Progress("cases", total, quiet=args.quiet) as progress:
+            result = run_suite(
+                suite, seeds=args.seed, observers=args.observer, progress=progress.step,
+                warn=_warn,
+            )  # fmt: skip
+        count = figure_candidates(result) if not args.no_figures else 0
+        with Progress("figures", count, quiet=args.quiet or not count) as progress:
+            write_report(result, staging, figures=not args.no_figures, on_figure=progress.step)
     print(console_table(result.results_frame()))
     print(f"\nreport: {out / 'results.md'}   table: {out / 'results.csv'}")
     return 0
@@ -224,14 +225,70 @@ def _finite_number(text: str) -> float:
     return value
 
 
+class _HelpFormatter(argparse.RawDescriptionHelpFormatter):
+    """Each option's default in its help (when it has one worth saying); the epilog's lines
+    kept as they are."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        default = action.default
+        if action.option_strings and default not in (None, False, argparse.SUPPRESS):
+            if "%(default)" not in text:
+                text += " (default: %(default)s)"
+        return text
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose help ends with the valid names (suites, manoeuvre types, truth
+    models, observers, vehicles), looked up only when the help is shown."""
+
+    def __init__(self, *args, names: tuple[str, ...] = (), **kwargs) -> None:
+        kwargs.setdefault("formatter_class", _HelpFormatter)
+        super().__init__(*args, **kwargs)
+        self.names = names
+
+    def format_help(self) -> str:
+        if self.names:
+            self.epilog = "\n".join(
+                f"{kind}: {', '.join(_valid_names(kind))}" for kind in self.names
+            )
+        return super().format_help()
+
+
+def _valid_names(kind: str) -> list[str]:
+    if kind == "suites":
+        from truthsim.pipeline.suite import builtin_suites
+
+        return builtin_suites()
+    if kind == "manoeuvre types":
+        from maneuvers import MANEUVER_TYPES
+
+        return list(MANEUVER_TYPES)
+    if kind == "truth models":
+        from truthsim.models.registry import truth_model_names
+
+        return truth_model_names()
+    if kind == "observers":
+        from observers.registry import observer_names
+
+        return observer_names()
+    from truthsim.vehicle import builtin_vehicles
+
+    return [*builtin_vehicles(), "or a vehicle YAML file"]
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="truthsim",
         description="Truth-model vehicle simulator and observer benchmark.",
     )
-    sub = parser.add_subparsers(dest="command", required=True)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    bench = sub.add_parser("bench", help="run a benchmark suite and write a report folder")
+    bench = sub.add_parser(
+        "bench",
+        help="run a benchmark suite and write a report folder",
+        names=("suites", "observers"),
+    )
     bench.add_argument("--suite", default="paper-linear", help="built-in name or YAML file")
     bench.add_argument("--out", help="report folder (default truthsim-results/SUITE)")
     bench.add_argument("--seed", type=_seed, nargs="+", help="seed(s) >= 0, overriding the suite's")
@@ -240,6 +297,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument(
         "--force", action="store_true", help="replace --out even if truthsim did not write it"
     )
+    bench.add_argument("--quiet", action="store_true", help="no progress on stderr")
     bench.set_defaults(func=cmd_bench)
 
     observers = sub.add_parser("observers", help="list the registered observers")
@@ -248,18 +306,24 @@ def build_parser() -> argparse.ArgumentParser:
     truth_models = sub.add_parser("truth-models", help="list the registered truth models")
     truth_models.set_defaults(func=cmd_truth_models)
 
-    simulate = sub.add_parser("simulate", help="run a truth model on a manoeuvre")
+    simulate = sub.add_parser(
+        "simulate",
+        help="run a truth model on a manoeuvre",
+        names=("manoeuvre types", "truth models", "vehicles"),
+    )
     simulate.add_argument("--maneuver", required=True, help="manoeuvre type or YAML spec file")
     simulate.add_argument("-p", "--param", action="append", help="manoeuvre KEY=VALUE")
     simulate.add_argument("--truth", default="linear-single-track", help="truth model name")
     simulate.add_argument("--vehicle", default="paper-sedan", help="built-in name or YAML file")
     simulate.add_argument(
-        "--seed", type=_seed, default=1, help="seed >= 0 of the noise (the suites' default: 1)"
+        "--seed", type=_seed, default=1, help="seed >= 0 of the noise (as the suites)"
     )
     simulate.add_argument("--out", required=True, help="output file, .csv or .parquet")
     simulate.set_defaults(func=cmd_simulate)
 
-    estimate = sub.add_parser("estimate", help="run an observer on a measurement log")
+    estimate = sub.add_parser(
+        "estimate", help="run an observer on a measurement log", names=("observers", "vehicles")
+    )
     estimate.add_argument("--log", required=True, help="CSV or Parquet log (observers/log.py)")
     estimate.add_argument("--vehicle", required=True, help="built-in name or YAML file")
     estimate.add_argument("--observer", required=True, help="registered observer name")
@@ -271,7 +335,9 @@ def build_parser() -> argparse.ArgumentParser:
     estimate.set_defaults(func=cmd_estimate)
 
     understeer = sub.add_parser(
-        "understeer", help="measure the understeer gradient with a ramp steer (ISO 4138)"
+        "understeer",
+        help="measure the understeer gradient with a ramp steer (ISO 4138)",
+        names=("truth models", "vehicles"),
     )
     understeer.add_argument("--truth", default="two-track-7dof", help="truth model name")
     understeer.add_argument("--vehicle", default="paper-sedan", help="built-in name or YAML file")

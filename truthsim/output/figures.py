@@ -119,22 +119,38 @@ _LINESTYLES = ("-", "--", ":", "-.")
 # ---------------------------------------------------------------------------- entry point
 
 
-def write_figures(result: BenchResult, folder: Path, *, dpi: float = DPI) -> list[Path]:
+def figure_candidates(result: BenchResult) -> int:
+    """How many figures :func:`write_figures` considers (each drawn if its data exist)."""
+    return len(first_seed_runs(result)) * len(CASE_FIGURES) + len(SUITE_FIGURES)
+
+
+def write_figures(
+    result: BenchResult,
+    folder: Path,
+    *,
+    dpi: float = DPI,
+    on_figure: Callable[[str], None] | None = None,
+) -> list[Path]:
     """Draw every figure of ``result`` into ``folder``; returns the PNG files written.
 
     Per case (first seed): ``<case>__<figure>.png`` for each applicable figure of
     :data:`CASE_FIGURES`; then ``<suite>__<figure>.png`` for :data:`SUITE_FIGURES`.
+    on_figure(label) is called before each of the :func:`figure_candidates`.
     """
     folder = Path(folder)
     written: list[Path] = []
     for case_run in first_seed_runs(result):
         for name, build in CASE_FIGURES.items():
+            if on_figure:
+                on_figure(f"{case_run.case.name} {name}")
             figure = build(result, case_run)
             if figure is not None:
                 written.append(
                     save_figure(figure, figure_path(folder, case_run.case.name, name), dpi)
                 )
     for name, build in SUITE_FIGURES.items():
+        if on_figure:
+            on_figure(f"{result.suite.name} {name}")
         figure = build(result)
         if figure is not None:
             written.append(save_figure(figure, figure_path(folder, result.suite.name, name), dpi))
@@ -201,6 +217,14 @@ def observer_colours(result: BenchResult) -> dict[str, str]:
     for case_run in result.case_runs:
         labels += [label for label in case_run.runs if label not in labels]
     return {label: _PALETTE[i % len(_PALETTE)] for i, label in enumerate(labels)}
+
+
+def observer_linestyles(result: BenchResult) -> dict[str, str]:
+    """A line style per observer label (solid, dashed, dash-dot, dotted, …, in the order of
+    :func:`observer_colours`): where two observers' estimates coincide, the second still
+    shows."""
+    return {label: _LINESTYLES[i % len(_LINESTYLES)] for i, label in
+            enumerate(observer_colours(result))}  # fmt: skip
 
 
 def _state(run: ObserverRun, name: str) -> np.ndarray | None:
@@ -289,6 +313,7 @@ def sideslip_figure(result: BenchResult, case_run: CaseRun) -> Figure | None:
     truth_r = _column(case_run.truth, cols.YAW_RATE)
     with_r = _has_tyre_signals(case_run) and truth_r is not None
     colours = observer_colours(result)
+    styles = observer_linestyles(result)
     figure, axes = _new_figure(3 if with_r else 2)
     beta_ax, error_ax = axes[0], axes[1]
 
@@ -302,6 +327,7 @@ def sideslip_figure(result: BenchResult, case_run: CaseRun) -> Figure | None:
             run.time,
             np.degrees(estimate),
             color=colours[label],
+            linestyle=styles[label],
             linewidth=1.2,
             label=f"{label} ({settings})" if settings else label,
         )
@@ -310,6 +336,7 @@ def sideslip_figure(result: BenchResult, case_run: CaseRun) -> Figure | None:
             run.time,
             np.degrees(estimate - truth_beta),
             color=colours[label],
+            linestyle=styles[label],
             linewidth=1.0,
             label=f"{label}: RMSE {rmse} deg",
         )
@@ -331,6 +358,7 @@ def sideslip_figure(result: BenchResult, case_run: CaseRun) -> Figure | None:
                 run.time,
                 np.degrees(estimate),
                 color=colours[label],
+                linestyle=styles[label],
                 linewidth=1.0,
                 label=f"{label}: RMSE {rmse} deg/s",
             )
@@ -372,6 +400,7 @@ def mahalanobis_figure(result: BenchResult, case_run: CaseRun) -> Figure | None:
     if not data:
         return None
     colours = observer_colours(result)
+    styles = observer_linestyles(result)
     figure, (ax,) = _new_figure(1, row_height=4.0)
     start = min(float(time[0]) for time, *_ in data.values())
     _shade_adaptation_window(ax, result, start)
@@ -383,6 +412,7 @@ def mahalanobis_figure(result: BenchResult, case_run: CaseRun) -> Figure | None:
             time,
             np.maximum(distance, floor),
             color=colours[label],
+            linestyle=styles[label],
             linewidth=1.0,
             label=f"{label} (m = {dimension}{share_text})",
         )
@@ -415,6 +445,7 @@ def stiffness_figure(result: BenchResult, case_run: CaseRun) -> Figure | None:
     if not runs:
         return None
     colours = observer_colours(result)
+    styles = observer_linestyles(result)
     time = case_run.truth[cols.TIME].to_numpy(dtype=float)
     figure, axes = _new_figure(2)
     for ax, (axle, (name, text)) in zip(axes, AXLES.items(), strict=True):
@@ -474,6 +505,7 @@ def stiffness_figure(result: BenchResult, case_run: CaseRun) -> Figure | None:
                 run.time,
                 estimate / 1e3,
                 color=colour,
+                linestyle=styles[label],
                 linewidth=1.3,
                 label=f"{label} (final error {_format(final, 1)} %)",
             )
@@ -500,6 +532,7 @@ def measurements_figure(result: BenchResult, case_run: CaseRun) -> Figure | None
     log_time = log[cols.TIME].to_numpy(dtype=float)
     runs = {k: r for k, r in case_run.runs.items() if r.time.size == log_time.size}
     colours = observer_colours(result)
+    styles = observer_linestyles(result)
     figure, (r_ax, ay_ax) = _new_figure(2)
     r_ax.plot(log_time, np.degrees(measured_r), **MEASURED_STYLE, label="measured (gyro)")
     ay_ax.plot(log_time, measured_ay, **MEASURED_STYLE, label="measured (accelerometer)")
@@ -518,6 +551,7 @@ def measurements_figure(result: BenchResult, case_run: CaseRun) -> Figure | None
                 run.time,
                 np.degrees(r),
                 color=colours[label],
+                linestyle=styles[label],
                 linewidth=1.1,
                 label=f"{label} (filtered)",
             )
@@ -526,6 +560,7 @@ def measurements_figure(result: BenchResult, case_run: CaseRun) -> Figure | None
                 run.time,
                 speed * (beta_rate + r),
                 color=colours[label],
+                linestyle=styles[label],
                 linewidth=1.1,
                 label=f"{label}: u (β̇ + r)",
             )
@@ -818,7 +853,14 @@ def mean_errors_figure(result: BenchResult) -> Figure | None:
         elif positive:
             ax.set_ylim(0.0, max(positive) * 1.3)
         ax.set_xticks(range(len(cases)), cases, rotation=25, ha="right", fontsize=7)
-        ax.legend(loc="best", fontsize=7)
+    # one legend for all panels, below them, so that it covers no bar
+    handles: dict[str, object] = {}
+    for ax in axes:
+        for handle, text in zip(*ax.get_legend_handles_labels(), strict=True):
+            handles.setdefault(text, handle)
+    if handles:
+        figure.legend(list(handles.values()), list(handles), loc="outside lower center",
+                      ncols=min(4, len(handles)), fontsize=7)  # fmt: skip
     seeds = sorted({case_run.seed for case_run in result.case_runs})
     figure.suptitle(
         "Errors per case, ours beside the paper's  (cf. Reina & Messina 2019, Tables 2-3; "
@@ -856,12 +898,14 @@ def regime_figure(result: BenchResult) -> Figure | None:
     if len(result.suite.cases) < 3:
         return None
     colours = observer_colours(result)
+    styles = observer_linestyles(result)
     figure, axes = _new_figure(len(REGIME_METRICS), row_height=2.6)
     for label, (peak, metrics) in regime_data(result).items():
         for ax, name in zip(axes, REGIME_METRICS, strict=True):
             if np.all(np.isnan(metrics[name])):
                 continue
-            ax.plot(peak, metrics[name], "o-", color=colours.get(label), label=label, lw=1.2)
+            ax.plot(peak, metrics[name], marker="o", linestyle=styles[label],
+                    color=colours.get(label), label=label, lw=1.2)  # fmt: skip
     for ax, name in zip(axes, REGIME_METRICS, strict=True):
         ax.axvline(LINEAR_REGIME_LIMIT_G, color="0.4", ls="--", lw=0.9)
         ax.set_ylabel(METRICS_BY_NAME[name].header)

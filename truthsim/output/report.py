@@ -7,6 +7,7 @@ interrupted run never leaves a half-written file behind.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from pathlib import Path
 
 import pandas as pd
@@ -26,10 +27,16 @@ PAPER_TABLE_METRICS = (
 )
 
 
-def write_report(result: BenchResult, out: Path, figures: bool = True) -> list[Path]:
+def write_report(
+    result: BenchResult,
+    out: Path,
+    figures: bool = True,
+    on_figure: Callable[[str], None] | None = None,
+) -> list[Path]:
     """Write every output of a benchmark into the folder ``out`` (which must exist and is
     normally a staging folder, :func:`~truthsim.output.files.output_folder`); returns the
-    files written. Every path is checked to lie inside ``out``."""
+    files written. Every path is checked to lie inside ``out``. on_figure: called before each
+    figure (:func:`~truthsim.output.figures.write_figures`)."""
     written = []
     results = result.results_frame()
     write_frame(results, inside(out, "results.csv"))
@@ -48,7 +55,7 @@ def write_report(result: BenchResult, out: Path, figures: bool = True) -> list[P
     if figures:
         from truthsim.output.figures import write_figures
 
-        written += write_figures(result, inside(out, "figures"))
+        written += write_figures(result, inside(out, "figures"), on_figure=on_figure)
     return written
 
 

@@ -90,7 +90,8 @@ def run_suite(
 ) -> BenchResult:
     """Run every case of ``suite`` for every seed; ``observers`` filters by label or name.
 
-    progress(message) is called before each (case, seed); warn(message) for each truth
+    progress(label) is called before each (case, seed) — len(cases) × len(seeds) calls;
+    warn(message) for each truth
     warning (:mod:`truthsim.pipeline.truth_checks`), which also goes in results.csv."""
     entries = suite.observers
     if observers:
@@ -109,11 +110,10 @@ def run_suite(
     metric_settings = MetricSettings(adaptation_window=suite.adaptation_window)
 
     case_runs = []
-    total = len(suite.cases) * len(seeds)
     for case in suite.cases:
         for seed in seeds:
             if progress:
-                progress(f"[{len(case_runs) + 1}/{total}] {case.name} (seed {seed}, {case.truth})")
+                progress(f"{case.name} (seed {seed}, {case.truth})")
             truth_seed, sensor_seed = case_seeds(seed, case.name)
             maneuver, truth_model, truth = simulate_case(suite, case, vehicle, truth_seed)
             log = measure(truth, sensor_settings, seed=sensor_seed)
