@@ -113,6 +113,7 @@ from maneuvers.base import VehiclePose
 from observers import log as cols
 from truthsim.errors import ConfigError
 from truthsim.plant import POSITION_X, POSITION_Y, YAW_ANGLE, ControlInput, Plant, SolverSettings
+from truthsim.two_track_kernel import TwoTrackKernel, kernel_supports
 from truthsim.vehicle import GRAVITY, VehicleParameters
 from tyres.base import TyreModel
 
@@ -342,6 +343,9 @@ class TwoTrackModel(Plant):
         self._front_roll_share = data.roll_stiffness_front_share
         self._track_front = data.track_front
         self._track_rear = data.track_rear
+        #: the compiled right-hand side (truthsim.two_track_kernel) for Magic Formula tyres;
+        #: None for other tyre models, which use the numpy one
+        self.kernel = TwoTrackKernel.of(self) if kernel_supports(self) else None
 
     # ---------------------------------------------------------------- Plant interface
 
@@ -375,7 +379,16 @@ class TwoTrackModel(Plant):
 
     def derivatives(self, time: float, state: np.ndarray, control: ControlInput) -> np.ndarray:
         """dx/dt of the state vector (module docstring), control held: steer_angle [rad]
-        (road-wheel angle of a parallel-steer front axle) and target_speed [m/s]."""
+        (road-wheel angle of a parallel-steer front axle) and target_speed [m/s]. Computed by
+        the compiled kernel for Magic Formula tyres, else by :meth:`reference_derivatives`."""
+        if self.kernel is not None and np.ndim(state) == 1:
+            return self.kernel.rates(state, control.steer_angle, control.target_speed)
+        return self._rates(state, control.steer_angle, control.target_speed)[0]
+
+    def reference_derivatives(
+        self, time: float, state: np.ndarray, control: ControlInput
+    ) -> np.ndarray:
+        """dx/dt from the numpy right-hand side: the reference the kernel is tested against."""
         return self._rates(state, control.steer_angle, control.target_speed)[0]
 
     def pose(self, time: float, state: np.ndarray) -> VehiclePose:
