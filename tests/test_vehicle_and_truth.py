@@ -152,7 +152,7 @@ def test_solver_failure_surfaces_with_the_solver_message():
                 return np.full(state.size, np.nan)
             return super().derivatives(time, state, control)
 
-    with pytest.raises(SimulationError, match=r"solve_ivp \(RK45\) failed between t = 0.05"):
+    with pytest.raises(SimulationError, match=r"RK45 failed between t = 0.05"):
         simulate(Failing(PAPER_VEHICLE), SineSteer(duration=1.0), 20.0)
 
 

@@ -3,9 +3,10 @@
 At every sample k (100 Hz by default) the loop asks the manoeuvre for the steering-wheel angle
 given the vehicle's pose, adds the seeded process noise to the road-wheel angle (SPEC §3a),
 and integrates the plant over one sample interval with that input held (zero-order hold),
-with ``scipy.integrate.solve_ivp`` (continuous plants) or the plant's own map (discrete
-reference truth). Solver failure raises :class:`~truthsim.errors.SimulationError` with the
-solver's message and the time.
+with scipy's solvers (continuous plants: one solver object for the run, re-targeted at
+each sample, :mod:`truthsim.held_control`) or the plant's own map (discrete reference
+truth). Solver failure raises :class:`~truthsim.errors.SimulationError` with the solver's
+message and the time.
 """
 
 from __future__ import annotations
@@ -15,10 +16,10 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
-from scipy.integrate import solve_ivp
 
 from maneuvers.base import Maneuver
 from truthsim.errors import ConfigError, SimulationError
+from truthsim.held_control import HeldControlIntegrator
 from truthsim.plant import ControlInput, Plant
 
 
@@ -65,13 +66,12 @@ def simulate(
     noise) and the target speed. ``steer_angle [rad]`` is the angle the plant actually saw.
     """
     step = 1.0 / settings.sample_rate
-    n_samples = int(round(maneuver.duration * settings.sample_rate)) + 1
-    time = np.arange(n_samples) * step
-    rng = np.random.default_rng(settings.seed)
-    steer_noise = rng.normal(0.0, settings.steer_noise_std, n_samples)
+    time, steer_noise = sample_grid(maneuver, settings)
+    n_samples = time.size
 
     maneuver.reset()
     state = plant.initial_state(maneuver.initial_speed)
+    integrator = None if plant.discrete else plant_integrator(plant)
     states = np.empty((n_samples, state.size))
     steering_wheel = np.empty(n_samples)
     target_speed = np.empty(n_samples)
@@ -79,15 +79,46 @@ def simulate(
         t = time[k]
         target_speed[k] = maneuver.target_speed(t)
         steering_wheel[k] = maneuver.steering_wheel_angle(plant.pose(t, state))
-        control = ControlInput(
-            steer_angle=steering_wheel[k] / steering_ratio + steer_noise[k],
-            target_speed=target_speed[k],
-        )
+        control = held_control(steering_wheel[k], steering_ratio, steer_noise[k], target_speed[k])
         state = plant.start_interval(state, control)
         states[k] = state
         if k < n_samples - 1:
-            state = _advance(plant, t, state, control, step)
+            state = _advance(plant, integrator, t, time[k + 1], state, control, step)
 
+    return truth_frame(
+        plant, time, states, steering_wheel, steering_ratio, steer_noise, target_speed
+    )
+
+
+def sample_grid(maneuver: Maneuver, settings: SimulationSettings) -> tuple[np.ndarray, np.ndarray]:
+    """The sample times [s] of a run and its seeded steer noise [rad], one draw per sample."""
+    n_samples = int(round(maneuver.duration * settings.sample_rate)) + 1
+    time = np.arange(n_samples) * (1.0 / settings.sample_rate)
+    rng = np.random.default_rng(settings.seed)
+    return time, rng.normal(0.0, settings.steer_noise_std, n_samples)
+
+
+def held_control(
+    steering_wheel_angle: float, steering_ratio: float, steer_noise: float, target_speed: float
+) -> ControlInput:
+    """The control held over one interval: road-wheel angle = steering-wheel angle / ratio
+    plus the process noise [rad]; target speed [m/s]."""
+    return ControlInput(
+        steer_angle=steering_wheel_angle / steering_ratio + steer_noise,
+        target_speed=target_speed,
+    )
+
+
+def truth_frame(
+    plant: Plant,
+    time: np.ndarray,
+    states: np.ndarray,
+    steering_wheel: np.ndarray,
+    steering_ratio: float,
+    steer_noise: np.ndarray,
+    target_speed: np.ndarray,
+) -> pd.DataFrame:
+    """The plant's truth at the samples plus the command and target-speed columns."""
     command = steering_wheel / steering_ratio
     truth = plant.truth(time, states, command + steer_noise, target_speed)
     truth[STEERING_WHEEL_ANGLE] = steering_wheel
@@ -96,36 +127,24 @@ def simulate(
     return truth
 
 
+def plant_integrator(plant: Plant) -> HeldControlIntegrator:
+    """The integrator of one run of a continuous plant, with the plant's solver settings."""
+    return HeldControlIntegrator(plant.derivatives, plant.solver, plant.name)
+
+
 def _advance(
-    plant: Plant, time: float, state: np.ndarray, control: ControlInput, step: float
+    plant: Plant,
+    integrator: HeldControlIntegrator | None,
+    time: float,
+    end_time: float,
+    state: np.ndarray,
+    control: ControlInput,
+    step: float,
 ) -> np.ndarray:
-    if plant.discrete:
+    if integrator is None:
         new_state = plant.advance(state, control, step)
     else:
-        solver = plant.solver
-        try:
-            solution = solve_ivp(
-                plant.derivatives,
-                (time, time + step),
-                state,
-                method=solver.method,
-                rtol=solver.rtol,
-                atol=solver.atol,
-                max_step=solver.max_step,
-                args=(control,),
-            )
-        except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
-            # e.g. an implicit method's LU factorisation of a NaN Jacobian
-            raise SimulationError(
-                f"{plant.name}: solve_ivp ({solver.method}) raised between t = {time:.3f} s and "
-                f"{time + step:.3f} s: {exc}"
-            ) from exc
-        if not solution.success:
-            raise SimulationError(
-                f"{plant.name}: solve_ivp ({solver.method}) failed between t = {time:.3f} s and "
-                f"{time + step:.3f} s: {solution.message}"
-            )
-        new_state = solution.y[:, -1]
+        new_state = integrator.advance(time, state, control, end_time)
     if not np.all(np.isfinite(new_state)):
         raise SimulationError(
             f"{plant.name}: the state became non-finite after t = {time:.3f} s "
