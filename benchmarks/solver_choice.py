@@ -1,24 +1,29 @@
-"""Which solve_ivp method and tolerances for the 7-DOF two-track truth (SPEC §3b)?
+"""Which scipy method and tolerances for the 7-DOF two-track truth (SPEC §3b)?
 
 The wheel-spin modes of :class:`truthsim.two_track.TwoTrackModel` are stiff (Jacobian
 eigenvalues down to about −450 1/s at 80 km/h, growing as 1/speed), the body modes are slow
 (−1 … −10 1/s). This script drives the sine "passing" manoeuvre of SPEC §5 (80 km/h,
 60 deg at the steering wheel, 10 s; peak lateral acceleration about 0.7 g, so the tyres are
-well into their nonlinear range) through :func:`truthsim.simulate.simulate` — the same
-loop as every run, one solve_ivp call per 10 ms control interval with the default seeded
-steer noise — with each method and relative tolerance (absolute tolerance rtol / 100), and
-prints, against a tight reference run (Radau, rtol 1e-10, atol 1e-12):
+well into their nonlinear range) — or, with ``--maneuver``, the ISO 3888-1 lane change at
+40 km/h or the 100 km/h overtaking — through :func:`truthsim.simulate.simulate`, the same
+loop as every run (one solver per run, re-targeted at each 10 ms sample,
+:mod:`truthsim.held_control`; the default seeded steer noise), with each method and
+relative tolerance (absolute tolerance rtol / 100), and prints, against a tight reference
+run (Radau, rtol 1e-10, atol 1e-12, one solve_ivp call per sample):
 
 * the largest error over the 100 Hz samples of the yaw rate r [deg/s], the sideslip
   β [deg] and the speed v_x [m/s];
-* the number of right-hand-side evaluations and the wall time.
+* the number of right-hand-side evaluations and the wall time, best of ``--repeats``
+  passes over all settings (interleaved, so a busy machine slows every setting alike).
 
 A setting is acceptable when its errors sit far below what an observer resolves (the gyro
-noise is 1 deg/s, the paper's best β RMSE 0.02 deg): r within 1e-3 deg/s, β within
-1e-4 deg, v_x within 1e-4 m/s. The chosen default is the fastest acceptable setting.
+noise is 1 deg/s, the paper's best β RMSE 0.02 deg): r within 2e-4 deg/s, β within
+5e-5 deg, v_x within 1e-4 m/s (issue #6). The chosen default is the fastest acceptable
+setting on all three manoeuvres.
 
-    python benchmarks/solver_choice.py                 # everything, about 10 minutes
-    python benchmarks/solver_choice.py --methods LSODA RK45 --rtols 1e-5 1e-6
+    python benchmarks/solver_choice.py                 # one manoeuvre, about 2 minutes
+    python benchmarks/solver_choice.py --methods DOP853 RK23 --rtols 1e-3 3e-4 \
+        --maneuver double-lane-change
 """
 
 from __future__ import annotations
@@ -37,10 +42,10 @@ from truthsim.two_track import TwoTrackModel
 from truthsim.vehicle import VehicleParameters, load_vehicle
 
 METHODS = ("RK45", "RK23", "DOP853", "LSODA", "Radau", "BDF")
-RTOLS = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8)
+RTOLS = (1e-3, 3e-4, 1e-4, 1e-5, 1e-6)
 REFERENCE = SolverSettings(method="Radau", rtol=1e-10, atol=1e-12)
 #: acceptance: largest error in r [deg/s], β [deg], v_x [m/s]
-TOLERATED = {"yaw_rate": 1e-3, "sideslip": 1e-4, "speed": 1e-4}
+TOLERATED = {"yaw_rate": 2e-4, "sideslip": 5e-5, "speed": 1e-4}
 
 
 class _CountingModel(TwoTrackModel):
@@ -93,6 +98,7 @@ def main() -> None:
         default="sine-passing",
         choices=["sine-passing", "double-lane-change", "overtaking"],
     )
+    parser.add_argument("--repeats", type=int, default=3, help="timed passes (best kept)")
     parser.add_argument("--reference-method", default=REFERENCE.method)
     parser.add_argument("--reference-rtol", type=float, default=REFERENCE.rtol)
     args = parser.parse_args()
@@ -111,34 +117,46 @@ def main() -> None:
         f"{'method':>7} {'rtol':>7} {'atol':>7} {'max|dr| deg/s':>14} {'max|dbeta| deg':>15} "
         f"{'max|dvx| m/s':>13} {'evals':>8} {'wall s':>7}  ok"
     )
-    print(header)
-    results = []
-    for method in args.methods:
-        for rtol in args.rtols:
-            solver = SolverSettings(method=method, rtol=rtol, atol=rtol / 100.0)
+    solvers = [
+        SolverSettings(method=method, rtol=rtol, atol=rtol / 100.0)
+        for method in args.methods
+        for rtol in args.rtols
+    ]
+    measured: dict[SolverSettings, tuple[dict[str, float], int, float]] = {}
+    failed: set[SolverSettings] = set()
+    for _ in range(args.repeats):  # interleaved: every setting once per pass
+        for solver in solvers:
+            if solver in failed:
+                continue
             try:
                 signals, evaluations, elapsed = run(solver, args.maneuver, args.duration)
             except Exception as exc:  # noqa: BLE001 - a failing setting is a result too
-                print(f"{method:>7} {rtol:7.0e} {solver.atol:7.0e}  failed: {exc}")
+                print(f"{solver.method:>7} {solver.rtol:7.0e} {solver.atol:7.0e}  failed: {exc}")
+                failed.add(solver)
                 continue
             errors = {
                 name: float(np.max(np.abs(signals[name] - reference[name]))) for name in TOLERATED
             }
-            ok = all(errors[name] <= TOLERATED[name] for name in TOLERATED)
-            results.append((elapsed, solver, errors, evaluations, ok))
-            print(
-                f"{method:>7} {rtol:7.0e} {solver.atol:7.0e} {errors['yaw_rate']:14.2e} "
-                f"{errors['sideslip']:15.2e} {errors['speed']:13.2e} {evaluations:8d} "
-                f"{elapsed:7.1f}  {'yes' if ok else 'no'}",
-                flush=True,
-            )
+            best = measured.get(solver, (errors, evaluations, math.inf))[2]
+            measured[solver] = (errors, evaluations, min(best, elapsed))
+    print(header)
+    results = []
+    for solver, (errors, evaluations, elapsed) in measured.items():
+        ok = all(errors[name] <= TOLERATED[name] for name in TOLERATED)
+        results.append((elapsed, solver, errors, evaluations, ok))
+        print(
+            f"{solver.method:>7} {solver.rtol:7.0e} {solver.atol:7.0e} {errors['yaw_rate']:14.2e} "
+            f"{errors['sideslip']:15.2e} {errors['speed']:13.2e} {evaluations:8d} "
+            f"{elapsed:7.3f}  {'yes' if ok else 'no'}",
+            flush=True,
+        )
     acceptable = [item for item in results if item[4]]
     if not acceptable:
         print("no setting met the accuracy targets", TOLERATED)
         return
     elapsed, solver, errors, evaluations, _ = min(acceptable, key=lambda item: item[0])
     print(
-        f"chosen (fastest acceptable): {solver}: {elapsed:.1f} s, {evaluations} evaluations "
+        f"chosen (fastest acceptable): {solver}: {elapsed:.3f} s, {evaluations} evaluations "
         f"for the manoeuvre; errors r {errors['yaw_rate']:.1e} deg/s, "
         f"beta {errors['sideslip']:.1e} deg, vx {errors['speed']:.1e} m/s"
     )

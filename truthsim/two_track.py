@@ -88,7 +88,7 @@ Motion resistance is zero unless configured: rolling resistance moment
 M_roll,i = f_r F_z,i R_e tanh(ω_i R_e / v_low) and aerodynamic drag
 F_drag = ½ ρ C_d A v_x |v_x| acting at the CG (no lift, no pitch moment).
 
-Solver: RK23, rtol 1e-3, atol 1e-5 by default, chosen with ``benchmarks/solver_choice.py``
+Solver: DOP853, rtol 1e-3, atol 1e-5 by default, chosen with ``benchmarks/solver_choice.py``
 (numbers at :data:`DEFAULT_SOLVER`).
 
 Worth knowing when scoring against the "actual" stiffness (static Kyα, SPEC §3b): the
@@ -180,20 +180,23 @@ SECANT_SLIP_ANGLE_GUARD = 1e-3
 #: slip-angle step [rad] of the central difference that gives the tangent stiffness
 TANGENT_SLIP_ANGLE_STEP = 1e-5
 
-# Solver, chosen with benchmarks/solver_choice.py: the sine manoeuvre of SPEC §5 (80 km/h,
-# 60 deg, 10 s, 0.73 g) through the normal 10 ms loop, errors against Radau rtol 1e-10.
-# RK23 at rtol 1e-3, atol 1e-5 was the cheapest setting within the targets (r 1e-3 deg/s,
-# β 1e-4 deg, v_x 1e-4 m/s): max error r 1.7e-4 deg/s, β 2.1e-5 deg, v_x 3.2e-6 m/s, with
-# 12 791 right-hand-side evaluations (3.2 s). The wheel-spin modes (eigenvalues to about
-# −450 1/s at 80 km/h) keep the explicit steps at a few ms, so the error stays far below
-# what rtol 1e-3 alone would allow; the implicit methods pay more per 10 ms restart than
-# they save (Radau rtol 1e-3: 34 542 evaluations; LSODA and BDF miss the targets below
-# rtol 1e-5). Cross-checked on the ISO 3888-1 lane change (40 km/h: r 1.2e-4 deg/s,
-# β 1.3e-5 deg, 20 241 evaluations) and the overtaking (100 km/h: r 7.6e-5 deg/s,
-# β 7.3e-6 deg, 11 556 evaluations) against DOP853 rtol 1e-10. Runner-up: DOP853 rtol 1e-3
-# (1.3x the evaluations, β error 5.7e-8 deg). At walking speed the wheel modes stiffen
-# (∝ 1/speed) and RK23 takes many small steps, still stable.
-DEFAULT_SOLVER = SolverSettings(method="RK23", rtol=1e-3, atol=1e-5)
+# Solver, chosen with benchmarks/solver_choice.py (issue #6): the loop of truthsim.simulate
+# (one scipy solver per run, re-targeted at each 10 ms sample, truthsim.held_control) on the
+# sine manoeuvre of SPEC §5 (80 km/h, 60 deg, 10 s, 0.73 g), the ISO 3888-1 lane change
+# (40 km/h) and the overtaking (100 km/h), errors against Radau rtol 1e-10. Targets: r
+# within 2e-4 deg/s, β within 5e-5 deg, v_x within 1e-4 m/s. DOP853 at rtol 1e-3,
+# atol 1e-5 was the fastest setting within them on all three: max error r 2.9e-5 deg/s,
+# β 5.0e-8 deg (sine, 19 697 right-hand-side evaluations); r 6.8e-5, β 2.3e-7 (lane change,
+# 28 333); r 3.4e-7, β 2.8e-10 (overtaking, 13 705). The wheel-spin modes (eigenvalues to
+# about −450 1/s at 80 km/h, ∝ 1/speed) bound an explicit step by stability, not by the
+# tolerance; DOP853's larger stability region covers a 10 ms interval in one or two steps,
+# where RK23 needs three or more (RK23 rtol 1e-3 misses r: 2.6e-4 sine, 5.0e-4 lane
+# change; RK23 rtol 3e-4 passes but took 1.1-1.3x the time, RK45 rtol 1e-3 1.2-1.3x).
+# The implicit methods (one solve_ivp call per sample) pay more per step than they save
+# (Radau rtol 1e-3: 5.8x the time on the sine) or miss the targets (BDF and LSODA down to
+# rtol 1e-5). The former setting, RK23 rtol 1e-3 with one solve_ivp call per sample, gave
+# r 2.3e-4 deg/s on the sine.
+DEFAULT_SOLVER = SolverSettings(method="DOP853", rtol=1e-3, atol=1e-5)
 
 
 def _require_positive(name: str, value: object) -> None:
@@ -267,7 +270,7 @@ class TwoTrackModel(Plant):
 
     name = "two-track-7dof"
     description = "7-DOF two-track model, Magic Formula tyres, quasi-static load transfer"
-    #: RK23, rtol 1e-3, atol 1e-5: see the benchmark numbers at DEFAULT_SOLVER
+    #: DOP853, rtol 1e-3, atol 1e-5: see the benchmark numbers at DEFAULT_SOLVER
     solver = DEFAULT_SOLVER
 
     def __init__(
