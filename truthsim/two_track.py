@@ -186,14 +186,15 @@ TANGENT_SLIP_ANGLE_STEP = 1e-5
 # (40 km/h) and the overtaking (100 km/h), errors against Radau rtol 1e-10. Targets: r
 # within 2e-4 deg/s, β within 5e-5 deg, v_x within 1e-4 m/s. DOP853 at rtol 1e-3,
 # atol 1e-5 was the fastest setting within them on all three: max error r 2.9e-5 deg/s,
-# β 5.0e-8 deg (sine, 19 697 right-hand-side evaluations); r 6.8e-5, β 2.3e-7 (lane change,
-# 28 333); r 3.4e-7, β 2.8e-10 (overtaking, 13 705). The wheel-spin modes (eigenvalues to
+# β 5.8e-8 deg (sine, 16 277 right-hand-side evaluations); r 7.6e-5, β 2.6e-7 (lane change,
+# 28 465); r 3.9e-7, β 3.7e-10 (overtaking, 13 129). The wheel-spin modes (eigenvalues to
 # about −450 1/s at 80 km/h, ∝ 1/speed) bound an explicit step by stability, not by the
 # tolerance; DOP853's larger stability region covers a 10 ms interval in one or two steps,
-# where RK23 needs three or more (RK23 rtol 1e-3 misses r: 2.6e-4 sine, 5.0e-4 lane
-# change; RK23 rtol 3e-4 passes but took 1.1-1.3x the time, RK45 rtol 1e-3 1.2-1.3x).
+# where RK23 needs three or more. RK23 misses r at rtol 1e-3 (2.6e-4 sine, 4.8e-4 lane
+# change) and 3e-4 (2.1e-4 lane change) and took 1.4-1.5x the time at 1e-4; RK45 rtol 1e-3
+# passes at 1.1-1.5x the time.
 # The implicit methods (one solve_ivp call per sample) pay more per step than they save
-# (Radau rtol 1e-3: 5.8x the time on the sine) or miss the targets (BDF and LSODA down to
+# (Radau rtol 1e-3: about 6x the time on the sine) or miss the targets (BDF and LSODA down to
 # rtol 1e-5). The former setting, RK23 rtol 1e-3 with one solve_ivp call per sample, gave
 # r 2.3e-4 deg/s on the sine.
 DEFAULT_SOLVER = SolverSettings(method="DOP853", rtol=1e-3, atol=1e-5)
