@@ -1,0 +1,111 @@
+"""Many 7-DOF runs integrated together (truthsim.batch.simulate_many) against the same runs
+one at a time (truthsim.simulate.simulate)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import DOP853, RK23, RK45
+
+from maneuvers import DoubleLaneChange, SinePassing, StepSteer
+from observers import log as cols
+from truthsim.batch import PER_RUN_METHODS, Run, simulate_many
+from truthsim.errors import ConfigError
+from truthsim.plant import POSITION_Y, SolverSettings
+from truthsim.simulate import (
+    STEER_ANGLE_COMMAND,
+    STEERING_WHEEL_ANGLE,
+    TARGET_SPEED,
+    SimulationSettings,
+    simulate,
+)
+from truthsim.single_track import DiscreteLinearSingleTrack
+from truthsim.two_track import TwoTrackModel
+from truthsim.vehicle import load_vehicle
+
+VEHICLE = load_vehicle("paper-sedan")
+RATIO = VEHICLE.steering_ratio
+#: controls and noise: the same numbers, bit for bit
+CONTROL_COLUMNS = (STEERING_WHEEL_ANGLE, STEER_ANGLE_COMMAND, cols.STEER_ANGLE, TARGET_SPEED)
+
+
+@pytest.fixture(scope="module")
+def model() -> TwoTrackModel:
+    return TwoTrackModel(VEHICLE)
+
+
+def test_a_batch_of_one_is_the_single_run(model: TwoTrackModel) -> None:
+    run = Run(SinePassing(duration=2.0), SimulationSettings(seed=5))
+    (batched,) = simulate_many(model, [run], RATIO)
+    single = simulate(model, run.maneuver, RATIO, run.settings)
+    assert batched.equals(single)  # every column, bitwise
+
+
+def test_batched_runs_agree_with_their_single_runs(model: TwoTrackModel) -> None:
+    runs = [
+        Run(StepSteer(speed=40 / 3.6, amplitude=math.radians(60.0), duration=2.0)),
+        Run(SinePassing(duration=1.5), SimulationSettings(seed=1)),
+        Run(StepSteer(speed=120 / 3.6, amplitude=math.radians(15.0), duration=2.0),
+            SimulationSettings(seed=2, steer_noise_std=1e-3)),
+    ]  # fmt: skip
+    batched = simulate_many(model, runs, RATIO)
+    for run, member in zip(runs, batched, strict=True):
+        single = simulate(model, run.maneuver, RATIO, run.settings)
+        assert list(member.columns) == list(single.columns) and len(member) == len(single)
+        for column in CONTROL_COLUMNS:  # independent of the step sequence: identical
+            np.testing.assert_array_equal(member[column], single[column])
+        # the states: equal to within the integration error (the accuracy targets)
+        yaw_rate = np.degrees(np.abs(member[cols.YAW_RATE] - single[cols.YAW_RATE]))
+        sideslip = np.degrees(np.abs(member[cols.SIDESLIP] - single[cols.SIDESLIP]))
+        assert np.max(yaw_rate) < 2e-4 and np.max(sideslip) < 5e-5
+        np.testing.assert_allclose(member[cols.SPEED], single[cols.SPEED], rtol=1e-7)
+    assert np.max(np.degrees(np.abs(batched[0][cols.YAW_RATE]))) > 10.0  # a real manoeuvre
+
+
+def test_a_closed_loop_run_can_share_a_batch(model: TwoTrackModel) -> None:
+    lane_change = DoubleLaneChange(
+        wheelbase=VEHICLE.wheelbase,
+        steering_ratio=RATIO,
+        vehicle_width=VEHICLE.require_body().width,
+    )
+    runs = [Run(lane_change), Run(SinePassing(duration=3.0))]
+    batched = simulate_many(model, runs, RATIO)
+    single = simulate(model, lane_change, RATIO, runs[0].settings)
+    yaw_rate = np.degrees(np.abs(batched[0][cols.YAW_RATE] - single[cols.YAW_RATE]))
+    assert np.max(yaw_rate) < 2e-4
+    assert np.max(np.abs(batched[0][POSITION_Y] - single[POSITION_Y])) < 1e-4
+
+
+@pytest.mark.parametrize("method", sorted(PER_RUN_METHODS))
+def test_error_norm_is_the_worst_of_the_runs_own_norms(method: str) -> None:
+    # three runs of four states; the per-run norm must be scipy's norm of each run alone
+    rng = np.random.default_rng(9)
+    scipy_class = {"RK23": RK23, "RK45": RK45, "DOP853": DOP853}[method]
+    stacked = PER_RUN_METHODS[method](lambda t, y: -y, 0.0, np.ones(12), 1.0)
+    alone = scipy_class(lambda t, y: -y, 0.0, np.ones(4), 1.0)
+    stacked.runs = 3
+    K = rng.normal(size=(stacked.n_stages + 1, 12))
+    scale = rng.uniform(0.5, 2.0, 12)
+    per_run = [
+        alone._estimate_error_norm(K[:, 4 * i : 4 * i + 4], 0.01, scale[4 * i : 4 * i + 4])
+        for i in range(3)
+    ]
+    assert stacked._estimate_error_norm(K, 0.01, scale) == pytest.approx(max(per_run), rel=1e-13)
+    stacked.runs = 1  # one run: scipy's own norm, bitwise
+    assert stacked._estimate_error_norm(K, 0.01, scale) == scipy_class._estimate_error_norm(
+        stacked, K, 0.01, scale
+    )
+
+
+def test_batches_it_cannot_run_are_refused(model: TwoTrackModel) -> None:
+    runs = [Run(SinePassing(duration=1.0)), Run(SinePassing(duration=1.0), SimulationSettings(50))]
+    with pytest.raises(ConfigError, match="share one sample rate"):
+        simulate_many(model, runs, RATIO)
+    with pytest.raises(ConfigError, match="is discrete"):
+        simulate_many(DiscreteLinearSingleTrack(VEHICLE.single_track()), runs[:1], RATIO)
+    radau = TwoTrackModel(VEHICLE, solver=SolverSettings("Radau"))
+    with pytest.raises(ConfigError, match="Radau"):
+        simulate_many(radau, runs[:1], RATIO)
+    assert simulate_many(model, [], RATIO) == []

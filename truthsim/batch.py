@@ -1,0 +1,291 @@
+"""Many runs of one truth model integrated together: :func:`simulate_many` (issue #6).
+
+A parameter or regime study runs the same 7-DOF vehicle through many (manoeuvre, seed)
+cases. Run one at a time, each run pays scipy's per-step Python work for its 13 states;
+here the runs' states are stacked into one vector and integrated by one scipy solver, so
+that work is shared and the right-hand side of all runs is one compiled call
+(:meth:`truthsim.two_track_kernel.TwoTrackKernel.rates_many`).
+
+What is the same as a single run, and what is not:
+
+* the sample grid, the seeded steer-noise draws and, for open-loop manoeuvres, the
+  controls (steering-wheel angle, road-wheel angle, target speed) are computed by the same
+  functions as :func:`truthsim.simulate.simulate` and are bitwise equal to the single run's;
+* a batch of one run gives bitwise the numbers of :func:`~truthsim.simulate.simulate`;
+* in a batch of several runs the states differ from the single runs' at the level of the
+  integration error, not more. One solver has one step size: every run in the batch is
+  stepped with the steps that the most demanding run needs, so its step sequence, and
+  with it its integration error, depends on the other members of the batch. The error
+  control stays per run: a step is accepted only when each run's own error estimate
+  (scipy's, with the method's tolerances, over that run's states) is within tolerance
+  (:class:`PerRunDOP853` and the RK23 / RK45 counterparts), so no run is integrated less
+  accurately than it would be alone. Identical numbers for several runs would need a step
+  sequence per run, i.e. a solver object per run — which keeps exactly the per-step Python
+  work that batching removes: the runs one after the other are that design
+  (``benchmarks/truth_speed.py`` times both).
+
+Closed-loop manoeuvres (lane changes) work too, with the driver asked run by run at each
+sample; their controls then follow the batch's states and differ from the single run's as
+the states do.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+from scipy.integrate import DOP853, RK23, RK45, OdeSolver
+
+from maneuvers.base import Maneuver, VehiclePose
+from maneuvers.open_loop import RampSteer, SinePassing, SteeringTrace, StepSteer
+from truthsim.errors import ConfigError, SimulationError
+from truthsim.held_control import RETARGETED_METHODS, HeldControlIntegrator
+from truthsim.plant import ControlInput, Plant, SolverSettings
+from truthsim.simulate import SimulationSettings, held_control, sample_grid, truth_frame
+
+#: manoeuvres whose steering and target speed depend on time only (maneuvers.open_loop)
+OPEN_LOOP_MANEUVERS = (SinePassing, StepSteer, RampSteer, SteeringTrace)
+
+
+@dataclass(frozen=True)
+class Run:
+    """One member of a batch: a manoeuvre and the settings (sample rate, noise, seed)."""
+
+    maneuver: Maneuver
+    settings: SimulationSettings = SimulationSettings()
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.maneuver, Maneuver):
+            raise ConfigError(f"Run.maneuver = {self.maneuver!r}: expected a Maneuver")
+        if not isinstance(self.settings, SimulationSettings):
+            raise ConfigError(f"Run.settings = {self.settings!r}: expected SimulationSettings")
+
+
+@dataclass(frozen=True)
+class StackedControl:
+    """The controls held over one interval by the runs of a batch: steer_angle [rad] and
+    target_speed [m/s], one entry per run."""
+
+    steer_angle: np.ndarray
+    target_speed: np.ndarray
+
+
+class _PerRunRMSNorm:
+    """Error norm of a stacked state for RK23 / RK45: the largest of the runs' own RMS norms
+    of scipy's error estimate (scipy's own norm when there is one run).
+
+    ``runs`` runs of equal size are stacked in the state vector.
+    """
+
+    runs: int = 1
+
+    def _estimate_error_norm(self, K, h, scale):
+        if self.runs == 1:
+            return super()._estimate_error_norm(K, h, scale)
+        scaled = (self._estimate_error(K, h) / scale).reshape(self.runs, -1)
+        return float(np.sqrt(np.max(np.mean(scaled * scaled, axis=1))))
+
+
+class PerRunRK23(_PerRunRMSNorm, RK23):
+    """scipy's RK23 with the error norm taken per run."""
+
+
+class PerRunRK45(_PerRunRMSNorm, RK45):
+    """scipy's RK45 with the error norm taken per run."""
+
+
+class PerRunDOP853(DOP853):
+    """scipy's DOP853 with its error norm taken per run.
+
+    DOP853's norm combines the 5th- and 3rd-order error estimates e5, e3 (scaled by
+    atol + rtol |y|) over the n states (Hairer, Nørsett & Wanner, *Solving Ordinary
+    Differential Equations I*, 2nd ed., §II.10)::
+
+        err = |h| Σe5² / sqrt(n (Σe5² + 0.01 Σe3²))
+
+    here with the sums over each run's states and n the states per run (scipy's own norm
+    when there is one run).
+    """
+
+    runs: int = 1
+
+    def _estimate_error_norm(self, K, h, scale):
+        if self.runs == 1:
+            return super()._estimate_error_norm(K, h, scale)
+        fifth = (np.dot(K.T, self.E5) / scale).reshape(self.runs, -1)
+        third = (np.dot(K.T, self.E3) / scale).reshape(self.runs, -1)
+        fifth_squares = np.sum(fifth * fifth, axis=1)
+        third_squares = np.sum(third * third, axis=1)
+        denominator = fifth_squares + 0.01 * third_squares
+        denominator = np.where(denominator > 0.0, denominator, 1.0)  # 0 error: norm 0
+        norms = np.abs(h) * fifth_squares / np.sqrt(denominator * fifth.shape[1])
+        return float(np.max(norms))
+
+
+PER_RUN_METHODS: dict[str, type[OdeSolver]] = {
+    "RK23": PerRunRK23,
+    "RK45": PerRunRK45,
+    "DOP853": PerRunDOP853,
+}
+for _method in RETARGETED_METHODS.values():  # the override must hit a method scipy has
+    if not hasattr(_method, "_estimate_error_norm"):
+        raise ImportError(f"scipy's {_method.__name__} has no _estimate_error_norm to override")
+
+
+def _per_run_solver(runs: int) -> Callable[..., OdeSolver]:
+    def make_solver(fun, time, state, end_time, settings: SolverSettings) -> OdeSolver:
+        solver = PER_RUN_METHODS[settings.method](
+            fun, time, state, end_time, rtol=settings.rtol, atol=settings.atol,
+            max_step=settings.max_step,
+        )  # fmt: skip
+        solver.runs = runs
+        return solver
+
+    return make_solver
+
+
+def _stacked_derivatives(plant: Plant, state_size: int):
+    """dx/dt of stacked states (runs × state_size, flattened) with a StackedControl."""
+    kernel = getattr(plant, "kernel", None)  # TwoTrackModel's compiled right-hand side
+    if kernel is not None:
+
+        def compiled(time: float, states: np.ndarray, control: StackedControl) -> np.ndarray:
+            stacked = states.reshape(-1, state_size)
+            return kernel.rates_many(stacked, control.steer_angle, control.target_speed).ravel()
+
+        return compiled
+
+    def run_by_run(time: float, states: np.ndarray, control: StackedControl) -> np.ndarray:
+        stacked = states.reshape(-1, state_size)
+        rates = [
+            plant.derivatives(time, state, ControlInput(float(steer), float(target)))
+            for state, steer, target in zip(
+                stacked, control.steer_angle, control.target_speed, strict=True
+            )
+        ]
+        return np.concatenate(rates)
+
+    return run_by_run
+
+
+def simulate_many(plant: Plant, runs: Sequence[Run], steering_ratio: float) -> list[pd.DataFrame]:
+    """Run every :class:`Run` on ``plant`` together; return their ground truths, in order,
+    each the frame :func:`truthsim.simulate.simulate` returns for it.
+
+    All runs share the plant and the sample rate (their durations, manoeuvres, noise and
+    seeds may differ); the plant must be continuous with an explicit Runge-Kutta method
+    (RK23, RK45, DOP853). See the module docstring for how the numbers compare with
+    single runs.
+    """
+    runs = list(runs)
+    if not runs:
+        return []
+    if plant.discrete or plant.solver.method not in PER_RUN_METHODS:
+        raise ConfigError(
+            f"simulate_many: plant {plant.name!r} must be continuous and use one of "
+            f"{', '.join(PER_RUN_METHODS)} (it is "
+            f"{'discrete' if plant.discrete else plant.solver.method})"
+        )
+    rates = {run.settings.sample_rate for run in runs}
+    if len(rates) != 1:
+        raise ConfigError(f"simulate_many: the runs must share one sample rate, got {rates}")
+    grids = [sample_grid(run.maneuver, run.settings) for run in runs]
+    lengths = np.array([time.size for time, _ in grids])
+    time = max((grid[0] for grid in grids), key=len)  # every run's grid is its beginning
+    count, longest = len(runs), int(lengths.max())
+
+    for run in runs:
+        run.maneuver.reset()
+    state = np.stack([plant.initial_state(run.maneuver.initial_speed) for run in runs])
+    state_size = state.shape[1]
+    history = np.full((longest, count, state_size), np.nan)
+    steering_wheel = np.full((longest, count), np.nan)
+    target_speed = np.full((longest, count), np.nan)
+    steer_angle = np.full((longest, count), np.nan)
+    open_loop = [isinstance(run.maneuver, OPEN_LOOP_MANEUVERS) for run in runs]
+    for i, run in enumerate(runs):
+        if open_loop[i]:  # time only: the controls of all samples up front
+            _, noise = grids[i]
+            for k in range(lengths[i]):
+                _controls_at(
+                    run.maneuver, k, time[k], None, i, noise, steering_ratio,
+                    steering_wheel, target_speed, steer_angle,
+                )  # fmt: skip
+    resets_state = type(plant).start_interval is not Plant.start_interval
+
+    active = np.arange(count)
+    integrator = None
+    for k in range(longest):
+        t = time[k]
+        for i in active:
+            if not open_loop[i] or resets_state:
+                control = _controls_at(
+                    runs[i].maneuver, k, t, plant.pose(t, state[i]), i, grids[i][1],
+                    steering_ratio, steering_wheel, target_speed, steer_angle,
+                )  # fmt: skip
+                state[i] = plant.start_interval(state[i], control)
+        history[k, active] = state[active]
+        going_on = active[lengths[active] > k + 1]
+        if going_on.size == 0:
+            break
+        if going_on.size != active.size:  # some runs ended: a new solver for the others
+            integrator = None
+            active = going_on
+        if integrator is None:
+            integrator = HeldControlIntegrator(
+                _stacked_derivatives(plant, state_size), plant.solver, plant.name,
+                make_solver=_per_run_solver(active.size),
+            )  # fmt: skip
+        control = StackedControl(steer_angle[k, active], target_speed[k, active])
+        stacked = integrator.advance(t, state[active].ravel(), control, time[k + 1])
+        state[active] = stacked.reshape(active.size, state_size)
+        finite = np.all(np.isfinite(state[active]), axis=1)
+        if not np.all(finite):
+            bad = int(active[np.flatnonzero(~finite)[0]])
+            raise SimulationError(
+                f"{plant.name}: run {bad} of the batch became non-finite after t = {t:.3f} s "
+                f"(steer {steer_angle[k, bad]:.4f} rad, target speed "
+                f"{target_speed[k, bad]:.2f} m/s)"
+            )
+
+    frames = []
+    for i in range(count):
+        samples = slice(0, lengths[i])
+        frames.append(
+            truth_frame(
+                plant,
+                grids[i][0],
+                np.ascontiguousarray(history[samples, i]),
+                np.ascontiguousarray(steering_wheel[samples, i]),
+                steering_ratio,
+                grids[i][1],
+                np.ascontiguousarray(target_speed[samples, i]),
+            )
+        )
+    return frames
+
+
+def _controls_at(
+    maneuver: Maneuver,
+    k: int,
+    time: float,
+    pose: VehiclePose | None,
+    run: int,
+    noise: np.ndarray,
+    steering_ratio: float,
+    steering_wheel: np.ndarray,
+    target_speed: np.ndarray,
+    steer_angle: np.ndarray,
+):
+    """Ask run ``run``'s manoeuvre for sample ``k`` (as simulate does) and store the
+    steering-wheel angle, target speed and held road-wheel angle; return the control.
+    ``pose`` None: an open-loop manoeuvre, which reads only the time."""
+    if pose is None:
+        pose = VehiclePose(time=time, x=0.0, y=0.0, yaw=0.0, speed=0.0)
+    target_speed[k, run] = maneuver.target_speed(time)
+    steering_wheel[k, run] = maneuver.steering_wheel_angle(pose)
+    control = held_control(steering_wheel[k, run], steering_ratio, noise[k], target_speed[k, run])
+    steer_angle[k, run] = control.steer_angle
+    return control
