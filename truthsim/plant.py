@@ -1,11 +1,12 @@
 """The plant (truth model) interface the simulation loop drives (SPEC §3).
 
 A plant is a continuous-time ODE ``dx/dt = f(t, x, control)`` that the loop in
-:mod:`truthsim.simulate` integrates with ``scipy.integrate.solve_ivp`` over each 10 ms control
-interval, holding the control constant (zero-order hold), or — for the discrete reference truth
-— a map ``x_{k+1} = F(x_k, control_k)``. After the run, the plant turns the sampled states into
-the ground-truth DataFrame whose column names (``"sideslip [rad]"`` …) are shared with the
-observers' state names, so metrics can match estimate to truth by name.
+:mod:`truthsim.simulate` integrates with scipy's solvers over each 10 ms control interval
+(:mod:`truthsim.held_control`), holding the control constant (zero-order hold), or — for the
+discrete reference truth — a map ``x_{k+1} = F(x_k, control_k)``. After the run, the plant
+turns the sampled states into the ground-truth DataFrame whose column names
+(``"sideslip [rad]"`` …) are shared with the observers' state names, so metrics can match
+estimate to truth by name.
 """
 
 from __future__ import annotations
