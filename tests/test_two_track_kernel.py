@@ -122,6 +122,14 @@ def test_other_tyre_models_use_the_numpy_right_hand_side() -> None:
         VEHICLE, tyre_front=MagicFormulaTyre.from_tir(TEST_TYRE_FILE), tyre_rear=dugoff
     )
     assert model.kernel is None  # one tyre that is not a Magic Formula tyre is enough
+
+    class GripFactorTyre(MagicFormulaTyre):  # a subclass may change the forces
+        def forces(self, vertical_load, slip_angle, slip_ratio, camber=0.0):
+            fx, fy = super().forces(vertical_load, slip_angle, slip_ratio, camber)
+            return 0.9 * fx, 0.9 * fy
+
+    tyre = GripFactorTyre(MagicFormulaTyre.from_tir(TEST_TYRE_FILE).coefficients)
+    assert TwoTrackModel(VEHICLE, tyre_front=tyre, tyre_rear=tyre).kernel is None
     with pytest.raises(TypeError, match="MagicFormulaTyre"):
         TwoTrackKernel.of(model)
     model = TwoTrackModel(VEHICLE, tyre_front=linear, tyre_rear=linear)

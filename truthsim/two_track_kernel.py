@@ -72,10 +72,9 @@ VEHICLE_DTYPE = np.dtype(
 
 
 def kernel_supports(model: TwoTrackModel) -> bool:
-    """True when both tyres are Magic Formula tyres (the kernel's tyre model)."""
-    return isinstance(model.tyre_front, MagicFormulaTyre) and isinstance(
-        model.tyre_rear, MagicFormulaTyre
-    )
+    """True when both tyres are :class:`MagicFormulaTyre` itself (the kernel's tyre model;
+    a subclass may compute its forces otherwise, so it keeps the numpy path)."""
+    return type(model.tyre_front) is MagicFormulaTyre and type(model.tyre_rear) is MagicFormulaTyre
 
 
 def vehicle_record(model: TwoTrackModel) -> np.ndarray:
