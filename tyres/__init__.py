@@ -11,7 +11,8 @@ Property files: :func:`read_tir` returns a :class:`TirFile`. The project's own f
 paper's tyres) are in :data:`DATA_DIR`: :data:`PAPER_FRONT_TYRE_FILE`,
 :data:`PAPER_REAR_TYRE_FILE`.
 
-This package imports nothing else of the project (numpy and the standard library only).
+This package imports nothing else of the project (numpy and the standard library; numba in
+:mod:`tyres.magic_formula_kernel`, the compiled forces of the truth model's hot loop).
 """
 
 from pathlib import Path
