@@ -2,13 +2,14 @@
 and the figures may ask a truth model (SPEC §3).
 
 A truth model is a continuous-time ODE ``dx/dt = f(t, x, control)`` that the loop in
-:mod:`truthsim.pipeline.simulate` integrates with scipy's adaptive solvers over each sample
-interval, holding the control constant (zero-order hold), or — for the discrete reference
-truth — a map ``x_{k+1} = F(x_k, control_k)``. After the run, the model turns the sampled
-states into the ground-truth DataFrame. Its column names are shared: the observers' state
-names (``"sideslip [rad]"`` …, :mod:`observers.log`) so metrics match estimate to truth by
-name, the pose and input columns below (every truth frame has them), and the model's own
-further columns, which it declares in :attr:`TruthModel.signals`.
+:mod:`truthsim.pipeline.simulate` integrates with scipy's adaptive solvers over each sample interval
+(one solver object per run, re-targeted at each sample, :mod:`truthsim.pipeline.held_control`),
+holding the control constant (zero-order hold), or — for the discrete reference truth — a map
+``x_{k+1} = F(x_k, control_k)``. After the run, the model turns the sampled states into the
+ground-truth DataFrame. Its column names are shared: the observers' state names (``"sideslip
+[rad]"`` …, :mod:`observers.log`) so metrics match estimate to truth by name, the pose and input
+columns below (every truth frame has them), and the model's own further columns, which it declares
+in :attr:`TruthModel.signals`.
 
 Truth models are registered through the entry-point group ``truthsim.truth_models``
 (:mod:`truthsim.models.registry`), the built-ins as well as third-party ones.
@@ -123,13 +124,16 @@ SOLVE_IVP_METHODS = ("RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
 
 @dataclass(frozen=True)
 class SolverSettings:
-    """solve_ivp method and tolerances (see benchmarks/ for how they were chosen);
-    max_step [s]."""
+    """scipy method and tolerances (see benchmarks/ for how they were chosen); max_step [s];
+    restart_each_sample (below)."""
 
     method: str = "RK45"
     rtol: float = 1e-6
     atol: float = 1e-9
     max_step: float = np.inf
+    #: a new solver (``solve_ivp``) for every sample interval instead of one re-targeted
+    #: solver per run (:mod:`truthsim.pipeline.held_control`)
+    restart_each_sample: bool = False
 
     def __post_init__(self) -> None:
         if self.method not in SOLVE_IVP_METHODS:

@@ -55,8 +55,10 @@ class LinearSingleTrack(TruthModel):
     #: no real tyre is linear up to 1 g: beyond it the run is reported
     max_lateral_acceleration = 1.0 * GRAVITY
     # Tolerances: the truth's own integration error must sit far below what the observers
-    # resolve (σ_gyro = 1 deg/s): rtol 1e-8 keeps it below 1e-7 rad in β.
-    solver = SolverSettings(method="RK45", rtol=1e-8, atol=1e-10)
+    # resolve (σ_gyro = 1 deg/s): rtol 1e-8 keeps it below 1e-7 rad in β. One solve_ivp call
+    # per sample, as when the paper-linear numbers were published: a re-targeted solver
+    # changes them by up to 2e-6 relative (its steps differ), and this model costs little.
+    solver = SolverSettings(method="RK45", rtol=1e-8, atol=1e-10, restart_each_sample=True)
 
     def __init__(self, vehicle: SingleTrackParameters) -> None:
         self.vehicle = vehicle

@@ -88,7 +88,7 @@ Motion resistance is zero unless configured: rolling resistance moment
 M_roll,i = f_r F_z,i R_e tanh(ω_i R_e / v_low) and aerodynamic drag
 F_drag = ½ ρ C_d A v_x |v_x| acting at the CG (no lift, no pitch moment).
 
-Solver: RK23, rtol 1e-3, atol 1e-5 by default, chosen with ``benchmarks/solver_choice.py``
+Solver: DOP853, rtol 1e-3, atol 1e-5 by default, chosen with ``benchmarks/solver_choice.py``
 (numbers at :data:`DEFAULT_SOLVER`).
 
 Worth knowing when scoring against the "actual" stiffness (static Kyα, SPEC §3b): the
@@ -124,6 +124,7 @@ from truthsim.models.base import (
     TruthModel,
     TruthSignals,
 )
+from truthsim.models.two_track_kernel import TwoTrackKernel, kernel_supports
 from truthsim.vehicle import GRAVITY, VehicleParameters
 from tyres.base import TyreModel
 
@@ -229,20 +230,23 @@ SECANT_SLIP_ANGLE_GUARD = 1e-3
 #: slip-angle step [rad] of the central difference that gives the tangent stiffness
 TANGENT_SLIP_ANGLE_STEP = 1e-5
 
-# Solver, chosen with benchmarks/solver_choice.py: the sine manoeuvre of SPEC §5 (80 km/h,
-# 60 deg, 10 s, 0.73 g) through the normal 10 ms loop, errors against Radau rtol 1e-10.
-# RK23 at rtol 1e-3, atol 1e-5 was the cheapest setting within the targets (r 1e-3 deg/s,
-# β 1e-4 deg, v_x 1e-4 m/s): max error r 1.7e-4 deg/s, β 2.1e-5 deg, v_x 3.2e-6 m/s, with
-# 12 791 right-hand-side evaluations (3.2 s). The wheel-spin modes (eigenvalues to about
-# −450 1/s at 80 km/h) keep the explicit steps at a few ms, so the error stays far below
-# what rtol 1e-3 alone would allow; the implicit methods pay more per 10 ms restart than
-# they save (Radau rtol 1e-3: 34 542 evaluations; LSODA and BDF miss the targets below
-# rtol 1e-5). Cross-checked on the ISO 3888-1 lane change (40 km/h: r 1.2e-4 deg/s,
-# β 1.3e-5 deg, 20 241 evaluations) and the overtaking (100 km/h: r 7.6e-5 deg/s,
-# β 7.3e-6 deg, 11 556 evaluations) against DOP853 rtol 1e-10. Runner-up: DOP853 rtol 1e-3
-# (1.3x the evaluations, β error 5.7e-8 deg). At walking speed the wheel modes stiffen
-# (∝ 1/speed) and RK23 takes many small steps, still stable.
-DEFAULT_SOLVER = SolverSettings(method="RK23", rtol=1e-3, atol=1e-5)
+# Solver, chosen with benchmarks/solver_choice.py (issue #6): the loop of truthsim.pipeline.simulate
+# (one scipy solver per run, re-targeted at each 10 ms sample, truthsim.pipeline.held_control) on
+# the sine manoeuvre of SPEC §5 (80 km/h, 60 deg, 10 s, 0.73 g), the ISO 3888-1 lane change (40
+# km/h) and the overtaking (100 km/h), errors against Radau rtol 1e-10. Targets: r within 2e-4
+# deg/s, β within 5e-5 deg, v_x within 1e-4 m/s. DOP853 at rtol 1e-3, atol 1e-5 was the fastest
+# setting within them on all three: max error r 2.9e-5 deg/s, β 5.8e-8 deg (sine, 16 277
+# right-hand-side evaluations); r 7.6e-5, β 2.6e-7 (lane change, 28 465); r 3.9e-7, β 3.7e-10
+# (overtaking, 13 129). The wheel-spin modes (eigenvalues to about −450 1/s at 80 km/h, ∝ 1/speed)
+# bound an explicit step by stability, not by the tolerance; DOP853's larger stability region covers
+# a 10 ms interval in one or two steps, where RK23 needs three or more. RK23 misses r at rtol 1e-3
+# (2.6e-4 sine, 4.8e-4 lane change) and 3e-4 (2.1e-4 lane change) and took 1.4-1.5x the time at
+# 1e-4; RK45 rtol 1e-3 passes at 1.1-1.5x the time.
+# The implicit methods (one solve_ivp call per sample) pay more per step than they save
+# (Radau rtol 1e-3: about 6x the time on the sine) or miss the targets (BDF and LSODA down to
+# rtol 1e-5). The former setting, RK23 rtol 1e-3 with one solve_ivp call per sample, gave
+# r 2.3e-4 deg/s on the sine.
+DEFAULT_SOLVER = SolverSettings(method="DOP853", rtol=1e-3, atol=1e-5)
 
 
 @dataclass(frozen=True)
@@ -303,7 +307,7 @@ class TwoTrackModel(TruthModel):
     name = "two-track-7dof"
     description = "7-DOF two-track model, Magic Formula tyres, quasi-static load transfer"
     signals = TRUTH_SIGNALS
-    #: RK23, rtol 1e-3, atol 1e-5: see the benchmark numbers at DEFAULT_SOLVER
+    #: DOP853, rtol 1e-3, atol 1e-5: see the benchmark numbers at DEFAULT_SOLVER
     solver = DEFAULT_SOLVER
 
     def __init__(
@@ -381,6 +385,9 @@ class TwoTrackModel(TruthModel):
         self._front_roll_share = data.roll_stiffness_front_share
         self._track_front = data.track_front
         self._track_rear = data.track_rear
+        #: the compiled right-hand side (truthsim.models.two_track_kernel) for Magic Formula tyres;
+        #: None for other tyre models, which use the numpy one
+        self.kernel = TwoTrackKernel.of(self) if kernel_supports(self) else None
 
     # ---------------------------------------------------------------- TruthModel interface
 
@@ -424,7 +431,16 @@ class TwoTrackModel(TruthModel):
 
     def derivatives(self, time: float, state: np.ndarray, control: ControlInput) -> np.ndarray:
         """dx/dt of the state vector (module docstring), control held: steer_angle [rad]
-        (road-wheel angle of a parallel-steer front axle) and target_speed [m/s]."""
+        (road-wheel angle of a parallel-steer front axle) and target_speed [m/s]. Computed by
+        the compiled kernel for Magic Formula tyres, else by :meth:`reference_derivatives`."""
+        if self.kernel is not None and np.ndim(state) == 1:
+            return self.kernel.rates(state, control.steer_angle, control.target_speed)
+        return self._rates(state, control.steer_angle, control.target_speed)[0]
+
+    def reference_derivatives(
+        self, time: float, state: np.ndarray, control: ControlInput
+    ) -> np.ndarray:
+        """dx/dt from the numpy right-hand side: the reference the kernel is tested against."""
         return self._rates(state, control.steer_angle, control.target_speed)[0]
 
     def pose(self, time: float, state: np.ndarray) -> VehiclePose:

@@ -2,10 +2,11 @@
 
 At every sample k (100 Hz by default) the loop asks the manoeuvre for the steering-wheel angle
 given the vehicle's pose, adds the seeded process noise to the road-wheel angle (SPEC §3a),
-and integrates the truth model over one sample interval with that input held (zero-order hold),
-with ``scipy.integrate.solve_ivp`` (continuous models) or the model's own map (discrete
-reference truth). Solver failure raises :class:`~truthsim.errors.SimulationError` with the
-solver's message and the time.
+and integrates the truth model over one sample interval with that input held (zero-order
+hold), with scipy's solvers (continuous models: one solver object for the run, re-targeted at
+each sample, :mod:`truthsim.pipeline.held_control`) or the model's own map (discrete reference
+truth). Solver failure raises :class:`~truthsim.errors.SimulationError` with the solver's
+message and the time.
 """
 
 from __future__ import annotations
@@ -15,7 +16,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
-from scipy.integrate import solve_ivp
 
 from checks import non_negative, positive
 from maneuvers.base import Maneuver
@@ -27,6 +27,7 @@ from truthsim.models.base import (
     ControlInput,
     TruthModel,
 )
+from truthsim.pipeline.held_control import HeldControlIntegrator
 
 
 @dataclass(frozen=True)
@@ -65,13 +66,12 @@ def simulate(
     noise) and the target speed. ``steer_angle [rad]`` is the angle the truth model actually saw.
     """
     step = 1.0 / settings.sample_rate
-    n_samples = int(round(maneuver.duration * settings.sample_rate)) + 1
-    time = np.arange(n_samples) * step
-    rng = np.random.default_rng(settings.seed)
-    steer_noise = rng.normal(0.0, settings.steer_noise_std, n_samples)
+    time, steer_noise = sample_grid(maneuver, settings)
+    n_samples = time.size
 
     maneuver.reset()
     state = truth_model.initial_state(maneuver.initial_speed)
+    integrator = None if truth_model.discrete else model_integrator(truth_model)
     states = np.empty((n_samples, state.size))
     steering_wheel = np.empty(n_samples)
     target_speed = np.empty(n_samples)
@@ -79,15 +79,47 @@ def simulate(
         t = time[k]
         target_speed[k] = maneuver.target_speed(t)
         steering_wheel[k] = maneuver.steering_wheel_angle(truth_model.pose(t, state))
-        control = ControlInput(
-            steer_angle=steering_wheel[k] / steering_ratio + steer_noise[k],
-            target_speed=target_speed[k],
-        )
+        control = held_input(steering_wheel[k], steering_ratio, steer_noise[k], target_speed[k])
         state = truth_model.start_interval(state, control)
         states[k] = state
         if k < n_samples - 1:
-            state = _advance(truth_model, t, state, control, step)
+            state = _advance(truth_model, integrator, t, time[k + 1], state, control, step)
 
+    return truth_frame(
+        truth_model, time, states, steering_wheel, steering_ratio, steer_noise, target_speed
+    )
+
+
+def sample_grid(maneuver: Maneuver, settings: SimulationSettings) -> tuple[np.ndarray, np.ndarray]:
+    """The sample times [s] of a run and its seeded steer noise [rad], one draw per sample."""
+    n_samples = int(round(maneuver.duration * settings.sample_rate)) + 1
+    time = np.arange(n_samples) * (1.0 / settings.sample_rate)
+    rng = np.random.default_rng(settings.seed)
+    return time, rng.normal(0.0, settings.steer_noise_std, n_samples)
+
+
+def held_input(
+    steering_wheel_angle: float, steering_ratio: float, steer_noise: float, target_speed: float
+) -> ControlInput:
+    """The control held over one interval: road-wheel angle = steering-wheel angle / ratio
+    plus the process noise [rad]; target speed [m/s]."""
+    return ControlInput(
+        steer_angle=steering_wheel_angle / steering_ratio + steer_noise,
+        target_speed=target_speed,
+    )
+
+
+def truth_frame(
+    truth_model: TruthModel,
+    time: np.ndarray,
+    states: np.ndarray,
+    steering_wheel: np.ndarray,
+    steering_ratio: float,
+    steer_noise: np.ndarray,
+    target_speed: np.ndarray,
+) -> pd.DataFrame:
+    """The model's truth at the samples (checked against its declared columns) plus the
+    command and target-speed columns."""
     command = steering_wheel / steering_ratio
     truth = truth_model.truth(time, states, command + steer_noise, target_speed)
     if tuple(truth.columns) != truth_model.signals.columns:
@@ -102,36 +134,28 @@ def simulate(
     return truth
 
 
+def model_integrator(truth_model: TruthModel) -> HeldControlIntegrator:
+    """The integrator of one run of a continuous truth model, with the model's solver settings."""
+    return HeldControlIntegrator(truth_model.derivatives, truth_model.solver, truth_model.name)
+
+
 def _advance(
-    truth_model: TruthModel, time: float, state: np.ndarray, control: ControlInput, step: float
+    truth_model: TruthModel,
+    integrator: HeldControlIntegrator | None,
+    time: float,
+    end_time: float,
+    state: np.ndarray,
+    control: ControlInput,
+    step: float,
 ) -> np.ndarray:
-    if truth_model.discrete:
+    if integrator is None:
         new_state = truth_model.advance(state, control, step)
+    elif truth_model.solver.restart_each_sample:
+        # a new solver per interval integrates t_k -> t_k + Δt, as the loop always did; a
+        # re-targeted one must end exactly where the next interval starts, t_{k+1}
+        new_state = integrator.advance(time, state, control, time + step)
     else:
-        solver = truth_model.solver
-        try:
-            solution = solve_ivp(
-                truth_model.derivatives,
-                (time, time + step),
-                state,
-                method=solver.method,
-                rtol=solver.rtol,
-                atol=solver.atol,
-                max_step=solver.max_step,
-                args=(control,),
-            )
-        except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
-            # e.g. an implicit method's LU factorisation of a NaN Jacobian
-            raise SimulationError(
-                f"{truth_model.name}: solve_ivp ({solver.method}) raised between "
-                f"t = {time:.3f} s and {time + step:.3f} s: {exc}"
-            ) from exc
-        if not solution.success:
-            raise SimulationError(
-                f"{truth_model.name}: solve_ivp ({solver.method}) failed between "
-                f"t = {time:.3f} s and {time + step:.3f} s: {solution.message}"
-            )
-        new_state = solution.y[:, -1]
+        new_state = integrator.advance(time, state, control, end_time)
     if not np.all(np.isfinite(new_state)):
         raise SimulationError(
             f"{truth_model.name}: the state became non-finite after t = {time:.3f} s "
