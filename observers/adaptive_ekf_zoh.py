@@ -158,7 +158,8 @@ def zoh_step(
     beta_dot, r_dot = single_track_derivatives(
         sideslip, yaw_rate, steer_angle, speed, cf, cr, vehicle
     )
-    p11, p12, p21, p22 = (e * dt for e in phi1_2x2(a[0] * dt, a[1] * dt, a[2] * dt, a[3] * dt))
+    phi11, phi12, phi21, phi22 = phi1_2x2(a[0] * dt, a[1] * dt, a[2] * dt, a[3] * dt)
+    p11, p12, p21, p22 = phi11 * dt, phi12 * dt, phi21 * dt, phi22 * dt  # Ψ = Δt φ1(A Δt)
     sideslip_next = sideslip + p11 * beta_dot + p12 * r_dot
     yaw_rate_next = yaw_rate + p21 * beta_dot + p22 * r_dot
     return (sideslip_next, yaw_rate_next), (p11, p12, p21, p22), a

@@ -93,6 +93,41 @@ def steady_state_yaw_rate_gain(speed: float, vehicle: SingleTrackParameters) -> 
     return speed / (length + understeer_gradient * speed * speed)
 
 
+def appendix_jacobian_entries(
+    sideslip: float,
+    yaw_rate: float,
+    cornering_stiffness_front: float,
+    cornering_stiffness_rear: float,
+    steer_angle: float,
+    speed: float,
+    vehicle: SingleTrackParameters,
+) -> tuple[float, float, float, float, float, float, float, float]:
+    """The non-zero partials of β̇ and ṙ of the linear model, the paper's Appendix (SPEC §2).
+
+    Returns (A31, A32, A35, A36, A41, A42, A45, A46): ∂β̇/∂(β, r, CF, CR), then ∂ṙ/∂(β, r, CF,
+    CR), as a flat tuple of floats (plain arithmetic, also compiled by :mod:`observers.compiled`)::
+
+        A31 = −(CF+CR)/(M u)              A32 = −(CF a − CR b)/(M u²) − 1
+        A35 = δ/(M u) − β/(M u) − a r/(M u²)        A36 = b r/(M u²) − β/(M u)
+        A41 = −(CF a − CR b)/I            A42 = −(CF a² + CR b²)/(I u)
+        A45 = a δ/I − a β/I − a² r/(I u)          A46 = b β/I − b² r/(I u)
+    """
+    beta, r, cf, cr = sideslip, yaw_rate, cornering_stiffness_front, cornering_stiffness_rear
+    m, i_z = vehicle.mass, vehicle.yaw_inertia
+    a, b = vehicle.cg_to_front_axle, vehicle.cg_to_rear_axle
+    u, delta = speed, steer_angle
+    return (
+        -(cf + cr) / (m * u),  # A31
+        -(cf * a - cr * b) / (m * u * u) - 1.0,  # A32
+        delta / (m * u) - beta / (m * u) - a * r / (m * u * u),  # A35
+        b * r / (m * u * u) - beta / (m * u),  # A36
+        -(cf * a - cr * b) / i_z,  # A41
+        -(cf * a * a + cr * b * b) / (i_z * u),  # A42
+        a * delta / i_z - a * beta / i_z - a * a * r / (i_z * u),  # A45
+        b * beta / i_z - b * b * r / (i_z * u),  # A46
+    )
+
+
 def euler_transition(
     sideslip: float,
     yaw_rate: float,
@@ -114,32 +149,22 @@ def euler_transition(
 
     Returns k_next (4), ∂k_next/∂k (4 x 4) and ∂k_next/∂(CF, CR) (4 x 2) as plain lists of
     floats (the filters assemble their matrices from them in one step; this runs at every
-    sample). The entries are the paper's Appendix A31..A46.
+    sample). The entries are the paper's Appendix A31..A46 (:func:`appendix_jacobian_entries`).
     """
     beta, r, cf, cr = sideslip, yaw_rate, cornering_stiffness_front, cornering_stiffness_rear
-    m, i_z = vehicle.mass, vehicle.yaw_inertia
-    a, b = vehicle.cg_to_front_axle, vehicle.cg_to_rear_axle
-    u, delta, dt = speed, steer_angle, time_step
-    f3, f4 = single_track_derivatives(beta, r, delta, u, cf, cr, vehicle)
+    dt = time_step
+    f3, f4 = single_track_derivatives(beta, r, steer_angle, speed, cf, cr, vehicle)
+    a31, a32, a35, a36, a41, a42, a45, a46 = appendix_jacobian_entries(
+        beta, r, cf, cr, steer_angle, speed, vehicle
+    )
     k_next = [beta + dt * sideslip_rate, r + dt * yaw_acceleration, f3, f4]
     d_kinematic = [
         [1.0, 0.0, dt, 0.0],
         [0.0, 1.0, 0.0, dt],
-        [-(cf + cr) / (m * u), -(cf * a - cr * b) / (m * u * u) - 1.0, 0.0, 0.0],  # A31 A32
-        [-(cf * a - cr * b) / i_z, -(cf * a * a + cr * b * b) / (i_z * u), 0.0, 0.0],  # A41 A42
+        [a31, a32, 0.0, 0.0],
+        [a41, a42, 0.0, 0.0],
     ]
-    d_stiffness = [
-        [0.0, 0.0],
-        [0.0, 0.0],
-        [
-            delta / (m * u) - beta / (m * u) - a * r / (m * u * u),  # A35
-            b * r / (m * u * u) - beta / (m * u),  # A36
-        ],
-        [
-            a * delta / i_z - a * beta / i_z - a * a * r / (i_z * u),  # A45
-            b * beta / i_z - b * b * r / (i_z * u),  # A46
-        ],
-    ]
+    d_stiffness = [[0.0, 0.0], [0.0, 0.0], [a35, a36], [a45, a46]]
     return k_next, d_kinematic, d_stiffness
 
 
