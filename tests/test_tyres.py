@@ -24,6 +24,7 @@ from tyres import (
     dugoff_lateral_force,
     read_tir,
 )
+from tyres.dugoff import dugoff_lateral_force_scalar
 
 DATA = Path(__file__).resolve().parent / "data" / "tyres"
 SEDAN = DATA / "pac02_245_40R18_sedan.tir"  # pure slip only (no R* coefficients)
@@ -580,6 +581,28 @@ def test_dugoff_partials_continuous_at_lambda_one_and_at_zero_slip():
     assert tuple(map(float, zero)) == (0.0, -C_ALPHA, 0.0, 0.0)
     vector = dugoff_lateral_force(np.array([0.0, 0.01, 0.3]), np.full(3, load), C_ALPHA, MU)
     assert vector.force.shape == (3,)
+
+
+#: (slip angle [rad], load [N], C_alpha [N/rad], mu): both branches, both signs, zero slip,
+#: zero and negative load (also used by tests/test_compiled.py for the compiled twin)
+DUGOFF_SCALAR_CASES = [
+    (alpha, load, stiffness, mu)
+    for alpha in np.radians([-30.0, -8.0, -1.5, -0.01, 0.0, 0.01, 0.7, 3.0, 12.0, 45.0])
+    for load in (4000.0, 0.0, -10.0)
+    for stiffness in (80e3, 160e3)
+    for mu in (0.3, 1.0)
+]
+
+
+def test_scalar_dugoff_agrees_with_the_vectorised_model():
+    reference = dugoff_lateral_force(*np.array(DUGOFF_SCALAR_CASES).T)
+    for i, case in enumerate(DUGOFF_SCALAR_CASES):
+        expected = [float(field[i]) for field in reference]
+        np.testing.assert_allclose(
+            dugoff_lateral_force_scalar(*case), expected, rtol=1e-12, atol=1e-12 * 4000.0
+        )
+    sliding = np.count_nonzero(reference.d_friction_coefficient)
+    assert 10 < sliding < len(DUGOFF_SCALAR_CASES)  # both branches are covered
 
 
 def test_dugoff_input_checks():

@@ -33,6 +33,7 @@ backwards) is treated as -1 in the factor (1 + kappa); negative loads as zero lo
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -41,7 +42,7 @@ from numpy.typing import ArrayLike
 from .base import TyreModel
 from .linear import _check_positive
 
-__all__ = ["DugoffLateral", "DugoffTyre", "dugoff_lateral_force"]
+__all__ = ["DugoffLateral", "DugoffTyre", "dugoff_lateral_force", "dugoff_lateral_force_scalar"]
 
 
 class DugoffLateral(NamedTuple):
@@ -110,6 +111,40 @@ def dugoff_lateral_force(
     )
     d_friction_coefficient = np.where(adhesion, 0.0, -sign_u * load * (1.0 - q / size_safe))
     return DugoffLateral(force, d_slip_angle, d_cornering_stiffness, d_friction_coefficient)
+
+
+def dugoff_lateral_force_scalar(
+    slip_angle: float,
+    vertical_load: float,
+    cornering_stiffness: float,
+    friction_coefficient: float,
+) -> tuple[float, float, float, float]:
+    """:func:`dugoff_lateral_force` for one tyre or axle: the same equations, branch by branch.
+
+    Returns (Fy [N], dFy/d alpha [N/rad], dFy/dC_alpha [rad], dFy/d mu [N]) as floats; the
+    arguments and the equations are those of :func:`dugoff_lateral_force`. This is the scalar
+    form numba compiles into the ``dugoff-ekf`` kernel (:mod:`observers.compiled` registers it
+    with ``numba.extending.register_jitable``); it is plain arithmetic on floats, and runs as
+    ordinary Python too. Tests check it agrees with :func:`dugoff_lateral_force`.
+    """
+    alpha = slip_angle
+    load = max(vertical_load, 0.0)
+    stiffness = cornering_stiffness
+    tan_alpha = math.tan(alpha)
+    u = stiffness * tan_alpha  # the linear force magnitude, C_alpha tan(alpha) [N]
+    size = abs(u)
+    q = 0.5 * friction_coefficient * load  # lambda = q / |u|
+    sec_squared = 1.0 + tan_alpha * tan_alpha  # d tan(alpha) / d alpha
+    if size <= q or size == 0.0:  # adhesion, lambda >= 1
+        return -u, -stiffness * sec_squared, -tan_alpha, 0.0
+    sign_u = 1.0 if u > 0.0 else -1.0  # sliding: |u| > 0
+    q_squared = q * q
+    return (
+        -sign_u * (2.0 * q - q_squared / size),
+        -q_squared * sec_squared / (stiffness * tan_alpha * tan_alpha),
+        -q_squared / (stiffness * stiffness * tan_alpha),
+        -sign_u * load * (1.0 - q / size),
+    )
 
 
 class DugoffTyre(TyreModel):
