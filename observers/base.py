@@ -175,20 +175,28 @@ class Observer(ABC):
         self._previous_time = sample.time
         return self._step(sample, time_step)
 
-    def run(self, log: pd.DataFrame) -> ObserverRun:
-        """Reset, then step through every row of a validated log (see :mod:`observers.log`)."""
-        checked = cols.validate_log(log)
+    def run(self, log: pd.DataFrame, *, reference: bool = False) -> ObserverRun:
+        """Reset, then step through every row of a validated log (see :mod:`observers.log`).
+
+        The built-in EKFs run the whole log in a compiled loop with the same results
+        (:mod:`observers.compiled`, through :meth:`_run_compiled`); ``reference=True`` forces the
+        Python loop below, the tested reference, which every other observer takes anyway.
+        """
+        signals = cols.log_signals(log)
         self.reset()
-        columns = [checked[c].to_numpy() for c in cols.LOG_COLUMNS]
-        n, m, p = len(checked), len(self.state_names), len(self.measurement_names)
+        if not reference:
+            compiled = self._run_compiled(signals)
+            if compiled is not None:
+                return compiled
+        n, m, p = len(signals), len(self.state_names), len(self.measurement_names)
         states = np.empty((n, m))
         covariances = np.empty((n, m, m))
         innovations = np.empty((n, p))
         innovation_covariances = np.empty((n, p, p))
         updated = np.empty(n, dtype=bool)
-        rows = zip(*(c.tolist() for c in columns), strict=True)
+        rows = signals.tolist()
         start = wall_clock.perf_counter()
-        for k, row in enumerate(rows):  # validate_log checked every value is finite
+        for k, row in enumerate(rows):  # log_signals checked every value is finite
             estimate = self._checked_step(Sample(*row))
             states[k] = estimate.state
             covariances[k] = estimate.covariance
@@ -199,7 +207,7 @@ class Observer(ABC):
         return ObserverRun(
             observer=self.name,
             state_names=tuple(self.state_names),
-            time=columns[0].copy(),
+            time=signals[:, 0].copy(),
             states=states,
             covariances=covariances,
             innovations=innovations,
@@ -207,6 +215,15 @@ class Observer(ABC):
             updated=updated,
             seconds_per_step=elapsed / n,
         )
+
+    def _run_compiled(self, signals: np.ndarray) -> ObserverRun | None:
+        """The whole log in compiled code, or None (the default) for the Python loop.
+
+        ``signals`` is the checked (n, 5) array of :func:`observers.log.log_signals`; the
+        observer has just been reset. The EKF template implements it
+        (:meth:`observers.ekf.ExtendedKalmanFilter._run_compiled`).
+        """
+        return None
 
 
 def settings_from_mapping(settings_type: type, data: Mapping[str, Any], owner: str) -> Any:

@@ -17,6 +17,10 @@ Minimum speed: the single-track model divides by the speed u. Below ``min_speed`
 filter neither predicts nor updates: the estimate and its covariance are held unchanged, the
 output is flagged ``updated = False``, and the next prediction starts from the last input
 that was above the limit. Stiffness is unobservable at such speeds anyway.
+
+Compiled fast path: :meth:`Observer.run` runs the built-in filters (adaptive-ekf, fixed-ekf,
+adaptive-ekf-zoh, dugoff-ekf) in a numba kernel with this same cycle (:mod:`observers.compiled`),
+unless a subclass overrides the model; ``run(log, reference=True)`` runs this Python code.
 """
 
 from __future__ import annotations
@@ -25,7 +29,7 @@ from abc import abstractmethod
 
 import numpy as np
 
-from observers.base import Estimate, Observer, Sample
+from observers.base import Estimate, Observer, ObserverRun, Sample
 
 
 class ExtendedKalmanFilter(Observer):
@@ -69,6 +73,13 @@ class ExtendedKalmanFilter(Observer):
         """(h(x), H = ∂h/∂x) at the current sample's steer angle and speed."""
 
     # --- the cycle ---------------------------------------------------------------------------
+    def _run_compiled(self, signals: np.ndarray) -> ObserverRun | None:
+        """The built-in filters' compiled loop (:mod:`observers.compiled`): the same cycle as
+        :meth:`_step`, used by :meth:`run` unless a subclass changes the model."""
+        from observers import compiled  # imports numba, and compiles on first use
+
+        return compiled.run_compiled(self, signals)
+
     def _step(self, sample: Sample, time_step: float) -> Estimate:
         # self.x and self.P are replaced, never modified in place, so an Estimate can hold them
         if sample.speed < self.min_speed:

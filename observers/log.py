@@ -102,6 +102,40 @@ def validate_log(
     return pd.DataFrame(out)
 
 
+def log_signals(log: pd.DataFrame | np.ndarray, source: str = "log") -> np.ndarray:
+    """The required columns of a log as one (n, 5) float array, in :data:`LOG_COLUMNS` order,
+    with exactly the checks of :func:`validate_log` (whose errors it raises).
+
+    ``log`` is a table, or already an (n, 5) array of those columns in that order. The checks
+    run on the array, which is cheaper than :func:`validate_log`; a log that fails them goes
+    through :func:`validate_log` for its error message.
+    """
+    if isinstance(log, np.ndarray):
+        if log.ndim != 2 or log.shape[1] != len(LOG_COLUMNS):
+            raise LogError(
+                f"{source}: expected an (n, {len(LOG_COLUMNS)}) array of "
+                f"{', '.join(LOG_COLUMNS)}, got shape {log.shape}"
+            )
+        signals = np.ascontiguousarray(log, dtype=float)
+    else:
+        try:
+            signals = np.column_stack([log[c].to_numpy(dtype=float) for c in LOG_COLUMNS])
+        except (AttributeError, KeyError, TypeError, ValueError):
+            signals = None
+    if (
+        signals is None
+        or signals.shape != (len(log), len(LOG_COLUMNS))
+        or len(log) < 2
+        or not np.all(np.isfinite(signals))
+        or not np.all(np.diff(signals[:, 0]) > 0)
+    ):
+        if isinstance(log, np.ndarray):
+            log = pd.DataFrame(signals, columns=list(LOG_COLUMNS))
+        checked = validate_log(log, source)  # raises the LogError naming column and row
+        signals = np.column_stack([checked[c].to_numpy() for c in LOG_COLUMNS])
+    return signals
+
+
 def read_log(path: str | Path) -> pd.DataFrame:
     """Read a CSV (or .parquet) log and validate it; returns all columns, checked ones as float."""
     path = Path(path)

@@ -279,7 +279,7 @@ def test_step_by_step_equals_run_and_rejects_bad_samples():
 
     _, log = _sine_log(LinearSingleTrack)
     observer = AdaptiveEKF(PAPER_VEHICLE)
-    whole = observer.run(log)
+    whole = observer.run(log, reference=True)  # the Python loop (run() is compiled otherwise)
     observer.reset()
     rows = log[list(cols.LOG_COLUMNS)].itertuples(index=False)
     stepped = np.array([observer.step(Sample(*row)).state for row in rows])
