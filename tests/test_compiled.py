@@ -16,9 +16,9 @@ import pandas as pd
 import pytest
 from numba import njit
 
-from observers import compiled
+from observers import batch, compiled
 from observers import log as cols
-from observers.adaptive_ekf import AdaptiveEKF
+from observers.adaptive_ekf import AdaptiveEKF, AdaptiveEKFSettings
 from observers.adaptive_ekf_zoh import AdaptiveEKFZOH
 from observers.base import Sample
 from observers.dugoff_ekf import DugoffEKF
@@ -274,6 +274,56 @@ def test_an_instance_with_its_own_model_method_runs_the_python_loop():
     )
     assert compiled.compiled_filter_of(observer) is None
     assert compiled.compiled_filter_of(AdaptiveEKF(VEHICLE.single_track())) is not None
+
+
+FIELDS = ("time", "states", "covariances", "innovations", "innovation_covariances", "updated")
+
+
+# --- many logs at once ------------------------------------------------------------------------
+@pytest.mark.parametrize("observer_class", BUILT_IN, ids=lambda c: c.name)
+def test_run_many_is_bitwise_each_log_alone(observer_class, logs):
+    """Per-log vehicles and settings, logs of different lengths, DataFrames and arrays."""
+    chosen = [logs["sine 80 km/h"], logs["below 3 m/s mid-log"], logs["step 50 km/h 30 deg"]]
+    chosen = [chosen[0].iloc[:301], chosen[1], cols.log_signals(chosen[2])]
+    base = VEHICLE.single_track()
+    vehicles = [
+        dataclasses.replace(base, cornering_stiffness_front=f * base.cornering_stiffness_front)
+        for f in (0.8, 1.0, 1.2)
+    ]
+    settings = [None, {"steer_noise_std_deg": 0.5}, observer_class.Settings()]
+    runs = batch.run_many(observer_class, vehicles, settings, chosen)
+    assert len(runs) == 3
+    for run, vehicle, setting, log in zip(runs, vehicles, settings, chosen, strict=True):
+        observer = (
+            observer_class.from_settings(vehicle, setting)
+            if isinstance(setting, dict)
+            else observer_class(vehicle, setting)
+        )
+        alone = observer.run(log if isinstance(log, pd.DataFrame) else _frame(log))
+        for field in FIELDS:
+            assert np.array_equal(getattr(run, field), getattr(alone, field), equal_nan=True)
+    assert runs[0].states.shape[0] == 301
+
+
+def test_run_many_one_vehicle_and_settings_for_all_and_a_plugin_fallback(logs):
+    log = logs["step 100 km/h 50 deg"]
+    runs = batch.run_many(AdaptiveEKF, VEHICLE.single_track(), AdaptiveEKFSettings(), [log] * 2)
+    np.testing.assert_array_equal(runs[0].states, runs[1].states)
+    # a class without a kernel runs log by log through its own run()
+    plugin_runs = batch.run_many(StifferModelEKF, VEHICLE.single_track(), None, [log])
+    expected = StifferModelEKF(VEHICLE.single_track()).run(log)
+    np.testing.assert_array_equal(plugin_runs[0].states, expected.states)
+    assert batch.run_many(AdaptiveEKF, VEHICLE.single_track(), None, []) == []
+    with pytest.raises(ValueError, match="2 vehicles for 1 logs"):
+        batch.run_many(AdaptiveEKF, [VEHICLE.single_track()] * 2, None, [log])
+    with pytest.raises(cols.LogError, match="log 1: .*time"):
+        bad = log.copy()
+        bad.loc[5, cols.TIME] = bad.loc[4, cols.TIME]
+        batch.run_many(AdaptiveEKF, VEHICLE.single_track(), None, [log, bad])
+
+
+def _frame(signals: np.ndarray) -> pd.DataFrame:
+    return pd.DataFrame(signals, columns=list(cols.LOG_COLUMNS))
 
 
 # --- the pieces -------------------------------------------------------------------------------
