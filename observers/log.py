@@ -118,22 +118,36 @@ def log_signals(log: pd.DataFrame | np.ndarray, source: str = "log") -> np.ndarr
             )
         signals = np.ascontiguousarray(log, dtype=float)
     else:
-        try:
-            signals = np.column_stack([log[c].to_numpy(dtype=float) for c in LOG_COLUMNS])
-        except (AttributeError, KeyError, TypeError, ValueError):
-            signals = None
+        signals = _required_columns(log)
     if (
         signals is None
         or signals.shape != (len(log), len(LOG_COLUMNS))
         or len(log) < 2
         or not np.all(np.isfinite(signals))
-        or not np.all(np.diff(signals[:, 0]) > 0)
+        or not np.all(signals[1:, 0] > signals[:-1, 0])
     ):
         if isinstance(log, np.ndarray):
             log = pd.DataFrame(signals, columns=list(LOG_COLUMNS))
         checked = validate_log(log, source)  # raises the LogError naming column and row
         signals = np.column_stack([checked[c].to_numpy() for c in LOG_COLUMNS])
     return signals
+
+
+def _required_columns(log: pd.DataFrame) -> np.ndarray | None:
+    """The LOG_COLUMNS of a table as an (n, 5) float array, unchecked; None if they cannot be
+    read as floats. Whole-table conversion first: reading five columns one by one costs
+    about 70 µs in pandas, the table at once (numeric columns) a few µs."""
+    try:
+        names = log.columns.tolist()  # plain strings: cheaper than pandas' index lookups
+        if len(set(names)) == len(names):
+            positions = [names.index(c) for c in LOG_COLUMNS]
+            return np.ascontiguousarray(log.to_numpy()[:, positions], dtype=float)
+    except (AttributeError, TypeError, ValueError):
+        pass
+    try:
+        return np.column_stack([log[c].to_numpy(dtype=float) for c in LOG_COLUMNS])
+    except (AttributeError, KeyError, TypeError, ValueError):
+        return None
 
 
 def read_log(path: str | Path) -> pd.DataFrame:
