@@ -105,7 +105,8 @@ class VehicleConstants(NamedTuple):
 
 class EKFOutputs(NamedTuple):
     """The output arrays a kernel fills, one row per sample: states (n, m), covariances
-    (n, m, m), innovations (n, 2), innovation_covariances (n, 2, 2), updated (n,) bool."""
+    (n, m, m) (or (0, m, m): not kept), innovations (n, 2), innovation_covariances (n, 2, 2),
+    updated (n,) bool."""
 
     states: np.ndarray
     covariances: np.ndarray
@@ -213,12 +214,15 @@ def _store(
     was_updated: bool,
     outputs: EKFOutputs,
 ) -> None:
-    """Write the estimate after sample k into the output rows (NaN innovation if held)."""
+    """Write the estimate after sample k into the output rows (NaN innovation if held); the
+    covariance only if the outputs keep covariances (:func:`allocate_outputs`)."""
     m = x.size
+    keep_covariances = outputs.covariances.shape[0] > 0
     for i in range(m):
         outputs.states[k, i] = x[i]
-        for j in range(m):
-            outputs.covariances[k, i, j] = P[i, j]
+        if keep_covariances:
+            for j in range(m):
+                outputs.covariances[k, i, j] = P[i, j]
     for i in range(2):
         outputs.innovations[k, i] = innovation[i] if was_updated else np.nan
         for j in range(2):
@@ -811,11 +815,12 @@ def compiled_filter_of(observer: Observer | type[Observer]) -> CompiledFilter | 
     return compiled
 
 
-def allocate_outputs(samples: int, states: int) -> EKFOutputs:
-    """Uninitialised output arrays for ``samples`` rows of an m = ``states`` filter."""
+def allocate_outputs(samples: int, states: int, keep_covariances: bool = True) -> EKFOutputs:
+    """Uninitialised output arrays for ``samples`` rows of an m = ``states`` filter; without
+    ``keep_covariances`` the covariance array has no rows and the kernels skip it."""
     return EKFOutputs(
         np.empty((samples, states)),
-        np.empty((samples, states, states)),
+        np.empty((samples if keep_covariances else 0, states, states)),
         np.empty((samples, 2)),
         np.empty((samples, 2, 2)),
         np.empty(samples, dtype=bool),

@@ -140,7 +140,9 @@ def score(
     distance, dimension = mahalanobis_distance(run, truth)
     if dimension and np.any(scored):
         cutoff = mahalanobis_cutoff(dimension, settings.confidence)
-        result["mahalanobis_outlier_share"] = float(np.mean(distance[scored] > cutoff))
+        distances = distance[scored]
+        if np.all(np.isfinite(distances)):  # NaN: no covariances (observers.batch) or broken
+            result["mahalanobis_outlier_share"] = float(np.mean(distances > cutoff))
     if np.any(scored):
         nis = run.normalised_innovation_squared()[scored]
         cutoff = nis_cutoff(len(run.innovations[0]), settings.confidence)

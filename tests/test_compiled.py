@@ -23,6 +23,7 @@ from observers.adaptive_ekf_zoh import AdaptiveEKFZOH
 from observers.base import Sample
 from observers.dugoff_ekf import DugoffEKF
 from observers.fixed_ekf import FixedEKFSettings, FixedStiffnessEKF
+from observers.metrics import score
 from tests.test_tyres import DUGOFF_SCALAR_CASES
 from truthsim.bench import build_maneuver, observer_parameters
 from truthsim.sensors import SensorSettings, measure
@@ -39,11 +40,15 @@ VEHICLE = load_vehicle("paper-sedan")
 
 
 def _linear_log(spec: dict, seed: int = 1) -> pd.DataFrame:
-    """A sensor log of the linear single-track truth on the manoeuvre ``spec``."""
+    """A sensor log of the linear single-track truth on the manoeuvre ``spec``, with the true
+    sideslip and yaw rate as truth columns (observers.log)."""
     maneuver = build_maneuver(spec, VEHICLE, None)
     plant = LinearSingleTrack(VEHICLE.single_track())
     truth = simulate(plant, maneuver, VEHICLE.steering_ratio, SimulationSettings(seed=seed))
-    return measure(truth, SensorSettings(), seed=seed + 1)
+    log = measure(truth, SensorSettings(), seed=seed + 1)
+    log[cols.SIDESLIP] = truth[cols.SIDESLIP].to_numpy()
+    log[cols.TRUE_PREFIX + cols.YAW_RATE] = truth[cols.YAW_RATE].to_numpy()
+    return log
 
 
 def _with_slow_stretch(log: pd.DataFrame, first: int, last: int) -> pd.DataFrame:
@@ -320,6 +325,27 @@ def test_run_many_one_vehicle_and_settings_for_all_and_a_plugin_fallback(logs):
         bad = log.copy()
         bad.loc[5, cols.TIME] = bad.loc[4, cols.TIME]
         batch.run_many(AdaptiveEKF, VEHICLE.single_track(), None, [log, bad])
+
+
+def test_run_many_without_covariances_keeps_everything_else(logs):
+    log = logs["below 3 m/s mid-log"]
+    full, lean = (
+        batch.run_many(AdaptiveEKF, VEHICLE.single_track(), None, [log], keep_covariances=keep)[0]
+        for keep in (True, False)
+    )
+    for field in FIELDS:
+        if field != "covariances":
+            assert np.array_equal(getattr(full, field), getattr(lean, field), equal_nan=True)
+    assert lean.covariances.shape == full.covariances.shape
+    assert np.isnan(lean.covariances).all() and lean.covariances.strides[0] == 0  # no memory
+    assert not lean.covariances.flags.writeable
+    truth = cols.truth_columns(log, AdaptiveEKF.state_names)
+    assert set(truth) == {cols.SIDESLIP, cols.YAW_RATE}
+    scores = {name: score(run, truth) for name, run in (("full", full), ("lean", lean))}
+    assert math.isnan(scores["lean"]["mahalanobis_outlier_share"])
+    assert not math.isnan(scores["full"]["mahalanobis_outlier_share"])
+    for metric in ("beta_rmse_deg", "nis_outlier_share"):
+        assert scores["lean"][metric] == scores["full"][metric]
 
 
 def _frame(signals: np.ndarray) -> pd.DataFrame:
