@@ -1,113 +1,243 @@
-"""Cost of one ``adaptive-ekf`` step against filterpy's ExtendedKalmanFilter, same run.
+"""Cost of one step of the built-in EKFs against filterpy's ExtendedKalmanFilter, and in a batch.
 
-Both filters run the same model (the paper's Euler transition, Jacobian and Qd from
-``AdaptiveEKF.transition``, the same h, H and R) on the same simulated log (sine passing,
-80 km/h, 10 s, 1001 samples), started from the same prior; filterpy does its own predict
-(``F P Fᵀ + Q``) and Joseph-form update. The estimates are checked to agree (so the two
-really run the same filter), then each filter is timed ``--repeats`` times, interleaved, and
-the fastest pass of each is kept. The result is a ratio, filterpy µs/step over ours, which is
-stable across machines where absolute times are not. Target: ratio > 1 (faster than filterpy).
+Per filter (adaptive-ekf, fixed-ekf, adaptive-ekf-zoh, dugoff-ekf), both sides run the same
+model on the same simulated log (sine passing, 80 km/h, 10 s, 1001 samples), from the same
+prior: the filter's own ``transition`` gives f, F and Qd and its ``measurement`` h and H;
+filterpy does its own predict (``F P Fᵀ + Q``) and Joseph-form update. The estimates are
+checked to agree (so the two really run the same filter), and ours are checked against our
+Python loop (``run(log, reference=True)``). Then each filter is timed ``--repeats`` times,
+interleaved, and the fastest pass of each is kept.
+
+"ours" is the loop of ``observer.run(log)`` (its ``seconds_per_step``: the compiled kernel),
+as filterpy's time is its loop; ``run()`` per step, with the log checks and the allocation of
+the outputs, is printed beside it, and so is our Python loop. The result is a ratio, filterpy
+µs/step over ours, which is stable across machines where absolute times are not.
+Targets: ratio ≥ 20 for adaptive-ekf, fixed-ekf, adaptive-ekf-zoh; ≥ 10 for dugoff-ekf.
+
+Batch: :func:`observers.batch.run_many` runs adaptive-ekf over ``--logs`` logs (the same
+truth, a different sensor-noise seed and front-stiffness prior per log), best of
+``--batch-repeats``. Throughput = observer steps / wall time of the whole ``run_many`` call,
+from the logs (DataFrames) to the ObserverRuns; the kernel's own rate (the parallel loop alone)
+is printed beside it, and the process's CPU time per step (both threads). The target,
+≥ 5 M observer steps per second, applies to the default outputs; the same batch with
+``keep_covariances=False`` is printed for information. This is an absolute number: on a
+machine shared with other jobs it measures what the cores were free to give.
+
+The kernels compile (or load from numba's cache) in a warm-up call before anything is timed.
 
     pip install '.[bench]' && python benchmarks/observer_step.py
 
-Exits with status 1 when the target is missed.
+Exits with status 1 when the filters disagree or a target is missed.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import sys
 import time
 
 import numpy as np
-from filterpy.kalman import ExtendedKalmanFilter
+import pandas as pd
+from filterpy.kalman import ExtendedKalmanFilter as FilterpyEKF
 
 from observers import log as cols
 from observers.adaptive_ekf import AdaptiveEKF
+from observers.adaptive_ekf_zoh import AdaptiveEKFZOH
+from observers.batch import run_many
+from observers.dugoff_ekf import DugoffEKF
+from observers.ekf import ExtendedKalmanFilter
+from observers.fixed_ekf import FixedStiffnessEKF
 from truthsim.bench import build_maneuver
 from truthsim.sensors import SensorSettings, measure
 from truthsim.simulate import SimulationSettings, simulate
 from truthsim.single_track import LinearSingleTrack
 from truthsim.vehicle import load_vehicle
 
+#: filter -> filterpy µs/step over ours must reach this
+RATIO_TARGETS = {
+    AdaptiveEKF: 20.0,
+    FixedStiffnessEKF: 20.0,
+    AdaptiveEKFZOH: 20.0,
+    DugoffEKF: 10.0,
+}
+#: observer steps per second of run_many for adaptive-ekf
+BATCH_TARGET = 5e6
+#: largest difference allowed, relative to each state's largest magnitude over the log
+AGREEMENT = 1e-9
 
-class PaperModelEKF(ExtendedKalmanFilter):
-    """filterpy's EKF with the paper's nonlinear transition (filterpy's own is F·x)."""
 
-    def __init__(self, model: AdaptiveEKF) -> None:
-        super().__init__(dim_x=6, dim_z=2)
+class ModelEKF(FilterpyEKF):
+    """filterpy's EKF with one of our filters' model: ``predict_x`` (filterpy's hook for a
+    nonlinear f) takes f, F and Qd from the filter's ``transition``; filterpy's ``predict``
+    then does P = F P Fᵀ + Q, and its ``update`` the Joseph form with our h, H and R."""
+
+    def __init__(self, model: ExtendedKalmanFilter) -> None:
+        size = len(model.state_names)
+        super().__init__(dim_x=size, dim_z=2)
+        model.reset()
         self.model = model
-        self.x = model.initial_state().reshape(6, 1)
+        self.x = model.initial_state().reshape(size, 1)
         self.P = model.initial_covariance()
         self.R = model.measurement_covariance()
+        self.transition_input = (0.0, 1.0, 0.0)  # (steer [rad], speed [m/s], Δt [s])
+        self._predicted_measurement = np.zeros((2, 1))
 
-    def predict_with(self, steer_angle: float, speed: float, time_step: float) -> None:
+    def predict_x(self, u=0) -> None:
+        steer_angle, speed, time_step = self.transition_input
         x_next, self.F, self.Q = self.model.transition(self.x[:, 0], steer_angle, speed, time_step)
-        self.x = x_next.reshape(6, 1)
-        self.P = self.F @ self.P @ self.F.T + self.Q
+        self.x = x_next.reshape(-1, 1)
+
+    def measurement_jacobian(self, x: np.ndarray, steer_angle: float, speed: float) -> np.ndarray:
+        """H for filterpy's update; keeps h for :meth:`predicted_measurement` (one call)."""
+        h, H = self.model.measurement(x[:, 0], steer_angle, speed)
+        self._predicted_measurement = h.reshape(2, 1)
+        return H
+
+    def predicted_measurement(self, x: np.ndarray, steer_angle: float, speed: float) -> np.ndarray:
+        return self._predicted_measurement
 
 
-def _jacobian(x, speed):
-    return np.array([[0.0, 1.0, 0.0, 0.0, 0.0, 0.0], [0.0, speed, speed, 0.0, 0.0, 0.0]])
-
-
-def _measurement(x, speed):
-    return np.array([[x[1, 0]], [speed * (x[2, 0] + x[1, 0])]])
-
-
-def run_filterpy(model: AdaptiveEKF, rows: list[tuple[float, ...]]) -> tuple[np.ndarray, float]:
-    """The same cycle as observers.ekf with filterpy doing the linear algebra."""
-    ekf = PaperModelEKF(model)
-    states = np.empty((len(rows), 6))
+def run_filterpy(model: ExtendedKalmanFilter, rows: list[list[float]]) -> tuple[np.ndarray, float]:
+    """The cycle of observers.ekf (no sample of this log is below the minimum speed) with
+    filterpy doing the linear algebra: (states, seconds per step of the loop)."""
+    ekf = ModelEKF(model)
+    states = np.empty((len(rows), len(model.state_names)))
     previous = None
     start = time.perf_counter()
     for k, (t, steer, speed, yaw_rate, lateral) in enumerate(rows):
         if previous is not None:
-            ekf.predict_with(previous[1], previous[2], t - previous[0])
+            ekf.transition_input = (previous[1], previous[2], t - previous[0])
+            ekf.predict()
         previous = (t, steer, speed)
         ekf.update(
-            np.array([[yaw_rate], [lateral]]), _jacobian, _measurement, args=speed, hx_args=speed
+            np.array([[yaw_rate], [lateral]]),
+            ekf.measurement_jacobian,
+            ekf.predicted_measurement,
+            args=(steer, speed),
+            hx_args=(steer, speed),
         )
         states[k] = ekf.x[:, 0]
     return states, (time.perf_counter() - start) / len(rows)
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=7)
-    args = parser.parse_args(argv)
+def scaled_difference(states: np.ndarray, reference: np.ndarray) -> float:
+    """max |states − reference| over each reference state's largest magnitude."""
+    return float(np.max(np.abs(states - reference) / np.max(np.abs(reference), axis=0)))
 
+
+def paper_sine_truth() -> tuple[pd.DataFrame, object]:
     vehicle = load_vehicle("paper-sedan")
     maneuver = build_maneuver({"type": "sine-passing"}, vehicle, None)
-    truth = simulate(
-        LinearSingleTrack(vehicle.single_track()),
-        maneuver,
-        vehicle.steering_ratio,
-        SimulationSettings(seed=1),
+    plant = LinearSingleTrack(vehicle.single_track())
+    truth = simulate(plant, maneuver, vehicle.steering_ratio, SimulationSettings(seed=1))
+    return truth, vehicle.single_track()
+
+
+def compare_with_filterpy(log: pd.DataFrame, vehicle, repeats: int) -> bool:
+    """The per-filter table; True if every filter agrees and meets its ratio target."""
+    rows = cols.log_signals(log).tolist()
+    ok = True
+    best = {}
+    for observer_class in RATIO_TARGETS:
+        observer = observer_class(vehicle)
+        compiled_run = observer.run(log)  # warm-up: compiles or loads the kernel
+        python_run = observer.run(log, reference=True)
+        filterpy_states, _ = run_filterpy(observer_class(vehicle), rows)
+        versus_filterpy = scaled_difference(compiled_run.states, filterpy_states)
+        versus_python = scaled_difference(compiled_run.states, python_run.states)
+        print(
+            f"{observer_class.name:17s} agreement: vs filterpy {versus_filterpy:.1e}, "
+            f"vs our Python loop {versus_python:.1e} (max scaled state difference)"
+        )
+        if max(versus_filterpy, versus_python) > AGREEMENT:
+            print(f"  the filters disagree (limit {AGREEMENT:.0e})")
+            ok = False
+        best[observer_class] = dict.fromkeys(("ours", "run", "filterpy", "python"), math.inf)
+    for _ in range(repeats):
+        for observer_class in RATIO_TARGETS:
+            times = best[observer_class]
+            observer = observer_class(vehicle)
+            start = time.perf_counter()
+            run = observer.run(log)
+            times["run"] = min(times["run"], (time.perf_counter() - start) / len(rows))
+            times["ours"] = min(times["ours"], run.seconds_per_step)
+            times["filterpy"] = min(times["filterpy"], run_filterpy(observer, rows)[1])
+            python = observer.run(log, reference=True).seconds_per_step
+            times["python"] = min(times["python"], python)
+    print()
+    print(
+        f"{'µs/step':17s} {'ours':>7s} {'filterpy':>9s} {'ratio':>7s} {'target':>7s}"
+        f"   {'run()':>7s} {'Python loop':>11s}"
     )
+    for observer_class, target in RATIO_TARGETS.items():
+        times = best[observer_class]
+        ratio = times["filterpy"] / times["ours"]
+        verdict = "met" if ratio >= target else "MISSED"
+        ok = ok and ratio >= target
+        print(
+            f"{observer_class.name:17s} {1e6 * times['ours']:7.2f} "
+            f"{1e6 * times['filterpy']:9.1f} {ratio:7.1f} {'≥ ' + format(target, 'g'):>7s} "
+            f"{verdict:6s} {1e6 * times['run']:5.2f} {1e6 * times['python']:11.1f}"
+        )
+    return ok
+
+
+def batch_throughput(truth: pd.DataFrame, vehicle, logs: int, repeats: int) -> bool:
+    """run_many over ``logs`` logs; True if the throughput target is met (with the default
+    outputs; ``keep_covariances=False`` is timed too and printed for information)."""
+    sensor_logs = [measure(truth, SensorSettings(), seed=100 + i) for i in range(logs)]
+    vehicles = [
+        dataclasses.replace(
+            vehicle,
+            cornering_stiffness_front=vehicle.cornering_stiffness_front * (0.8 + 0.4 * i / logs),
+        )
+        for i in range(logs)
+    ]
+    steps = sum(len(log) for log in sensor_logs)
+    run_many(AdaptiveEKF, vehicles[:2], None, sensor_logs[:2])  # warm-up: compiles or loads
+    print()
+    throughput = {}
+    for keep_covariances in (True, False):
+        best_wall = best_kernel = best_cpu = math.inf
+        for _ in range(repeats):
+            start, cpu_start = time.perf_counter(), time.process_time()
+            runs = run_many(
+                AdaptiveEKF, vehicles, None, sensor_logs, keep_covariances=keep_covariances
+            )
+            best_wall = min(best_wall, time.perf_counter() - start)
+            best_cpu = min(best_cpu, time.process_time() - cpu_start)
+            best_kernel = min(best_kernel, runs[0].seconds_per_step * steps)
+            del runs  # free the outputs (0.4 GB) before the next pass
+        throughput[keep_covariances] = steps / best_wall
+        label = "" if keep_covariances else ", keep_covariances=False"
+        print(
+            f"run_many adaptive-ekf{label}, {logs} logs, {steps} steps: "
+            f"{steps / best_wall / 1e6:.2f} M steps/s; the parallel loop alone "
+            f"{steps / best_kernel / 1e6:.2f} M steps/s; CPU time {1e9 * best_cpu / steps:.0f} ns "
+            "per step"
+        )
+    met = throughput[True] >= BATCH_TARGET
+    print(
+        f"batch throughput {throughput[True] / 1e6:.2f} M steps/s, target ≥ "
+        f"{BATCH_TARGET / 1e6:g} M: {'met' if met else 'MISSED'}"
+    )
+    return met
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=7, help="timed passes per filter")
+    parser.add_argument("--logs", type=int, default=1000, help="logs in the batch")
+    parser.add_argument("--batch-repeats", type=int, default=3, help="timed batch passes")
+    args = parser.parse_args(argv)
+
+    truth, vehicle = paper_sine_truth()
     log = measure(truth, SensorSettings(), seed=2)
-    rows = list(zip(*(log[c].tolist() for c in cols.LOG_COLUMNS), strict=True))
-    ours = AdaptiveEKF(vehicle.single_track())
-
-    reference, _ = run_filterpy(ours, rows)
-    estimates = ours.run(log).states
-    scale = np.max(np.abs(reference), axis=0)
-    disagreement = float(np.max(np.abs(estimates - reference) / scale))
-    if disagreement > 1e-9:
-        print(f"the two filters disagree (max scaled difference {disagreement:.2e})")
-        return 1
-
-    ours_best = filterpy_best = math.inf
-    for _ in range(args.repeats):
-        ours_best = min(ours_best, ours.run(log).seconds_per_step)
-        filterpy_best = min(filterpy_best, run_filterpy(ours, rows)[1])
-    ratio = filterpy_best / ours_best
-    print(f"same estimates: max scaled difference {disagreement:.1e}")
-    print(f"adaptive-ekf   {1e6 * ours_best:7.1f} µs/step")
-    print(f"filterpy EKF   {1e6 * filterpy_best:7.1f} µs/step")
-    print(f"ratio filterpy/ours = {ratio:.2f}  (target > 1: {'met' if ratio > 1 else 'MISSED'})")
-    return 0 if ratio > 1 else 1
+    filters_ok = compare_with_filterpy(log, vehicle, args.repeats)
+    batch_ok = batch_throughput(truth, vehicle, args.logs, args.batch_repeats)
+    return 0 if filters_ok and batch_ok else 1
 
 
 if __name__ == "__main__":
