@@ -20,7 +20,6 @@ run's arrays are views of them. ``keep_covariances=False`` leaves the covariance
 
 from __future__ import annotations
 
-import time as wall_clock
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -91,8 +90,8 @@ def run_many(
     size = len(observer_class.state_names)
     outputs = compiled.allocate_outputs(int(starts[-1]), size, keep_covariances)
     stacked = np.concatenate(signals)
-    start = wall_clock.perf_counter()
-    kernels.logs_kernel(
+    elapsed = compiled.timed_call(
+        kernels.logs_kernel,
         stacked,
         starts,
         np.stack([observer.x for observer in observers]),
@@ -103,7 +102,7 @@ def run_many(
         float(observers[0].nominal_time_step),
         outputs,
     )
-    seconds_per_step = (wall_clock.perf_counter() - start) / starts[-1]
+    seconds_per_step = elapsed / starts[-1]
     not_kept = np.full((size, size), np.nan)
     runs = []
     for i, observer in enumerate(observers):

@@ -46,6 +46,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import NamedTuple
 
+import numba
 import numpy as np
 from numba import njit, prange
 from numba.extending import register_jitable
@@ -860,8 +861,8 @@ def run_compiled(observer: ExtendedKalmanFilter, signals: np.ndarray) -> Observe
         return None
     outputs = allocate_outputs(len(signals), len(observer.state_names))
     parameters = compiled.parameters(observer)
-    start = wall_clock.perf_counter()
-    compiled.log_kernel(
+    elapsed = timed_call(
+        compiled.log_kernel,
         signals,
         observer.x,
         observer.P,
@@ -871,9 +872,24 @@ def run_compiled(observer: ExtendedKalmanFilter, signals: np.ndarray) -> Observe
         float(observer.nominal_time_step),
         outputs,
     )
-    elapsed = wall_clock.perf_counter() - start
     leave_at_end_of_log(observer, signals, outputs)
     return make_run(observer, signals[:, TIME].copy(), outputs, elapsed / len(signals))
+
+
+def timed_call(kernel: Callable[..., None], *arguments: object) -> float:
+    """Call ``kernel(*arguments)``; returns the wall-clock time of the call alone [s].
+
+    The first call of a kernel in a process compiles it or loads it from numba's cache (0.1 s
+    to a few seconds); that happens before the clock starts (``Dispatcher.compile`` for the
+    arguments' types), so ``seconds_per_step`` is the cost of the loop, as for the Python loop.
+    (Later calls skip that step, as it costs about 0.1 ms; the callers here always pass the
+    same array types, C-contiguous float64.)
+    """
+    if not kernel.overloads:
+        kernel.compile(tuple(numba.typeof(argument) for argument in arguments))
+    start = wall_clock.perf_counter()
+    kernel(*arguments)
+    return wall_clock.perf_counter() - start
 
 
 def leave_at_end_of_log(
