@@ -110,14 +110,17 @@ def saturating() -> tuple[pd.DataFrame, object]:
 def relative_differences(fast, reference) -> dict[str, float]:
     """Largest |fast − reference| of each output over its scale: a state's largest |value|
     over the log; sqrt(max P_ii · max P_jj) for a covariance entry; likewise for the
-    innovations and their covariance (over the updated samples)."""
+    innovations and their covariance (over the updated samples). A zero scale demands
+    equality."""
     done = reference.updated
 
     def scaled(a: np.ndarray, b: np.ndarray, scale: np.ndarray) -> float:
-        return float(np.max(np.abs(a - b) / scale))
+        if a.size == 0:  # no sample updated
+            return 0.0
+        return float(np.max(np.abs(a - b) / np.maximum(scale, np.finfo(float).tiny)))
 
     def covariance_scale(p: np.ndarray) -> np.ndarray:
-        sigma = np.sqrt(np.max(np.diagonal(p, axis1=1, axis2=2), axis=0))
+        sigma = np.sqrt(np.max(np.diagonal(p, axis1=1, axis2=2), axis=0, initial=0.0))
         return np.outer(sigma, sigma)
 
     return {
@@ -128,7 +131,7 @@ def relative_differences(fast, reference) -> dict[str, float]:
         "innovations": scaled(
             fast.innovations[done],
             reference.innovations[done],
-            np.max(np.abs(reference.innovations[done]), 0),
+            np.max(np.abs(reference.innovations[done]), 0, initial=0.0),
         ),
         "innovation_covariances": scaled(
             fast.innovation_covariances[done],
@@ -259,6 +262,24 @@ def test_a_subclass_that_changes_only_settings_takes_the_kernel(logs):
     assert_runs_agree(observer.run(log), observer.run(log, reference=True))
     same = FixedStiffnessEKF(VEHICLE.single_track(), FixedEKFSettings(stiffness_fraction=1.0))
     np.testing.assert_array_equal(observer.run(log).states, same.run(log).states)
+
+
+class SlowerLimitEKF(DugoffEKF):
+    """A plug-in with another minimum speed: a number the kernel takes, not a model change."""
+
+    name = "slower-limit-ekf"
+    min_speed = 15.0
+
+
+def test_a_subclass_with_another_minimum_speed_takes_the_kernel(logs):
+    assert compiled.compiled_filter_of(SlowerLimitEKF) is not None
+    observer = SlowerLimitEKF(VEHICLE.single_track())
+    for log in (logs["below 3 m/s mid-log"], logs["step 50 km/h 30 deg"]):  # 50 km/h < 15 m/s
+        fast, reference = observer.run(log), observer.run(log, reference=True)
+        assert_runs_agree(fast, reference)
+    assert not fast.updated.any()  # every sample held: the prior throughout
+    np.testing.assert_array_equal(fast.states, np.tile(observer.initial_state(), (len(log), 1)))
+    assert observer._last_input is None
 
 
 @pytest.mark.parametrize("observer_class", [StifferModelEKF, OtherStiffnessEKF])
