@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from observers import compiled
 from observers import log as cols
 from observers.base import Observer, ObserverRun, settings_from_mapping
 from observers.model import SingleTrackParameters
@@ -78,8 +79,6 @@ def run_many(
     ]
     if count == 0:
         return []
-    from observers import compiled  # imports numba, and compiles on first use
-
     kernels = compiled.compiled_filter_of(observer_class)
     if kernels is None:
         return [observer.run(log) for observer, log in zip(observers, logs, strict=True)]

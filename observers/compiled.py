@@ -22,14 +22,17 @@ numba (:func:`numba.extending.register_jitable` below): the single-track equatio
 paper's Appendix entries and Bx of :mod:`observers.model`, φ1 and the ZOH step of
 :mod:`observers.adaptive_ekf_zoh`, and the scalar Dugoff force of :mod:`tyres.dugoff`. What a
 kernel writes out itself is the assembly of x⁻, F, Qd, h and H from those pieces, line by line
-as in each filter's ``transition`` and ``measurement``. ``tests/test_compiled.py`` checks the
-estimates, covariances and innovations against the Python loop.
+as in each filter's ``transition`` and ``measurement``: a change there must be made here too,
+and ``tests/test_compiled.py``, which checks the estimates, covariances and innovations
+against the Python loop, fails until it is.
 
 numba options: ``cache=True`` (the first run compiles and stores the machine code under
 ``__pycache__``; :func:`_drop_stale_cache`), fastmath off: IEEE arithmetic in program order,
 so the same inputs give bitwise the same outputs, alone or in a batch. The cycle helpers are
-inlined (``inline="always"``) into each filter's kernel, where the state size is a constant:
-the 6 × 6 loops then unroll, which makes the kernel about 1.6 × faster than with calls.
+inlined (``inline="always"``) into each filter's kernel, where the state size is a constant,
+so that LLVM can unroll the m × m loops: an adaptive-ekf step measured 0.34 µs so, against
+0.55 µs with the helpers called and the size read from the arrays. (Skipping the zeros of F
+and H, in branches or by index lists, measured slower than these dense loops.)
 
 A kernel gets the filter's parameters as one float vector (per log), laid out by the index
 constants below; the ``_*_parameters`` functions read them from an observer, from the same
@@ -809,11 +812,11 @@ def compiled_filter_of(observer: Observer | type[Observer]) -> CompiledFilter | 
     owner = next((base for base in cls.__mro__ if base in COMPILED_FILTERS), None)
     if owner is None:
         return None
-    compiled = COMPILED_FILTERS[owner]
-    for name in MODEL_ATTRIBUTES + compiled.extra_model_attributes:
+    kernels = COMPILED_FILTERS[owner]
+    for name in MODEL_ATTRIBUTES + kernels.extra_model_attributes:
         if name in own_attributes or getattr(cls, name) is not getattr(owner, name):
             return None
-    return compiled
+    return kernels
 
 
 def allocate_outputs(samples: int, states: int, keep_covariances: bool = True) -> EKFOutputs:
@@ -856,13 +859,13 @@ def run_compiled(observer: ExtendedKalmanFilter, signals: np.ndarray) -> Observe
     would leave: the last estimate, time and input, so that ``step`` continues from there.
     ``seconds_per_step`` is the wall-clock time of the kernel call over n.
     """
-    compiled = compiled_filter_of(observer)
-    if compiled is None:
+    kernels = compiled_filter_of(observer)
+    if kernels is None:
         return None
     outputs = allocate_outputs(len(signals), len(observer.state_names))
-    parameters = compiled.parameters(observer)
+    parameters = kernels.parameters(observer)
     elapsed = timed_call(
-        compiled.log_kernel,
+        kernels.log_kernel,
         signals,
         observer.x,
         observer.P,
