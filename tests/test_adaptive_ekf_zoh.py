@@ -12,9 +12,10 @@ from scipy.linalg import expm
 
 from observers import log as cols
 from observers.adaptive_ekf import AdaptiveEKF
-from observers.adaptive_ekf_zoh import AdaptiveEKFZOH, phi1_2x2, system_matrix
+from observers.adaptive_ekf_zoh import AdaptiveEKFZOH
 from observers.model import single_track_derivatives
 from observers.registry import describe_observers, get_observer
+from observers.zoh import phi1_2x2, system_matrix
 from tests.conftest import PAPER_VEHICLE, SineSteer
 from truthsim.models.single_track import LinearSingleTrack
 from truthsim.pipeline.metrics import mahalanobis_cutoff, mahalanobis_distance

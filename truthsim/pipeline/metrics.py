@@ -242,8 +242,11 @@ def mahalanobis_outlier_share(context: RunContext) -> float:
     distance, dimension = mahalanobis_distance(context.run, context.truth)
     if not dimension or not np.any(context.scored):
         return math.nan
+    distances = distance[context.scored]
+    if not np.all(np.isfinite(distances)):  # no covariances (observers.batch) or broken
+        return math.nan
     cutoff = mahalanobis_cutoff(dimension, context.settings.confidence)
-    return float(np.mean(distance[context.scored] > cutoff))
+    return float(np.mean(distances > cutoff))
 
 
 def nis_outlier_share(context: RunContext) -> float:
