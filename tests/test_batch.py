@@ -4,8 +4,10 @@ one at a time (truthsim.pipeline.simulate.simulate)."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 from scipy.integrate import DOP853, RK23, RK45
 
@@ -109,3 +111,43 @@ def test_batches_it_cannot_run_are_refused(model: TwoTrackModel) -> None:
     with pytest.raises(ConfigError, match="Radau"):
         simulate_many(radau, runs[:1], RATIO)
     assert simulate_many(model, [], RATIO) == []
+
+
+def test_the_runner_batched_gives_the_numbers_run_by_run():
+    """run_suite(batched=True): the linear truth (restarted per sample, never batched) and
+    every observer give exactly the numbers of the run-by-run path; the batched 7-DOF
+    truths differ from their single runs within the integration tolerance, so their scores
+    agree to the solver's level."""
+    from truthsim.pipeline.runner import run_suite
+    from truthsim.pipeline.suite import suite_from_mapping
+
+    suite = suite_from_mapping(
+        {
+            "vehicle": "paper-sedan",
+            "seeds": [1, 2],
+            "observers": ["adaptive-ekf", "fixed-ekf"],
+            "cases": [
+                {"name": "lin", "truth": "linear-single-track",
+                 "maneuver": {"type": "sine-passing", "duration_s": 2}},
+                {"name": "seven-a", "truth": "two-track-7dof",
+                 "maneuver": {"type": "step-steer", "speed_kph": 60,
+                              "steering_wheel_angle_deg": 40, "duration_s": 2}},
+                {"name": "seven-b", "truth": "two-track-7dof",
+                 "maneuver": {"type": "sine-passing", "speed_kph": 90, "duration_s": 2}},
+            ],
+        },
+        Path("batch-test.yaml"),
+    )  # fmt: skip
+    single = run_suite(suite).results_frame().drop(columns="us_per_step")
+    batched = run_suite(suite, batched=True).results_frame().drop(columns="us_per_step")
+    assert list(single.columns) == list(batched.columns)
+    linear = single["truth"] == "linear-single-track"
+    pd.testing.assert_frame_equal(single[linear], batched[linear])
+    seven = ~linear
+    assert seven.sum() == 8
+    for column in ("beta_rmse_deg", "yaw_rate_rmse_deg_s", "cf_final_error_pct"):
+        np.testing.assert_allclose(
+            batched.loc[seven, column], single.loc[seven, column], rtol=2e-3, atol=1e-6
+        )
+    assert not np.array_equal(batched.loc[seven, "beta_rmse_deg"],
+                              single.loc[seven, "beta_rmse_deg"])  # really batched  # fmt: skip

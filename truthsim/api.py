@@ -160,11 +160,13 @@ def run_suite(
     out: str | Path | None = None,
     figures: bool = True,
     force: bool = False,
+    batched: bool = False,
 ) -> BenchResult:
     """Run a benchmark suite: a built-in name, a suite file, a mapping in the suite-file
     format (relative paths from the working directory) or a loaded :class:`Suite`.
 
     seeds, observers: override the suite's seeds, keep only these observers (label or name);
+    batched: evaluate the runs together (:func:`truthsim.pipeline.runner.run_suite`);
     out: write the report there (results.csv, results.md, time series, figures unless
     ``figures=False``), replacing the folder a previous run wrote (a folder truthsim did not
     write only with ``force=True``). Returns the :class:`BenchResult` (``.results_frame()``: the
@@ -177,11 +179,11 @@ def run_suite(
     else:
         loaded = load_suite(suite)
     if out is None:
-        return run_loaded_suite(loaded, seeds=seeds, observers=observers)
+        return run_loaded_suite(loaded, seeds=seeds, observers=observers, batched=batched)
     from truthsim.output.files import output_folder
     from truthsim.output.report import write_report
 
     with output_folder(Path(out), force=force) as staging:  # checked before the run
-        result = run_loaded_suite(loaded, seeds=seeds, observers=observers)
+        result = run_loaded_suite(loaded, seeds=seeds, observers=observers, batched=batched)
         write_report(result, staging, figures=figures)
     return result

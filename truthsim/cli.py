@@ -73,7 +73,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
         with Progress("cases", total, quiet=args.quiet) as progress:
             result = run_suite(
                 suite, seeds=args.seed, observers=args.observer, progress=progress.step,
-                warn=_warn,
+                warn=_warn, batched=args.batched,
             )  # fmt: skip
         count = figure_candidates(result) if not args.no_figures else 0
         with Progress("figures", count, quiet=args.quiet or not count) as progress:
@@ -298,6 +298,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--force", action="store_true", help="replace --out even if truthsim did not write it"
     )
     bench.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    bench.add_argument(
+        "--batched",
+        action="store_true",
+        help="run the (case, seed) runs together (the 7-DOF truths then agree with single "
+        "runs within the integration tolerance)",
+    )
     bench.set_defaults(func=cmd_bench)
 
     observers = sub.add_parser("observers", help="list the registered observers")

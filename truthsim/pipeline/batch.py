@@ -171,6 +171,17 @@ def _stacked_derivatives(truth_model: TruthModel, state_size: int):
     return run_by_run
 
 
+def can_batch(truth_model: TruthModel) -> bool:
+    """Whether :func:`simulate_many` takes runs of ``truth_model``: continuous, one of
+    :data:`PER_RUN_METHODS`, one solver per run (not restarted at each sample)."""
+    solver = truth_model.solver
+    return (
+        not truth_model.discrete
+        and solver.method in PER_RUN_METHODS
+        and not solver.restart_each_sample
+    )
+
+
 def simulate_many(
     truth_model: TruthModel, runs: Sequence[Run], steering_ratio: float
 ) -> list[pd.DataFrame]:
@@ -186,7 +197,7 @@ def simulate_many(
     if not runs:
         return []
     solver = truth_model.solver
-    if truth_model.discrete or solver.method not in PER_RUN_METHODS or solver.restart_each_sample:
+    if not can_batch(truth_model):
         kind = "discrete" if truth_model.discrete else solver.method
         if solver.restart_each_sample:
             kind += ", restarted at each sample"

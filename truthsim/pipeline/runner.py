@@ -21,10 +21,12 @@ import pandas as pd
 import maneuvers
 from observers import log as cols
 from observers.base import Observer, ObserverRun
+from observers.batch import run_many
 from observers.registry import get_observer
 from truthsim.errors import ConfigError
 from truthsim.models.base import POSITION_X, POSITION_Y, YAW_ANGLE, TruthModel
 from truthsim.models.registry import make_truth_model
+from truthsim.pipeline.batch import Run, can_batch, simulate_many
 from truthsim.pipeline.metrics import METRICS, RESULT_COLUMNS, MetricSettings, RunContext
 from truthsim.pipeline.sensors import measure, sensor_settings_from_mapping
 from truthsim.pipeline.simulate import SimulationSettings, simulate
@@ -87,12 +89,21 @@ def run_suite(
     observers: Sequence[str] | None = None,
     progress: Callable[[str], None] | None = None,
     warn: Callable[[str], None] | None = None,
+    batched: bool = False,
 ) -> BenchResult:
     """Run every case of ``suite`` for every seed; ``observers`` filters by label or name.
 
     progress(label) is called before each (case, seed) — len(cases) × len(seeds) calls;
-    warn(message) for each truth
-    warning (:mod:`truthsim.pipeline.truth_checks`), which also goes in results.csv."""
+    warn(message) for each truth warning (:mod:`truthsim.pipeline.truth_checks`), which also
+    goes in results.csv.
+
+    batched: evaluate the (case, seed) runs together — the truths of each truth model that
+    can be integrated as a batch in one :func:`~truthsim.pipeline.batch.simulate_many` call,
+    each observer over all logs in one :func:`~observers.batch.run_many` call. The noise
+    draws and the observers' arithmetic are the same as run by run; a batched 7-DOF truth
+    differs from its single run within the integration tolerance (one step size for the
+    batch, :mod:`truthsim.pipeline.batch`), so the scores do too, at that level.
+    """
     entries = suite.observers
     if observers:
         known = {o.label for o in entries} | {o.name for o in entries}
@@ -106,49 +117,110 @@ def run_suite(
     vehicle = load_vehicle(_vehicle_reference(suite))
     observer_classes = validate_suite(suite, vehicle, entries)
     seeds = tuple(seeds) if seeds else suite.seeds
+    jobs = [(case, seed) for case in suite.cases for seed in seeds]
+    simulated = _simulate_jobs(suite, vehicle, jobs, batched, progress)
     sensor_settings = sensor_settings_from_mapping(suite.sensors)
+    logs = [
+        measure(truth, sensor_settings, seed=case_seeds(seed, case.name)[1])
+        for (case, seed), (_, _, truth) in zip(jobs, simulated, strict=True)
+    ]
+    runs_by_label = {
+        entry.label: _observe(observer_classes[entry.label], entry, simulated, logs, batched)
+        for entry in entries
+    }
     metric_settings = MetricSettings(adaptation_window=suite.adaptation_window)
-
     case_runs = []
-    for case in suite.cases:
-        for seed in seeds:
-            if progress:
-                progress(f"{case.name} (seed {seed}, {case.truth})")
-            truth_seed, sensor_seed = case_seeds(seed, case.name)
-            maneuver, truth_model, truth = simulate_case(suite, case, vehicle, truth_seed)
-            log = measure(truth, sensor_settings, seed=sensor_seed)
-            observer_vehicle = truth_model.observer_parameters()
-            truth_by_state = {c: truth[c].to_numpy() for c in truth.columns}
-            hits = cone_hits(maneuver, truth, vehicle)
-            warnings = truth_warnings(truth_model, truth)
-            for warning in warnings:
-                if warn:
-                    warn(f"case {case.name}, seed {seed}: {warning}")
-            case_values = {
-                "truth": case.truth,
-                "peak_lateral_acceleration_g": peak_lateral_acceleration_g(truth),
-                "cone_hits": hits,
-                "truth_warnings": "; ".join(warnings),
-            }
-            runs, metrics = {}, {}
-            for entry in entries:
-                observer = observer_classes[entry.label].from_settings(
-                    observer_vehicle, entry.settings
-                )
-                run = observer.run(log)
-                context = RunContext(
-                    run,
-                    truth_by_state,
-                    metric_settings,
-                    truth_model.signals,
-                    {**case_values, "observer_type": entry.name},
-                )
-                runs[entry.label] = run
-                metrics[entry.label] = {m.name: m.compute(context) for m in METRICS}
-            case_runs.append(
-                CaseRun(case, seed, truth_model, truth, log, runs, metrics, maneuver, hits)
+    for index, ((case, seed), (maneuver, truth_model, truth)) in enumerate(
+        zip(jobs, simulated, strict=True)
+    ):
+        truth_by_state = {c: truth[c].to_numpy() for c in truth.columns}
+        hits = cone_hits(maneuver, truth, vehicle)
+        warnings = truth_warnings(truth_model, truth)
+        for warning in warnings:
+            if warn:
+                warn(f"case {case.name}, seed {seed}: {warning}")
+        case_values = {
+            "truth": case.truth,
+            "peak_lateral_acceleration_g": peak_lateral_acceleration_g(truth),
+            "cone_hits": hits,
+            "truth_warnings": "; ".join(warnings),
+        }
+        runs, metrics = {}, {}
+        for entry in entries:
+            run = runs_by_label[entry.label][index]
+            context = RunContext(
+                run,
+                truth_by_state,
+                metric_settings,
+                truth_model.signals,
+                {**case_values, "observer_type": entry.name},
             )
+            runs[entry.label] = run
+            metrics[entry.label] = {m.name: m.compute(context) for m in METRICS}
+        case_runs.append(
+            CaseRun(case, seed, truth_model, truth, logs[index], runs, metrics, maneuver, hits)
+        )
     return BenchResult(suite, vehicle, case_runs)
+
+
+def _simulate_jobs(
+    suite: Suite,
+    vehicle: VehicleParameters,
+    jobs: list[tuple[Case, int]],
+    batched: bool,
+    progress: Callable[[str], None] | None,
+) -> list[tuple[maneuvers.Maneuver, TruthModel, pd.DataFrame]]:
+    """(manoeuvre, truth model, truth) of every (case, seed), in order: one by one, or
+    (``batched``) each truth model's batchable jobs in one simulate_many call."""
+    results: list = [None] * len(jobs)
+    groups: dict[str, list[int]] = {}
+    for index, (case, seed) in enumerate(jobs):
+        if progress:
+            progress(f"{case.name} (seed {seed}, {case.truth})")
+        if batched:
+            groups.setdefault(case.truth, []).append(index)
+        else:
+            results[index] = simulate_case(suite, case, vehicle, case_seeds(seed, case.name)[0])
+    for name, indices in groups.items():
+        truth_model = make_truth_model(name, vehicle)
+        members = []
+        for index in indices:
+            case, seed = jobs[index]
+            maneuver = build_maneuver(
+                case.maneuver, vehicle, suite.base_dir, where=f"case {case.name}"
+            )
+            settings = SimulationSettings(
+                sample_rate=suite.sample_rate,
+                steer_noise_std=suite.steer_noise_std,
+                seed=case_seeds(seed, case.name)[0],
+            )
+            members.append((index, maneuver, settings))
+        if can_batch(truth_model) and len(members) > 1:
+            truths = simulate_many(
+                truth_model, [Run(m, s) for _, m, s in members], vehicle.steering_ratio
+            )
+        else:
+            truths = [simulate(truth_model, m, vehicle.steering_ratio, s) for _, m, s in members]
+        for (index, maneuver, _), truth in zip(members, truths, strict=True):
+            results[index] = (maneuver, truth_model, truth)
+    return results
+
+
+def _observe(
+    observer_class: type[Observer],
+    entry: ObserverEntry,
+    simulated: list[tuple[maneuvers.Maneuver, TruthModel, pd.DataFrame]],
+    logs: list[pd.DataFrame],
+    batched: bool,
+) -> list[ObserverRun]:
+    """One observer's run on every log, one by one or (``batched``) in one run_many call."""
+    parameters = [truth_model.observer_parameters() for _, truth_model, _ in simulated]
+    if batched:
+        return run_many(observer_class, parameters, entry.settings, logs)
+    return [
+        observer_class.from_settings(vehicle, entry.settings).run(log)
+        for vehicle, log in zip(parameters, logs, strict=True)
+    ]
 
 
 def validate_suite(
