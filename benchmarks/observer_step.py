@@ -40,6 +40,7 @@ import time
 
 import numpy as np
 import pandas as pd
+from _figures import Figure, at_least, report
 from filterpy.kalman import ExtendedKalmanFilter as FilterpyEKF
 
 from observers import log as cols
@@ -176,12 +177,18 @@ def compare_with_filterpy(log: pd.DataFrame, vehicle, repeats: int) -> bool:
         ratio = times["filterpy"] / times["ours"]
         verdict = "met" if ratio >= target else "MISSED"
         ok = ok and ratio >= target
+        FIGURES.append(at_least(f"{observer_class.name} per step vs filterpy's EKF", ratio, "x",
+                                target))  # fmt: skip
         print(
             f"{observer_class.name:17s} {1e6 * times['ours']:7.2f} "
             f"{1e6 * times['filterpy']:9.1f} {ratio:7.1f} {'≥ ' + format(target, 'g'):>7s} "
             f"{verdict:6s} {1e6 * times['run']:5.2f} {1e6 * times['python']:11.1f}"
         )
     return ok
+
+
+#: the figures of this run, for run_all.py (``--json``)
+FIGURES: list[Figure] = []
 
 
 def batch_throughput(truth: pd.DataFrame, vehicle, logs: int, repeats: int) -> bool:
@@ -219,6 +226,10 @@ def batch_throughput(truth: pd.DataFrame, vehicle, logs: int, repeats: int) -> b
             "per step"
         )
     met = throughput[True] >= BATCH_TARGET
+    FIGURES.append(at_least(f"run_many adaptive-ekf over {logs} logs (all outputs)",
+                            throughput[True], "steps/s", BATCH_TARGET))  # fmt: skip
+    FIGURES.append(Figure(f"run_many adaptive-ekf over {logs} logs, keep_covariances=False",
+                          throughput[False], "steps/s", "(info)", True))  # fmt: skip
     print(
         f"batch throughput {throughput[True] / 1e6:.2f} M steps/s, target ≥ "
         f"{BATCH_TARGET / 1e6:g} M: {'met' if met else 'MISSED'}"
@@ -231,12 +242,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeats", type=int, default=7, help="timed passes per filter")
     parser.add_argument("--logs", type=int, default=1000, help="logs in the batch")
     parser.add_argument("--batch-repeats", type=int, default=3, help="timed batch passes")
+    parser.add_argument("--json", help="also write the figures to this JSON file")
     args = parser.parse_args(argv)
 
     truth, vehicle = paper_sine_truth()
     log = measure(truth, SensorSettings(), seed=2)
     filters_ok = compare_with_filterpy(log, vehicle, args.repeats)
     batch_ok = batch_throughput(truth, vehicle, args.logs, args.batch_repeats)
+    report("observers (benchmarks/observer_step.py)", FIGURES, args.json)
     return 0 if filters_ok and batch_ok else 1
 
 

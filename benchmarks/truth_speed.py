@@ -63,6 +63,7 @@ from collections.abc import Callable
 
 import numpy as np
 import pandas as pd
+from _figures import Figure, at_least, at_most, report
 from scipy.integrate import solve_ivp
 from vehiclemodels.init_mb import init_mb
 from vehiclemodels.parameters_vehicle2 import parameters_vehicle2
@@ -201,6 +202,10 @@ def best_times(tasks: dict[str, Callable[[], object]], repeats: int) -> dict[str
     return best
 
 
+#: the figures of this run, for run_all.py (``--json``)
+FIGURES: list[Figure] = []
+
+
 def speed_against_commonroad(repeats: int) -> bool:
     print("1. speed: our 7-DOF truth vs CommonRoad's multi-body model (vehicle 2, RK45)")
     print(
@@ -236,11 +241,17 @@ def speed_against_commonroad(repeats: int) -> bool:
             f"   {label + ', ' + variant:52s} {times['ours']:9.3f} {times['cr']:15.3f} "
             f"{ratio:7.1f} {target:>7}  {values} ({evaluations} evaluations)"
         )
+        name = f"7-DOF truth vs CommonRoad multi-body, {label}, {variant}"
+        if smooth:
+            FIGURES.append(Figure(name + " (for scale)", ratio, "x", "(info)", True))
+        else:
+            FIGURES.append(at_least(name, ratio, "x", SPEED_TARGET))
     spec = MANEUVERS["sine 80 km/h"]
     times = best_times(
         {"ours": lambda: run_ours(spec), "former": lambda: run_former(spec)}, max(1, repeats // 2)
     )
     speed_up = times["former"] / times["ours"]
+    FIGURES.append(Figure("7-DOF truth vs the former engine (sine)", speed_up, "x", "(info)", True))
     print(
         f"   former engine on the sine with noise (numpy right-hand side, RK23 rtol 1e-3, one "
         f"solve_ivp call per sample): {times['former']:.2f} s, {speed_up:.1f} x ours"
@@ -264,6 +275,17 @@ def accuracy() -> bool:
         }
         ok = all(errors[name] <= ACCURACY_TARGETS[name] for name in errors)
         met &= ok
+        FIGURES.append(
+            at_most(
+                f"{label}: max |Δr| against Radau rtol 1e-10",
+                errors["yaw_rate"],
+                "deg/s",
+                ACCURACY_TARGETS["yaw_rate"],
+            )
+        )
+        FIGURES.append(at_most(f"{label}: max |Δβ| against Radau rtol 1e-10",
+                               errors["sideslip"], "deg",
+                               ACCURACY_TARGETS["sideslip"]))  # fmt: skip
         print(
             f"   {label:32s} {errors['yaw_rate']:14.2e} {errors['sideslip']:15.2e}  "
             f"{'yes' if ok else 'NO'}"
@@ -322,6 +344,10 @@ def batched_against_single(size: int, repeats: int) -> bool:
         f"   batched vs single: max |dr| {yaw_rate:.2e} deg/s, max |dbeta| {sideslip:.2e} deg; "
         f"steer noise and controls bitwise equal: {'yes' if same_controls else 'NO'}"
     )
+    FIGURES.append(at_least(f"batch of {size} 7-DOF runs: throughput vs {size} single runs",
+                            throughput, "x", BATCH_TARGET))  # fmt: skip
+    FIGURES.append(at_most("batched vs single: max |Δr|", yaw_rate, "deg/s",
+                           ACCURACY_TARGETS["yaw_rate"]))  # fmt: skip
     return throughput >= BATCH_TARGET and same_controls
 
 
@@ -353,6 +379,9 @@ def compile_time() -> None:
                 check=True,
             ).stdout.split()
             imported, first_call = (float(value) for value in output)
+            if label.startswith("cold"):
+                FIGURES.append(Figure("7-DOF kernels: first calls with an empty numba cache",
+                                      first_call, "s", "(info)", True))  # fmt: skip
             print(
                 f"   {label:20s} import {imported:.2f} s, model and first calls {first_call:.2f} s"
             )
@@ -376,6 +405,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--batch-repeats", type=int, default=3)
     parser.add_argument("--skip-accuracy", action="store_true", help="skip the Radau references")
     parser.add_argument("--profile", action="store_true", help="only profile our sine run")
+    parser.add_argument("--json", help="also write the figures to this JSON file")
     args = parser.parse_args(argv)
     if args.profile:
         profile()
@@ -386,6 +416,7 @@ def main(argv: list[str] | None = None) -> int:
     met &= batched_against_single(args.batch_size, args.batch_repeats)
     compile_time()
     print("all targets met" if met else "a target was MISSED")
+    report("7-DOF truth (benchmarks/truth_speed.py)", FIGURES, args.json)
     return 0 if met else 1
 
 

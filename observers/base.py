@@ -237,13 +237,28 @@ def settings_from_mapping(settings_type: type, data: Mapping[str, Any], owner: s
             )
     values = {}
     for key, value in data.items():
-        if isinstance(value, list):
-            value = tuple(value)
-        values[key] = value
+        values[key] = _setting_like_its_default(known[key], value, owner)
     try:
         return settings_type(**values)
     except TypeError as exc:
         raise ObserverSettingsError(f"{owner}: {exc}") from None
+
+
+def _setting_like_its_default(field: dataclasses.Field, value: Any, owner: str) -> Any:
+    """``value`` in the shape of the field's default: a list of as many numbers for a tuple
+    default (returned as a tuple), one number for a number default; ObserverSettingsError
+    naming the setting otherwise. Fields without a default take the value as it is."""
+    default = field.default
+    if isinstance(default, tuple):
+        if not isinstance(value, list | tuple) or len(value) != len(default):
+            raise ObserverSettingsError(
+                f"{owner}: {field.name} = {value!r}: expected a list of {len(default)} numbers"
+            )
+        return tuple(value)
+    if isinstance(default, int | float) and not isinstance(default, bool):
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ObserverSettingsError(f"{owner}: {field.name} = {value!r}: expected a number")
+    return value
 
 
 def require_positive_settings(settings: Any, owner: str, lengths: Mapping[str, int]) -> None:

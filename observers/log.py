@@ -154,19 +154,64 @@ def _required_columns(log: pd.DataFrame) -> np.ndarray | None:
 
 
 def read_log(path: str | Path) -> pd.DataFrame:
-    """Read a CSV (or .parquet) log and validate it; returns all columns, checked ones as float."""
+    """Read a CSV (also ``.csv.gz``) or Parquet log and validate it; returns all columns, the
+    checked ones as float. Errors name the real cause: a file separated by ``;`` or tabs (a
+    comma-decimal CSV), a comment line before the header, Parquet without pyarrow, time as
+    date-times."""
     path = Path(path)
     if not path.is_file():
         raise LogError(f"{path}: no such file")
+    parquet = path.suffix == ".parquet"
+    if parquet:
+        try:
+            import pyarrow  # noqa: F401 - pandas' Parquet engine
+        except ImportError:
+            raise LogError(
+                f"{path}: reading Parquet needs pyarrow: pip install 'truthsim[parquet]'"
+            ) from None
+    else:
+        _check_csv_header(path)
     try:
-        frame = pd.read_parquet(path) if path.suffix == ".parquet" else pd.read_csv(path)
-    except (ValueError, pd.errors.ParserError, OSError) as exc:
+        frame = pd.read_parquet(path) if parquet else pd.read_csv(path)
+    except (ValueError, pd.errors.ParserError, OSError, EOFError) as exc:
         raise LogError(f"{path}: cannot be read as a table: {exc}") from exc
-    header_lines = None if path.suffix == ".parquet" else 1
+    if TIME in frame.columns and (
+        pd.api.types.is_datetime64_any_dtype(frame[TIME])
+        or pd.api.types.is_timedelta64_dtype(frame[TIME])
+    ):
+        raise LogError(
+            f"{path}: column {TIME!r} holds date-times ({frame[TIME].dtype}); expected seconds "
+            "as numbers, e.g. (t - t[0]) in seconds"
+        )
+    header_lines = None if parquet else 1
     checked = validate_log(frame, source=str(path), header_lines=header_lines)
     for column in checked:
         frame[column] = checked[column].to_numpy()
     return frame
+
+
+def _check_csv_header(path: Path) -> None:
+    """The first line of a CSV log must be its comma-separated header (LogError otherwise)."""
+    import gzip
+
+    opener = gzip.open if path.suffix == ".gz" else open
+    try:
+        with opener(path, "rt", errors="replace") as handle:
+            first = handle.readline().strip()
+    except (OSError, EOFError) as exc:
+        raise LogError(f"{path}: cannot be read: {exc}") from exc
+    if first.startswith("#"):
+        raise LogError(
+            f"{path}: line 1 is a comment ({first[:40]!r}); the header must be the first line "
+            "(remove the comment lines)"
+        )
+    if "," not in first:
+        for separator, name in ((";", "';'"), ("\t", "tabs")):
+            if separator in first:
+                raise LogError(
+                    f"{path}: the fields are separated by {name} (a comma-decimal CSV?); a log "
+                    "is comma-separated with '.' as the decimal point"
+                )
 
 
 def with_truth(log: pd.DataFrame, truth: pd.DataFrame) -> pd.DataFrame:
@@ -180,7 +225,19 @@ def truth_columns(log: pd.DataFrame, state_names: tuple[str, ...]) -> dict[str, 
     found: dict[str, np.ndarray] = {}
     for name in state_names:
         if TRUE_PREFIX + name in log.columns:
-            found[name] = log[TRUE_PREFIX + name].to_numpy(dtype=float)
+            found[name] = _numbers(log, TRUE_PREFIX + name)
         elif name in log.columns and name not in LOG_COLUMNS:
-            found[name] = log[name].to_numpy(dtype=float)
+            found[name] = _numbers(log, name)
     return found
+
+
+def _numbers(log: pd.DataFrame, column: str) -> np.ndarray:
+    """A truth column as floats (NaN stays NaN); LogError naming the first non-number."""
+    values = pd.to_numeric(log[column], errors="coerce").to_numpy(dtype=float)
+    bad = np.flatnonzero(np.isnan(values) & log[column].notna().to_numpy())
+    if bad.size:
+        row = int(bad[0])
+        raise LogError(
+            f"truth column {column!r}, row {row}: value {log[column].iloc[row]!r} is not a number"
+        )
+    return values

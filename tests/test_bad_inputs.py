@@ -360,3 +360,138 @@ def test_help_lists_the_valid_names_and_defaults(tmp_path):
     simulate = truthsim("simulate", "--help", cwd=tmp_path).stdout
     assert "manoeuvre types: sine-passing, step-steer" in simulate
     assert "truth models: linear-single-track" in simulate and "(default: 1)" in simulate
+
+
+# ------------------------------------------------------------------ logs as users have them
+
+
+@pytest.fixture(scope="module")
+def sine_log(tmp_path_factory) -> Path:
+    folder = tmp_path_factory.mktemp("log")
+    done = truthsim("simulate", "--maneuver", "sine-passing", "-p", "duration_s=2", "--out",
+                    "log.csv", "--quiet", cwd=folder)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    return folder / "log.csv"
+
+
+def estimate(log: Path, cwd: Path, *extra: str) -> subprocess.CompletedProcess:
+    return truthsim("estimate", "--log", str(log), "--vehicle", "paper-sedan", "--observer",
+                    "adaptive-ekf", "--out", "est", *extra, cwd=cwd)  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("rewrite", "fragment"),
+    [
+        (lambda text: text.replace(",", ";"), "separated by ';' (a comma-decimal CSV?)"),
+        (lambda text: text.replace(",", "\t"), "separated by tabs"),
+        (lambda text: text.replace(",", ";").replace(".", ","), "separated by ';'"),
+        (lambda text: "# exported by the logger\n" + text, "line 1 is a comment"),
+    ],
+)
+def test_a_csv_as_other_tools_write_it_gets_the_real_cause(tmp_path, sine_log, rewrite, fragment):
+    bad = tmp_path / "bad.csv"
+    bad.write_text(rewrite(sine_log.read_text()))
+    done = estimate(bad, tmp_path)
+    one_line_error(done, fragment)
+    assert not (tmp_path / "est").exists()
+
+
+def test_a_string_in_a_truth_column_writes_nothing(tmp_path, sine_log):
+    frame = pd.read_csv(sine_log)
+    frame["true_sideslip [rad]"] = frame["true_sideslip [rad]"].astype(object)
+    frame.loc[5, "true_sideslip [rad]"] = "about 2 deg"
+    frame.to_csv(tmp_path / "log.csv", index=False)
+    done = estimate(tmp_path / "log.csv", tmp_path)
+    one_line_error(
+        done, "truth column 'true_sideslip [rad]', row 5: value 'about 2 deg' is not a number"
+    )
+    assert files_below(tmp_path) == ["log.csv"]
+
+
+def test_a_gzip_log_round_trip(tmp_path):
+    done = truthsim("simulate", "--maneuver", "step-steer", "-p", "speed_kph=80", "-p",
+                    "steering_wheel_angle_deg=30", "-p", "duration_s=2", "--out", "log.csv.gz",
+                    "--quiet", cwd=tmp_path)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert (tmp_path / "log.csv.gz").read_bytes()[:2] == b"\x1f\x8b"  # really gzip
+    done = estimate(tmp_path / "log.csv.gz", tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert "beta_rmse_deg = " in done.stdout
+
+
+def test_parquet_without_pyarrow_is_a_hint(tmp_path, sine_log):
+    stub = tmp_path / "stub" / "pyarrow"
+    stub.mkdir(parents=True)
+    (stub / "__init__.py").write_text("raise ImportError('pyarrow is not installed here')\n")
+    (tmp_path / "log.parquet").write_bytes(b"PAR1 not really")
+    script = shutil.which("truthsim")
+    command = [script] if script else [sys.executable, "-m", "truthsim.cli"]
+    done = subprocess.run(
+        command + ["estimate", "--log", "log.parquet", "--vehicle", "paper-sedan",
+                   "--observer", "fixed-ekf"],
+        cwd=tmp_path, capture_output=True, text=True,
+        env=dict(os.environ, PYTHONPATH=str(tmp_path / "stub")),
+    )  # fmt: skip
+    one_line_error(done, "reading Parquet needs pyarrow", "truthsim[parquet]")
+
+
+def test_a_parquet_log_with_date_times_is_one_line(tmp_path, sine_log):
+    pytest.importorskip("pyarrow")
+    frame = pd.read_csv(sine_log)
+    frame["t [s]"] = pd.Timestamp("2014-02-22 10:00") + pd.to_timedelta(frame["t [s]"], unit="s")
+    frame.to_parquet(tmp_path / "log.parquet")
+    done = estimate(tmp_path / "log.parquet", tmp_path)
+    one_line_error(done, "column 't [s]' holds date-times", "expected seconds")
+
+
+@pytest.mark.parametrize(
+    ("setting", "fragment"),
+    [
+        ("initial_std=[1, 1, 1]", "initial_std = [1, 1, 1]: expected a list of 4 numbers"),
+        ("initial_std=1.0", "initial_std = 1.0: expected a list of 4 numbers"),
+        ("steer_noise_std_deg=[0.3, 0.3]", "steer_noise_std_deg = [0.3, 0.3]: expected a number"),
+        ("steer_noise_std_deg=!!python/name:os.system", "not valid YAML"),
+        ("initial_stiffness_fractoin=0.7", "did you mean 'initial_stiffness_fraction'"),
+    ],
+)
+def test_bad_observer_settings_are_one_line(tmp_path, sine_log, setting, fragment):
+    done = estimate(sine_log, tmp_path, "--set", setting)
+    one_line_error(done, fragment)
+    assert not (tmp_path / "est").exists()
+
+
+def test_estimate_progress_is_plain_lines_off_a_terminal_and_quiet_is_quiet(tmp_path, sine_log):
+    done = estimate(sine_log, tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert "estimate [1/4] reading" in done.stderr and "estimate [4/4] writing" in done.stderr
+    quiet = estimate(sine_log, tmp_path, "--quiet")
+    assert quiet.returncode == 0 and quiet.stderr == ""
+
+
+# ------------------------------------------------------------------ never hang
+
+
+def _braking_trace(folder: Path) -> Path:
+    time = [0.1 * k for k in range(81)]
+    rows = [f"{t:.1f},0,{max(20.0 - 20.0 / 6.0 * t, 0.0):.6f}" for t in time]
+    path = folder / "brake.csv"
+    path.write_text("t [s],steering_wheel_angle [deg],speed [m/s]\n" + "\n".join(rows) + "\n")
+    return path
+
+
+def test_a_trace_braking_to_standstill_stops_the_linear_truth_in_seconds(tmp_path):
+    trace = _braking_trace(tmp_path)
+    done = truthsim("simulate", "--maneuver", "steering-trace", "-p", f"file={trace}",
+                    "--out", "x.csv", cwd=tmp_path)  # fmt: skip
+    one_line_error(done, "linear-single-track: the target speed is 0.", "below the 1 m/s",
+                   "use two-track-7dof")  # fmt: skip
+    assert not (tmp_path / "x.csv").exists()
+
+
+def test_the_7dof_truth_says_when_its_speed_hold_cannot_follow(tmp_path):
+    trace = _braking_trace(tmp_path)
+    done = truthsim("simulate", "--maneuver", "steering-trace", "-p", f"file={trace}",
+                    "--truth", "two-track-7dof", "--out", "x.csv", "--quiet",
+                    cwd=tmp_path)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert "warning: two-track-7dof could not follow the target speed" in done.stderr

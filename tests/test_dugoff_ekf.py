@@ -271,7 +271,7 @@ def test_from_settings_rejects_unknown_key_with_hint() -> None:
     [
         ({"friction_noise_std": -0.1}, "friction_noise_std = -0.1"),
         ({"initial_friction_std": 0.0}, "initial_friction_std = 0.0"),
-        ({"initial_std": [1, 1, 1]}, "initial_std = \\(1, 1, 1\\)"),
+        ({"initial_std": [1, 1, 1]}, r"initial_std = \[1, 1, 1\]: expected a list of 4 numbers"),
         ({"friction_coefficient_floor": 1.2}, "friction_coefficient_floor = 1.2"),
         ({"stiffness_floor_fraction": 0.8}, "stiffness_floor_fraction = 0.8"),
     ],

@@ -114,6 +114,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from truthsim.errors import ConfigError
     from truthsim.models.registry import make_truth_model
     from truthsim.output.files import write_frame
+    from truthsim.output.progress import Progress
     from truthsim.pipeline.runner import build_maneuver
     from truthsim.pipeline.sensors import SensorSettings, measure
     from truthsim.pipeline.simulate import SimulationSettings, simulate
@@ -134,9 +135,19 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     spec.update(_parse_assignments(args.param, "-p"))
     maneuver = build_maneuver(spec, vehicle, base_dir)
     truth_model = make_truth_model(args.truth, vehicle)
-    truth = simulate(
-        truth_model, maneuver, vehicle.steering_ratio, SimulationSettings(seed=args.seed)
-    )
+    settings = SimulationSettings(seed=args.seed)
+    bars: list[Progress] = []  # made at the first report, when the sample count is known
+
+    def report(done: int, total: int) -> None:
+        if not bars:
+            bars.append(Progress("samples", total, quiet=args.quiet))
+        bars[0].update(done)
+
+    try:
+        truth = simulate(truth_model, maneuver, vehicle.steering_ratio, settings, report)
+    finally:
+        for bar in bars:
+            bar.close()
     for warning in truth_warnings(truth_model, truth):
         _warn(warning)
     log = with_truth(measure(truth, SensorSettings(), seed=(args.seed, 1)), truth)
@@ -150,26 +161,32 @@ def cmd_estimate(args: argparse.Namespace) -> int:
     from observers.log import read_log, truth_columns
     from observers.registry import get_observer
     from truthsim.output.files import output_folder, write_frame, write_text
+    from truthsim.output.progress import Progress
     from truthsim.pipeline.metrics import OBSERVER_METRICS, score
     from truthsim.vehicle import load_vehicle
 
     vehicle = load_vehicle(args.vehicle)
-    log = read_log(args.log)
     observer_class = get_observer(args.observer)
     observer = observer_class.from_settings(
         vehicle.single_track(), _parse_assignments(args.set, "--set")
     )
-    truth = truth_columns(log, observer_class.state_names)  # checked before any estimate
-    with output_folder(Path(args.out), force=args.force) as staging:
-        run = observer.run(log)
-        metrics = score(run, truth)
-        lines = [
-            f"{m.name} = {metrics[m.name]:.6g}"
-            for m in OBSERVER_METRICS
-            if not math.isnan(metrics[m.name])
-        ]
-        write_frame(run.to_frame(), staging / f"{args.observer}.csv")
-        write_text("\n".join(lines) + "\n", staging / f"{args.observer}_metrics.txt")
+    with Progress("estimate", 4, quiet=args.quiet) as progress:
+        progress.step(f"reading {args.log}")
+        log = read_log(args.log)
+        truth = truth_columns(log, observer_class.state_names)  # checked before any output
+        with output_folder(Path(args.out), force=args.force) as staging:
+            progress.step(f"{args.observer} on {len(log)} samples")
+            run = observer.run(log)
+            progress.step("scoring")
+            metrics = score(run, truth)
+            lines = [
+                f"{m.name} = {metrics[m.name]:.6g}"
+                for m in OBSERVER_METRICS
+                if not math.isnan(metrics[m.name])
+            ]
+            progress.step(f"writing {args.out}")
+            write_frame(run.to_frame(), staging / f"{args.observer}.csv")
+            write_text("\n".join(lines) + "\n", staging / f"{args.observer}_metrics.txt")
     scored = ", ".join(truth) if truth else "none (NIS and cost only)"
     print(f"{len(log)} samples -> {Path(args.out) / f'{args.observer}.csv'}")
     print(f"truth columns scored: {scored}")
@@ -324,13 +341,16 @@ def build_parser() -> argparse.ArgumentParser:
     simulate.add_argument(
         "--seed", type=_seed, default=1, help="seed >= 0 of the noise (as the suites)"
     )
-    simulate.add_argument("--out", required=True, help="output file, .csv or .parquet")
+    simulate.add_argument("--out", required=True, help="output file, .csv, .csv.gz or .parquet")
+    simulate.add_argument("--quiet", action="store_true", help="no progress on stderr")
     simulate.set_defaults(func=cmd_simulate)
 
     estimate = sub.add_parser(
         "estimate", help="run an observer on a measurement log", names=("observers", "vehicles")
     )
-    estimate.add_argument("--log", required=True, help="CSV or Parquet log (observers/log.py)")
+    estimate.add_argument(
+        "--log", required=True, help="CSV, .csv.gz or Parquet log (observers/log.py)"
+    )
     estimate.add_argument("--vehicle", required=True, help="built-in name or YAML file")
     estimate.add_argument("--observer", required=True, help="registered observer name")
     estimate.add_argument("--set", action="append", help="observer setting KEY=VALUE")
@@ -338,6 +358,7 @@ def build_parser() -> argparse.ArgumentParser:
     estimate.add_argument(
         "--force", action="store_true", help="replace --out even if truthsim did not write it"
     )
+    estimate.add_argument("--quiet", action="store_true", help="no progress on stderr")
     estimate.set_defaults(func=cmd_estimate)
 
     understeer = sub.add_parser(

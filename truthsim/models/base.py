@@ -168,6 +168,10 @@ class TruthModel(ABC):
     #: the largest |a_y| [m/s^2] the model stands for (a linear-tyre model: 1 g); a run
     #: beyond it is reported (:mod:`truthsim.pipeline.truth_checks`); None: no such limit
     max_lateral_acceleration: ClassVar[float | None] = None
+    #: the lowest target speed [m/s] the model stands for (a model that drives at the target
+    #: speed and divides by it: the single-track ones); below it the run stops with a clear
+    #: error instead of grinding through a stiff ODE. None: any speed
+    min_target_speed: ClassVar[float | None] = None
     solver: SolverSettings = SolverSettings()
 
     @classmethod

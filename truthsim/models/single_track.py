@@ -54,6 +54,9 @@ class LinearSingleTrack(TruthModel):
     description = "linear bicycle model of SPEC §2, continuous, solve_ivp (RK45)"
     #: no real tyre is linear up to 1 g: beyond it the run is reported
     max_lateral_acceleration = 1.0 * GRAVITY
+    #: the equations divide by the speed: below 1 m/s their modes (∝ 1/u) grow without
+    #: bound and a braking trace would take the solver hours; the run stops there instead
+    min_target_speed = 1.0
     # Tolerances: the truth's own integration error must sit far below what the observers
     # resolve (σ_gyro = 1 deg/s): rtol 1e-8 keeps it below 1e-7 rad in β. One solve_ivp call
     # per sample, as when the paper-linear numbers were published: a re-targeted solver

@@ -12,6 +12,8 @@ plain ``open()`` / ``mkdir()`` would give them under the user's umask.
 
 from __future__ import annotations
 
+import gzip
+import io
 import os
 import shutil
 import tempfile
@@ -135,17 +137,22 @@ def csv_chunks(frame: pd.DataFrame) -> Iterator[str]:
         yield "".join([row % cells for cells in zip(*values, strict=True)])
 
 
-def _write_csv(frame: pd.DataFrame, path: Path) -> None:
-    if not _is_plain_numeric(frame):
-        frame.to_csv(path, index=False, float_format=CSV_FLOAT_FORMAT)
-        return
-    with path.open("w", newline="") as handle:
-        for text in csv_chunks(frame):
-            handle.write(text)
+def _write_csv(frame: pd.DataFrame, path: Path, compress: bool) -> None:
+    """CSV text into ``path``, gzip-compressed if ``compress`` (without a time stamp in the
+    gzip header, so the same frame gives the same bytes)."""
+    with path.open("wb") as raw:
+        stream = gzip.GzipFile("", "wb", 6, raw, mtime=0) if compress else raw
+        with io.TextIOWrapper(stream, encoding="utf-8", newline="") as handle:
+            if _is_plain_numeric(frame):
+                for text in csv_chunks(frame):
+                    handle.write(text)
+            else:
+                frame.to_csv(handle, index=False, float_format=CSV_FLOAT_FORMAT)
 
 
 def write_frame(frame: pd.DataFrame, path: Path) -> None:
-    """CSV or Parquet (by suffix), atomically."""
+    """CSV (``.csv``, or gzip-compressed ``.csv.gz``) or Parquet (``.parquet``), by suffix,
+    atomically."""
     if path.suffix == ".parquet":
         try:
             import pyarrow  # noqa: F401 - pandas' Parquet engine
@@ -155,7 +162,8 @@ def write_frame(frame: pd.DataFrame, path: Path) -> None:
             ) from None
         atomic_write(path, lambda tmp: frame.to_parquet(tmp, index=False))
     else:
-        atomic_write(path, lambda tmp: _write_csv(frame, tmp))
+        compress = path.name.endswith(".gz")
+        atomic_write(path, lambda tmp: _write_csv(frame, tmp, compress))
 
 
 def write_text(text: str, path: Path) -> None:

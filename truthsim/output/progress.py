@@ -56,6 +56,23 @@ class Progress:
             )
         self.done += 1
 
+    def update(self, done: int, label: str = "") -> None:
+        """Set the count of finished steps to ``done`` (for work counted in many small steps,
+        such as samples); plain lines are printed at every tenth of the total only."""
+        if self.quiet or done <= self.done:
+            return
+        if self._bar is not None:
+            self._bar.update(done - self.done)
+            if label:
+                self._bar.set_postfix_str(label)
+        else:
+            tenth = max(1, self.total // 10)
+            if done // tenth > self.done // tenth or done == self.total:
+                elapsed = time.perf_counter() - self.started
+                line = f"{elapsed:7.1f} s  {self.what} {done}/{self.total} {label}".rstrip()
+                print(line, file=self.stream, flush=True)
+        self.done = done
+
     def close(self) -> None:
         if self._bar is not None:
             if self.done:

@@ -12,6 +12,7 @@ message and the time.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,6 +29,9 @@ from truthsim.models.base import (
     TruthModel,
 )
 from truthsim.pipeline.held_control import HeldControlIntegrator
+
+#: how often [samples] simulate() reports its progress
+PROGRESS_SAMPLES = 500
 
 
 @dataclass(frozen=True)
@@ -58,8 +62,11 @@ def simulate(
     maneuver: Maneuver,
     steering_ratio: float,
     settings: SimulationSettings = SimulationSettings(),
+    progress: Callable[[int, int], None] | None = None,
 ) -> pd.DataFrame:
     """Run ``maneuver`` on ``truth_model``; return the ground truth sampled at ``sample_rate``.
+
+    progress(done, total) is called every :data:`PROGRESS_SAMPLES` samples and at the end.
 
     Besides the truth model's truth columns, the frame holds the commanded steering-wheel angle
     and road-wheel angle (what a steering-angle sensor would read, without the process
@@ -78,12 +85,15 @@ def simulate(
     for k in range(n_samples):
         t = time[k]
         target_speed[k] = maneuver.target_speed(t)
+        _check_target_speed(truth_model, t, target_speed[k])
         steering_wheel[k] = maneuver.steering_wheel_angle(truth_model.pose(t, state))
         control = held_input(steering_wheel[k], steering_ratio, steer_noise[k], target_speed[k])
         state = truth_model.start_interval(state, control)
         states[k] = state
         if k < n_samples - 1:
             state = _advance(truth_model, integrator, t, time[k + 1], state, control, step)
+        if progress and (k % PROGRESS_SAMPLES == 0 or k == n_samples - 1):
+            progress(k + 1, n_samples)
 
     return truth_frame(
         truth_model, time, states, steering_wheel, steering_ratio, steer_noise, target_speed
@@ -137,6 +147,18 @@ def truth_frame(
 def model_integrator(truth_model: TruthModel) -> HeldControlIntegrator:
     """The integrator of one run of a continuous truth model, with the model's solver settings."""
     return HeldControlIntegrator(truth_model.derivatives, truth_model.solver, truth_model.name)
+
+
+def _check_target_speed(truth_model: TruthModel, time: float, target_speed: float) -> None:
+    """SimulationError when the target speed falls below the model's minimum
+    (:attr:`~truthsim.models.base.TruthModel.min_target_speed`)."""
+    limit = truth_model.min_target_speed
+    if limit is not None and not target_speed >= limit:
+        raise SimulationError(
+            f"{truth_model.name}: the target speed is {target_speed:.2f} m/s at t = {time:.2f} s, "
+            f"below the {limit:g} m/s this model stands for (its equations divide by the "
+            "speed): end the manoeuvre before the car stops, or use two-track-7dof"
+        )
 
 
 def _advance(
