@@ -89,10 +89,15 @@ class ObserverRun:
         return nis
 
     def to_frame(self) -> pd.DataFrame:
-        """Estimates with their 3σ bounds, one row per sample.
+        """Estimates with their 3σ bounds, one row per sample (:meth:`columns`)."""
+        return pd.DataFrame(self.columns())
 
-        Columns: ``t [s]``; for each state ``name [unit]``, then ``name_lower_3sigma [unit]``
-        and ``name_upper_3sigma [unit]``; then ``nis [-]`` and ``updated [-]`` (1 or 0).
+    def columns(self) -> dict[str, np.ndarray]:
+        """The columns of :meth:`to_frame` by name, without building the DataFrame (cheaper
+        for writing an hour-long run straight to a file).
+
+        ``t [s]``; for each state ``name [unit]``, then ``name_lower_3sigma [unit]`` and
+        ``name_upper_3sigma [unit]``; then ``nis [-]`` and ``updated [-]`` (1 or 0).
         """
         sigma = self.standard_deviations()
         data: dict[str, np.ndarray] = {cols.TIME: self.time}
@@ -102,7 +107,7 @@ class ObserverRun:
             data[bound_column(name, "upper")] = self.states[:, i] + 3.0 * sigma[:, i]
         data[cols.NIS] = self.normalised_innovation_squared()
         data[cols.UPDATED] = self.updated.astype(int)
-        return pd.DataFrame(data)
+        return data
 
 
 def bound_column(state_name: str, side: str) -> str:

@@ -153,11 +153,13 @@ def _required_columns(log: pd.DataFrame) -> np.ndarray | None:
         return None
 
 
-def read_log(path: str | Path) -> pd.DataFrame:
-    """Read a CSV (also ``.csv.gz``) or Parquet log and validate it; returns all columns, the
-    checked ones as float. Errors name the real cause: a file separated by ``;`` or tabs (a
-    comma-decimal CSV), a comment line before the header, Parquet without pyarrow, time as
-    date-times."""
+def read_log(path: str | Path, state_names: tuple[str, ...] | None = None) -> pd.DataFrame:
+    """Read a CSV (also ``.csv.gz``) or Parquet log and validate it; returns its columns, the
+    checked ones as float — all of them, or with ``state_names`` only the required ones and the
+    truth columns of those states (:func:`truth_columns`; an hour-long log with every truth
+    column then needs a fraction of the memory). Errors name the real cause: a file separated
+    by ``;`` or tabs (a comma-decimal CSV), a comment line before the header, Parquet without
+    pyarrow, time as date-times."""
     path = Path(path)
     if not path.is_file():
         raise LogError(f"{path}: no such file")
@@ -172,7 +174,17 @@ def read_log(path: str | Path) -> pd.DataFrame:
     else:
         _check_csv_header(path)
     try:
-        frame = pd.read_parquet(path) if parquet else pd.read_csv(path)
+        wanted = None
+        if state_names is not None:
+            header = (
+                pd.read_parquet(path).columns if parquet else pd.read_csv(path, nrows=0).columns
+            )
+            names = set(LOG_COLUMNS) | set(state_names) | {TRUE_PREFIX + n for n in state_names}
+            wanted = [c for c in header if c in names]
+        if parquet:
+            frame = pd.read_parquet(path, columns=wanted)
+        else:
+            frame = pd.read_csv(path, usecols=wanted)
     except (ValueError, pd.errors.ParserError, OSError, EOFError) as exc:
         raise LogError(f"{path}: cannot be read as a table: {exc}") from exc
     if TIME in frame.columns and (

@@ -158,7 +158,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def cmd_estimate(args: argparse.Namespace) -> int:
-    from observers.log import read_log, truth_columns
+    from observers.log import log_signals, read_log, truth_columns
     from observers.registry import get_observer
     from truthsim.output.files import output_folder, write_frame, write_text
     from truthsim.output.progress import Progress
@@ -172,11 +172,13 @@ def cmd_estimate(args: argparse.Namespace) -> int:
     )
     with Progress("estimate", 4, quiet=args.quiet) as progress:
         progress.step(f"reading {args.log}")
-        log = read_log(args.log)
+        log = read_log(args.log, observer_class.state_names)
         truth = truth_columns(log, observer_class.state_names)  # checked before any output
+        signals = log_signals(log, args.log)
+        del log  # an hour-long log is hundreds of MB; the signals and the truth suffice
         with output_folder(Path(args.out), force=args.force) as staging:
-            progress.step(f"{args.observer} on {len(log)} samples")
-            run = observer.run(log)
+            progress.step(f"{args.observer} on {len(signals)} samples")
+            run = observer.run(signals)
             progress.step("scoring")
             metrics = score(run, truth)
             lines = [
@@ -185,10 +187,12 @@ def cmd_estimate(args: argparse.Namespace) -> int:
                 if not math.isnan(metrics[m.name])
             ]
             progress.step(f"writing {args.out}")
-            write_frame(run.to_frame(), staging / f"{args.observer}.csv")
+            estimates = run.columns()
+            del run  # its covariances are not written: let them go before the CSV text is made
+            write_frame(estimates, staging / f"{args.observer}.csv")
             write_text("\n".join(lines) + "\n", staging / f"{args.observer}_metrics.txt")
     scored = ", ".join(truth) if truth else "none (NIS and cost only)"
-    print(f"{len(log)} samples -> {Path(args.out) / f'{args.observer}.csv'}")
+    print(f"{len(signals)} samples -> {Path(args.out) / f'{args.observer}.csv'}")
     print(f"truth columns scored: {scored}")
     print("\n".join(lines))
     return 0

@@ -17,7 +17,7 @@ import io
 import os
 import shutil
 import tempfile
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -109,21 +109,33 @@ def output_folder(out: Path, *, force: bool = False) -> Iterator[Path]:
 CSV_CHUNK_ROWS = 50_000
 
 
-def _is_plain_numeric(frame: pd.DataFrame) -> bool:
-    """Every column float, int or bool and every name free of CSV quoting characters."""
-    return all(dtype.kind in "fiub" for dtype in frame.dtypes) and not any(
-        any(ch in str(name) for ch in ',"\r\n') for name in frame.columns
-    )
+#: what the writers take: a DataFrame, or columns by name (equal lengths)
+Table = pd.DataFrame | Mapping[str, np.ndarray]
 
 
-def csv_chunks(frame: pd.DataFrame) -> Iterator[str]:
-    """The CSV text of a numeric frame in chunks of rows, exactly as
-    ``frame.to_csv(index=False, float_format=CSV_FLOAT_FORMAT)`` writes it (header first;
-    floats as ``%.10g``, NaN as an empty field; ints and bools as ``str``), about 3x faster:
-    one ``%`` per row instead of one formatter call per value."""
-    yield ",".join(str(name) for name in frame.columns) + "\n"
-    arrays = [frame[name].to_numpy() for name in frame.columns]
-    for start in range(0, len(frame), CSV_CHUNK_ROWS):
+def _plain_numeric_columns(table: Table) -> tuple[list[str], list[np.ndarray]] | None:
+    """(names, arrays) when every column is float, int or bool and no name needs CSV
+    quoting; None otherwise (pandas writes those)."""
+    names = [str(name) for name in (table.columns if isinstance(table, pd.DataFrame) else table)]
+    if any(any(ch in name for ch in ',"\r\n') for name in names):
+        return None
+    if isinstance(table, pd.DataFrame):
+        arrays = [table[name].to_numpy() for name in table.columns]
+    else:
+        arrays = [np.asarray(values) for values in table.values()]
+    if any(array.dtype.kind not in "fiub" or array.ndim != 1 for array in arrays):
+        return None
+    return names, arrays
+
+
+def csv_chunks(names: list[str], arrays: list[np.ndarray]) -> Iterator[str]:
+    """The CSV text of numeric columns in chunks of rows, exactly as pandas'
+    ``to_csv(index=False, float_format=CSV_FLOAT_FORMAT)`` writes them (header first; floats
+    as ``%.10g``, NaN as an empty field; ints and bools as ``str``), about 3x faster: one
+    ``%`` per row instead of one formatter call per value."""
+    yield ",".join(names) + "\n"
+    rows = len(arrays[0]) if arrays else 0
+    for start in range(0, rows, CSV_CHUNK_ROWS):
         formats, values = [], []
         for array in arrays:
             chunk = array[start : start + CSV_CHUNK_ROWS]
@@ -137,22 +149,24 @@ def csv_chunks(frame: pd.DataFrame) -> Iterator[str]:
         yield "".join([row % cells for cells in zip(*values, strict=True)])
 
 
-def _write_csv(frame: pd.DataFrame, path: Path, compress: bool) -> None:
+def _write_csv(table: Table, path: Path, compress: bool) -> None:
     """CSV text into ``path``, gzip-compressed if ``compress`` (without a time stamp in the
-    gzip header, so the same frame gives the same bytes)."""
+    gzip header, so the same table gives the same bytes)."""
+    plain = _plain_numeric_columns(table)
     with path.open("wb") as raw:
         stream = gzip.GzipFile("", "wb", 6, raw, mtime=0) if compress else raw
         with io.TextIOWrapper(stream, encoding="utf-8", newline="") as handle:
-            if _is_plain_numeric(frame):
-                for text in csv_chunks(frame):
+            if plain is not None:
+                for text in csv_chunks(*plain):
                     handle.write(text)
             else:
+                frame = table if isinstance(table, pd.DataFrame) else pd.DataFrame(table)
                 frame.to_csv(handle, index=False, float_format=CSV_FLOAT_FORMAT)
 
 
-def write_frame(frame: pd.DataFrame, path: Path) -> None:
-    """CSV (``.csv``, or gzip-compressed ``.csv.gz``) or Parquet (``.parquet``), by suffix,
-    atomically."""
+def write_frame(table: Table, path: Path) -> None:
+    """A DataFrame or columns by name as CSV (``.csv``, or gzip-compressed ``.csv.gz``) or
+    Parquet (``.parquet``), by suffix, atomically."""
     if path.suffix == ".parquet":
         try:
             import pyarrow  # noqa: F401 - pandas' Parquet engine
@@ -160,10 +174,11 @@ def write_frame(frame: pd.DataFrame, path: Path) -> None:
             raise ConfigError(
                 f"{path}: Parquet output needs pyarrow: pip install 'truthsim[parquet]'"
             ) from None
+        frame = table if isinstance(table, pd.DataFrame) else pd.DataFrame(table)
         atomic_write(path, lambda tmp: frame.to_parquet(tmp, index=False))
     else:
         compress = path.name.endswith(".gz")
-        atomic_write(path, lambda tmp: _write_csv(frame, tmp, compress))
+        atomic_write(path, lambda tmp: _write_csv(table, tmp, compress))
 
 
 def write_text(text: str, path: Path) -> None:

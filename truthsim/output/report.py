@@ -50,7 +50,7 @@ def write_report(
         written.append(series)
         for label, run in case_run.runs.items():
             path = inside(out, *folder, f"{label}.csv")
-            write_frame(run.to_frame(), path)
+            write_frame(run.columns(), path)
             written.append(path)
     if figures:
         from truthsim.output.figures import write_figures
