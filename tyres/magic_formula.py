@@ -45,7 +45,7 @@ Sign convention: ISO / TYDEX-W, see :mod:`tyres.base` (PKY1 < 0).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import NamedTuple
 
@@ -439,6 +439,30 @@ class MagicFormulaTyre(TyreModel):
             combined_slip=combined_slip,
             mirrored=mirrored,
         )
+
+    def with_friction_scaling(self, factor: float) -> MagicFormulaTyre:
+        """The same tyre on a road of relative friction ``factor`` (> 0, 1 = as measured):
+        a copy whose peak-friction scaling factors are multiplied by it,
+        LMUX' = factor · LMUX and LMUY' = factor · LMUY (Pacejka §4.3.2, the λμx, λμy of
+        eqs 4.E13 and 4.E23).
+
+        What that scales, in the MF 5.2 / PAC2002 equations of this module: the friction
+        coefficients μx (4.E13) and μy (4.E23), hence the peak factors Dx = μx Fz (4.E12)
+        and Dy = μy Fz (4.E22), the vertical shifts SVx (4.E18) and SVy (4.E29), which carry
+        λμ, and in combined slip the κ-induced side force SVyk (4.E66-4.E67, ∝ μy).
+        What it does not change: the slip stiffnesses Kxκ (4.E15) and Kyα (4.E25), so the
+        cornering stiffness is the same and the stiffness factors Bx = Kxκ / (Cx Dx),
+        By = Kyα / (Cy Dy) grow as 1 / factor; the shape Cx, Cy, the curvatures Ex, Ey and
+        the horizontal shifts SHx, SHy. So the force curve keeps its slope at zero slip and
+        saturates at ``factor`` times the force, at a smaller slip.
+        """
+        if isinstance(factor, bool) or not isinstance(factor, (int, float)):
+            raise ValueError(f"friction factor = {factor!r}: expected a number > 0")
+        if not (math.isfinite(factor) and factor > 0.0):
+            raise ValueError(f"friction factor = {factor!r}: expected a finite number > 0")
+        c = self.coefficients
+        scaled = replace(c, LMUX=c.LMUX * factor, LMUY=c.LMUY * factor)
+        return MagicFormulaTyre(scaled, combined_slip=self.combined_slip, mirrored=self.mirrored)
 
     def __repr__(self) -> str:
         return (

@@ -172,6 +172,11 @@ class TruthModel(ABC):
     #: speed and divides by it: the single-track ones); below it the run stops with a clear
     #: error instead of grinding through a stiff ODE. None: any speed
     min_target_speed: ClassVar[float | None] = None
+    #: True for a model whose tyres have a friction limit it can scale: its
+    #: :meth:`from_vehicle` then takes a keyword ``road_friction`` (> 0, 1 = the tyre data's
+    #: grip), :func:`truthsim.models.registry.make_truth_model` passes it on. False (the
+    #: default, and the linear single-track truths): the model refuses road_friction != 1
+    has_road_friction: ClassVar[bool] = False
     solver: SolverSettings = SolverSettings()
 
     @classmethod
@@ -202,6 +207,13 @@ class TruthModel(ABC):
     def advance(self, state: np.ndarray, control: ControlInput, step: float) -> np.ndarray:
         """State one control interval later (discrete models)."""
         raise NotImplementedError(f"truth model {self.name!r} is continuous: use derivatives()")
+
+    def loss_of_control(self, time: float, state: np.ndarray, control: ControlInput) -> str | None:
+        """Why the vehicle at ``state`` (time [s], the control held from it) has lost control
+        or left the model's range, in a few words, or None while it is in control. The
+        simulation loop asks at every sample and ends the run at the first answer
+        (:mod:`truthsim.pipeline.simulate`). The default: never (linear models have no limit)."""
+        return None
 
     @abstractmethod
     def pose(self, time: float, state: np.ndarray) -> VehiclePose:

@@ -11,6 +11,7 @@ name a subclass of :class:`truthsim.models.base.TruthModel`; it is loaded on fir
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 from observers.registry import EntryPointRegistry
@@ -37,9 +38,38 @@ def get_truth_model(name: str) -> type[TruthModel]:
     return TRUTH_MODELS.get(name)
 
 
-def make_truth_model(name: str, vehicle: VehicleParameters) -> TruthModel:
-    """Build the truth model ``name`` for ``vehicle``."""
-    return get_truth_model(name).from_vehicle(vehicle)
+def make_truth_model(
+    name: str, vehicle: VehicleParameters, road_friction: float = 1.0
+) -> TruthModel:
+    """Build the truth model ``name`` for ``vehicle`` on a road of relative friction
+    ``road_friction`` (> 0; 1, the default, is the tyre data's own grip).
+
+    A model that declares :attr:`~truthsim.models.base.TruthModel.has_road_friction` gets
+    ``from_vehicle(vehicle, road_friction=...)``; the 7-DOF truth scales both tyres' Magic
+    Formula peak-friction factors λμx, λμy (LMUX, LMUY) by it, which scales μx, μy, hence Dx,
+    Dy and the vertical shifts SVx, SVy, and leaves Kxκ and Kyα (the cornering stiffness) as
+    they are (:meth:`tyres.magic_formula.MagicFormulaTyre.with_friction_scaling`). Any other
+    model is built with ``from_vehicle(vehicle)`` as always, and refuses road_friction != 1.
+    """
+    if (
+        isinstance(road_friction, bool)
+        or not isinstance(road_friction, (int, float))
+        or not (math.isfinite(road_friction) and road_friction > 0.0)
+    ):
+        raise ConfigError(
+            f"truth model {name!r}: road_friction = {road_friction!r}: expected a finite number "
+            "> 0 (1 = the tyre data's grip)"
+        )
+    model_class = get_truth_model(name)
+    if road_friction == 1.0:
+        return model_class.from_vehicle(vehicle)
+    if not model_class.has_road_friction:
+        raise ConfigError(
+            f"truth model {name!r} has no tyre friction limit to scale: road_friction = "
+            f"{road_friction:g} needs a truth with friction-limited tyres (two-track-7dof), "
+            "or road_friction 1"
+        )
+    return model_class.from_vehicle(vehicle, road_friction=road_friction)
 
 
 def describe_truth_models() -> list[tuple[str, str]]:

@@ -127,6 +127,8 @@ from truthsim.models.base import (
 from truthsim.models.two_track_kernel import TwoTrackKernel, kernel_supports
 from truthsim.vehicle import GRAVITY, VehicleParameters
 from tyres.base import TyreModel
+from tyres.linear_range import peak_lateral_force
+from tyres.magic_formula import MagicFormulaTyre
 
 # ---------------------------------------------------------------- state layout (0-based)
 LONGITUDINAL_VELOCITY = 0
@@ -248,6 +250,24 @@ TANGENT_SLIP_ANGLE_STEP = 1e-5
 # r 2.3e-4 deg/s on the sine.
 DEFAULT_SOLVER = SolverSettings(method="DOP853", rtol=1e-3, atol=1e-5)
 
+# Loss of control (TwoTrackModel.loss_of_control): a run stops at the first sample where one of
+# these holds. On the built-in suites (paper-7dof, tyre-regimes up to 0.95 g) the largest values
+# are |β| 2.3 deg, |r| 0.51 rad/s and |κ| 0.02, far inside. A speed criterion (v_x far below
+# the target) is not one of them: a launch from standstill starts there; a car that scrubs
+# its speed away slides an axle or spins first, which the others catch.
+#: |sideslip β| [deg] beyond which the car is spinning out: a car in control stays within
+#: about 10 deg even on a skid pad at the limit; 15 deg leaves room and is well before the spin
+SIDESLIP_LIMIT_DEG = 15.0
+#: |yaw rate| [rad/s] beyond which the yaw motion is a spin, not a turn (143 deg/s)
+YAW_RATE_LIMIT = 2.5
+#: an axle's slip angle beyond this multiple of its tyres' peak-force slip angle [-] (at the
+#: static wheel load): the axle slides (on the built-in suites at most 0.8, the front axle in
+#: tyre-regimes' 0.95 g step; μ = 0.35 with a step that asks for 0.9 g: 2.8, both axles)
+AXLE_SLIDE_LIMIT = 2.0
+#: |slip ratio κ| [-] of a wheel (ω R_e − v_x) / max(|v_x|, v_low), body speed as the
+#: reference: a wheel locking or spinning up (the tyres' peak Fx is at |κ| ≈ 0.1)
+WHEEL_SLIP_LIMIT = 0.5
+
 
 @dataclass(frozen=True)
 class SpeedHoldGains:
@@ -307,6 +327,7 @@ class TwoTrackModel(TruthModel):
     name = "two-track-7dof"
     description = "7-DOF two-track model, Magic Formula tyres, quasi-static load transfer"
     signals = TRUTH_SIGNALS
+    has_road_friction = True
     #: DOP853, rtol 1e-3, atol 1e-5: see the benchmark numbers at DEFAULT_SOLVER
     solver = DEFAULT_SOLVER
 
@@ -324,6 +345,7 @@ class TwoTrackModel(TruthModel):
         load_transfer_time_constant: float = 0.005,
         ackermann_fraction: float = 0.0,
         solver: SolverSettings = DEFAULT_SOLVER,
+        road_friction: float = 1.0,
     ) -> None:
         if not isinstance(vehicle, VehicleParameters):
             raise ConfigError(f"vehicle = {vehicle!r}: expected VehicleParameters")
@@ -345,8 +367,6 @@ class TwoTrackModel(TruthModel):
         if not isinstance(solver, SolverSettings):
             raise ConfigError(f"solver = {solver!r}: expected SolverSettings")
         if tyre_front is None or tyre_rear is None:
-            from tyres.magic_formula import MagicFormulaTyre
-
             if tyre_front is None:
                 tyre_front = MagicFormulaTyre.from_tir(data.tyre_front)
             if tyre_rear is None:
@@ -354,6 +374,12 @@ class TwoTrackModel(TruthModel):
         for label, tyre in (("tyre_front", tyre_front), ("tyre_rear", tyre_rear)):
             if not isinstance(tyre, TyreModel):
                 raise ConfigError(f"{label} = {tyre!r}: expected a tyres.base.TyreModel")
+        road_friction = _checked_road_friction(road_friction, self.name)
+        if road_friction != 1.0:
+            tyre_front, tyre_rear = (
+                _on_road(tyre, road_friction, label)
+                for label, tyre in (("tyre_front", tyre_front), ("tyre_rear", tyre_rear))
+            )
 
         self.vehicle = vehicle
         self.tyre_front = tyre_front
@@ -366,6 +392,7 @@ class TwoTrackModel(TruthModel):
         self.load_transfer_time_constant = float(load_transfer_time_constant)
         self.ackermann_fraction = float(ackermann_fraction)
         self.solver = solver
+        self.road_friction = road_friction
 
         a, b = vehicle.cg_to_front_axle, vehicle.cg_to_rear_axle
         self._wheel_x = np.array([a, a, -b, -b])
@@ -388,13 +415,23 @@ class TwoTrackModel(TruthModel):
         #: the compiled right-hand side (truthsim.models.two_track_kernel) for Magic Formula tyres;
         #: None for other tyre models, which use the numpy one
         self.kernel = TwoTrackKernel.of(self) if kernel_supports(self) else None
+        #: slip angle [rad] of the front and rear tyres' peak lateral force at the static wheel
+        #: load (loss_of_control); None for tyre models other than the Magic Formula
+        self._peak_slip_angles = None
+        if isinstance(tyre_front, MagicFormulaTyre) and isinstance(tyre_rear, MagicFormulaTyre):
+            front_axle, rear_axle = vehicle.static_axle_loads()
+            self._peak_slip_angles = (
+                peak_lateral_force(tyre_front, 0.5 * front_axle).slip_angle,
+                peak_lateral_force(tyre_rear, 0.5 * rear_axle).slip_angle,
+            )
 
     # ---------------------------------------------------------------- TruthModel interface
 
     @classmethod
-    def from_vehicle(cls, vehicle: VehicleParameters) -> TwoTrackModel:
-        """The model of ``vehicle`` (which needs a ``two_track`` section), default options."""
-        return cls(vehicle)
+    def from_vehicle(cls, vehicle: VehicleParameters, road_friction: float = 1.0) -> TwoTrackModel:
+        """The model of ``vehicle`` (which needs a ``two_track`` section), default options, on
+        a road of relative friction ``road_friction`` (1: the tyre files' grip)."""
+        return cls(vehicle, road_friction=road_friction)
 
     def observer_parameters(self) -> SingleTrackParameters:
         """The vehicle's single-track data with the "actual" axle stiffness (SPEC §3b)."""
@@ -554,6 +591,63 @@ class TwoTrackModel(TruthModel):
             columns[secant_name] = np.where(small, axle_tangent, -axle_force / safe_slip)
             columns[tangent_name] = axle_tangent
         return pd.DataFrame(columns)
+
+    def loss_of_control(self, time: float, state: np.ndarray, control: ControlInput) -> str | None:
+        """Why the car at ``state`` is out of control or out of the model's range, or None.
+
+        The first that holds of (module constants): |β| > :data:`SIDESLIP_LIMIT_DEG` (15
+        deg); |r| > :data:`YAW_RATE_LIMIT` (2.5 rad/s); an axle sliding: its slip angle
+        (mean of its wheels') beyond :data:`AXLE_SLIDE_LIMIT` (2) times the slip angle of
+        its tyre's peak lateral force at the static wheel load (the centred curve of
+        :func:`tyres.linear_range.peak_lateral_force`; past the peak more slip gives less
+        force: the front sliding is terminal understeer, the rear a spin coming); a wheel's |κ|
+        (body speed as the reference, (ω R_e − v_x) / max(|v_x|, v_low)) above
+        :data:`WHEEL_SLIP_LIMIT` (0.5). Beyond them the quasi-static loads, the steady-state
+        tyres without relaxation and the speed hold stand for no real car, and a spinning
+        car soon stiffens the ODE."""
+        vx, vy = float(state[LONGITUDINAL_VELOCITY]), float(state[LATERAL_VELOCITY])
+        sideslip = math.degrees(math.atan2(vy, vx))
+        if abs(sideslip) > SIDESLIP_LIMIT_DEG:
+            return f"|sideslip| > {SIDESLIP_LIMIT_DEG:g} deg ({sideslip:.1f} deg)"
+        yaw_rate = float(state[YAW_RATE])
+        if abs(yaw_rate) > YAW_RATE_LIMIT:
+            return f"|yaw rate| > {YAW_RATE_LIMIT:g} rad/s ({yaw_rate:.2f} rad/s)"
+        if self._peak_slip_angles is not None:
+            slip = self._wheel_slip_angles(state, control.steer_angle)
+            for axle, wheels, peak in (
+                ("front", slice(0, 2), self._peak_slip_angles[0]),
+                ("rear", slice(2, 4), self._peak_slip_angles[1]),
+            ):
+                axle_slip = float(np.mean(slip[wheels]))
+                if abs(axle_slip) > AXLE_SLIDE_LIMIT * peak:
+                    return (
+                        f"{axle} axle sliding: slip angle {math.degrees(axle_slip):.1f} deg, "
+                        f"beyond {AXLE_SLIDE_LIMIT:g} x its tyres' peak-force slip angle "
+                        f"{math.degrees(peak):.1f} deg"
+                    )
+        wheel_slip = (state[WHEEL_SPEEDS] * self._wheel_radius - vx) / max(
+            abs(vx), self.low_speed_limit
+        )
+        worst = int(np.argmax(np.abs(wheel_slip)))
+        if abs(wheel_slip[worst]) > WHEEL_SLIP_LIMIT:
+            kind = "spinning up" if wheel_slip[worst] > 0 else "locking"
+            return (
+                f"wheel {WHEELS[worst].upper()} {kind}: |slip ratio| > {WHEEL_SLIP_LIMIT:g} "
+                f"({wheel_slip[worst]:.2f})"
+            )
+        return None
+
+    def _wheel_slip_angles(self, state: np.ndarray, steer_angle: float) -> np.ndarray:
+        """The four ISO slip angles [rad] at ``state`` with ``steer_angle`` held (as in
+        :meth:`_rates`)."""
+        vx, vy, yaw_rate = state[LONGITUDINAL_VELOCITY], state[LATERAL_VELOCITY], state[YAW_RATE]
+        steer = self.wheel_steer_angles(steer_angle)
+        cos_steer, sin_steer = np.cos(steer), np.sin(steer)
+        centre_vx = vx - yaw_rate * self._wheel_y
+        centre_vy = vy + yaw_rate * self._wheel_x
+        wheel_vx = cos_steer * centre_vx + sin_steer * centre_vy
+        wheel_vy = -sin_steer * centre_vx + cos_steer * centre_vy
+        return np.arctan(wheel_vy / _regularised_speed(wheel_vx, self.low_speed_limit))
 
     # ---------------------------------------------------------------- model pieces
 
@@ -789,3 +883,30 @@ def _peak_friction(tyre: TyreModel, vertical_load: np.ndarray) -> np.ndarray:
     if coefficient is not None:
         return np.broadcast_to(np.asarray(coefficient, dtype=float), vertical_load.shape)
     return np.full(vertical_load.shape, np.nan)
+
+
+def _checked_road_friction(road_friction: object, model_name: str) -> float:
+    """``road_friction`` as a float, or ConfigError unless it is a finite number > 0."""
+    if (
+        isinstance(road_friction, bool)
+        or not isinstance(road_friction, (int, float))
+        or not (math.isfinite(road_friction) and road_friction > 0.0)
+    ):
+        raise ConfigError(
+            f"{model_name}: road_friction = {road_friction!r}: expected a finite number > 0 "
+            "(1 = the tyre files' grip)"
+        )
+    return float(road_friction)
+
+
+def _on_road(tyre: TyreModel, road_friction: float, label: str) -> TyreModel:
+    """The tyre on a road of relative friction ``road_friction``: a Magic Formula tyre with
+    LMUX and LMUY scaled (:meth:`~tyres.magic_formula.MagicFormulaTyre.with_friction_scaling`);
+    ConfigError for another tyre model, whose friction this model cannot scale."""
+    scale = getattr(tyre, "with_friction_scaling", None)
+    if scale is None:
+        raise ConfigError(
+            f"{label} = {tyre!r}: road_friction = {road_friction:g} needs a tyre with "
+            "with_friction_scaling (tyres.magic_formula.MagicFormulaTyre)"
+        )
+    return scale(road_friction)

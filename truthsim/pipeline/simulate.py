@@ -7,6 +7,15 @@ hold), with scipy's solvers (continuous models: one solver object for the run, r
 each sample, :mod:`truthsim.pipeline.held_control`) or the model's own map (discrete reference
 truth). Solver failure raises :class:`~truthsim.errors.SimulationError` with the solver's
 message and the time.
+
+Loss of control: at every sample the loop asks the truth model whether the vehicle is
+still in control (:meth:`~truthsim.models.base.TruthModel.loss_of_control`; the 7-DOF truth:
+|β| > 15 deg, |r| > 2.5 rad/s, an axle sliding at more than twice its tyres' peak-force slip
+angle, a wheel locking or spinning up). At the first sample
+where it is not, the run ends there: the truth holds the samples up to and including that
+one, all finite, and the :class:`SimulationOutcome` says when and why.
+:func:`simulate_with_outcome` returns both (:class:`SimulationResult`); :func:`simulate`
+returns the truth frame alone, as it always did.
 """
 
 from __future__ import annotations
@@ -57,6 +66,48 @@ class SimulationSettings:
         non_negative("steer_noise_std", self.steer_noise_std, "rad", error=ConfigError)
 
 
+@dataclass(frozen=True)
+class SimulationOutcome:
+    """How a run ended: completed (the whole manoeuvre), or lost control at ``time`` [s]
+    for ``reason`` (the truth model's words, e.g. ``|sideslip| > 15 deg (15.3 deg)``).
+    ``str()`` gives ``completed`` or ``lost control at t = 4.21 s: <reason>`` (the
+    ``outcome`` column of results.csv)."""
+
+    lost_control: bool = False
+    time: float = math.nan
+    reason: str = ""
+
+    def __post_init__(self) -> None:
+        if self.lost_control and not (math.isfinite(self.time) and self.reason):
+            raise ConfigError(
+                f"SimulationOutcome: lost control needs a finite time and a reason, got "
+                f"time = {self.time!r}, reason = {self.reason!r}"
+            )
+
+    @property
+    def completed(self) -> bool:
+        """True when the run drove the whole manoeuvre."""
+        return not self.lost_control
+
+    def __str__(self) -> str:
+        if self.completed:
+            return "completed"
+        return f"lost control at t = {self.time:.2f} s: {self.reason}"
+
+
+#: the outcome of a run that drove the whole manoeuvre
+COMPLETED = SimulationOutcome()
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """A run's ground truth (the frame :func:`simulate` returns; up to the loss of control
+    when the run lost it) and its :class:`SimulationOutcome`."""
+
+    truth: pd.DataFrame
+    outcome: SimulationOutcome = COMPLETED
+
+
 def simulate(
     truth_model: TruthModel,
     maneuver: Maneuver,
@@ -64,7 +115,9 @@ def simulate(
     settings: SimulationSettings = SimulationSettings(),
     progress: Callable[[int, int], None] | None = None,
 ) -> pd.DataFrame:
-    """Run ``maneuver`` on ``truth_model``; return the ground truth sampled at ``sample_rate``.
+    """Run ``maneuver`` on ``truth_model``; return the ground truth sampled at ``sample_rate``
+    (up to the sample where the vehicle lost control, if it did: :func:`simulate_with_outcome`
+    also tells the outcome).
 
     progress(done, total) is called every :data:`PROGRESS_SAMPLES` samples and at the end.
 
@@ -72,6 +125,19 @@ def simulate(
     and road-wheel angle (what a steering-angle sensor would read, without the process
     noise) and the target speed. ``steer_angle [rad]`` is the angle the truth model actually saw.
     """
+    return simulate_with_outcome(truth_model, maneuver, steering_ratio, settings, progress).truth
+
+
+def simulate_with_outcome(
+    truth_model: TruthModel,
+    maneuver: Maneuver,
+    steering_ratio: float,
+    settings: SimulationSettings = SimulationSettings(),
+    progress: Callable[[int, int], None] | None = None,
+) -> SimulationResult:
+    """As :func:`simulate`, with the run's :class:`SimulationOutcome`: the truth up to and
+    including the first sample at which the truth model reports a loss of control
+    (module docstring), or of the whole manoeuvre."""
     step = 1.0 / settings.sample_rate
     time, steer_noise = sample_grid(maneuver, settings)
     n_samples = time.size
@@ -82,6 +148,7 @@ def simulate(
     states = np.empty((n_samples, state.size))
     steering_wheel = np.empty(n_samples)
     target_speed = np.empty(n_samples)
+    outcome = COMPLETED
     for k in range(n_samples):
         t = time[k]
         target_speed[k] = maneuver.target_speed(t)
@@ -90,14 +157,23 @@ def simulate(
         control = held_input(steering_wheel[k], steering_ratio, steer_noise[k], target_speed[k])
         state = truth_model.start_interval(state, control)
         states[k] = state
+        reason = truth_model.loss_of_control(t, state, control) if k > 0 else None
+        if reason is not None:
+            outcome = SimulationOutcome(lost_control=True, time=float(t), reason=reason)
+            if progress:
+                progress(k + 1, k + 1)
+            break
         if k < n_samples - 1:
             state = _advance(truth_model, integrator, t, time[k + 1], state, control, step)
         if progress and (k % PROGRESS_SAMPLES == 0 or k == n_samples - 1):
             progress(k + 1, n_samples)
 
-    return truth_frame(
-        truth_model, time, states, steering_wheel, steering_ratio, steer_noise, target_speed
-    )
+    kept = slice(0, k + 1)
+    truth = truth_frame(
+        truth_model, time[kept], states[kept], steering_wheel[kept], steering_ratio,
+        steer_noise[kept], target_speed[kept],
+    )  # fmt: skip
+    return SimulationResult(truth, outcome)
 
 
 def sample_grid(maneuver: Maneuver, settings: SimulationSettings) -> tuple[np.ndarray, np.ndarray]:
