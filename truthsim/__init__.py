@@ -6,6 +6,8 @@ The Python API (:mod:`truthsim.api`)::
 
     vehicle = truthsim.load_vehicle("paper-sedan")
     truth = truthsim.simulate("sine-passing", vehicle=vehicle, speed_kph=80, seed=1)
+    result = truthsim.simulate_with_outcome("sine-passing", truth="two-track-7dof",
+                                            road_friction=0.35)  # .truth, .outcome
     log = truthsim.measure(truth, seed=1)
     run = truthsim.run_observer("adaptive-ekf", log, vehicle, initial_stiffness_fraction=0.7)
     metrics = truthsim.score(run, truth)
@@ -26,6 +28,7 @@ __all__ = [
     "run_suite",
     "score",
     "simulate",
+    "simulate_with_outcome",
 ]
 
 if TYPE_CHECKING:
@@ -37,6 +40,7 @@ if TYPE_CHECKING:
         run_suite,
         score,
         simulate,
+        simulate_with_outcome,
     )
 
 

@@ -30,8 +30,8 @@ from truthsim.pipeline.runner import BenchResult, build_maneuver
 from truthsim.pipeline.runner import run_suite as run_loaded_suite
 from truthsim.pipeline.sensors import measure as measure_truth
 from truthsim.pipeline.sensors import sensor_settings_from_mapping
-from truthsim.pipeline.simulate import SimulationSettings
-from truthsim.pipeline.simulate import simulate as simulate_truth
+from truthsim.pipeline.simulate import SimulationResult, SimulationSettings
+from truthsim.pipeline.simulate import simulate_with_outcome as simulate_truth
 from truthsim.pipeline.suite import Suite, load_suite, suite_from_mapping
 from truthsim.vehicle import VehicleParameters, load_vehicle
 
@@ -49,19 +49,45 @@ def simulate(
     sample_rate_hz: float = 100.0,
     steer_noise_std_deg: float = 0.03,
     base_dir: str | Path | None = None,
+    road_friction: float = 1.0,
     **maneuver_keys: Any,
 ) -> pd.DataFrame:
-    """Drive a manoeuvre on a truth model; the ground truth at ``sample_rate_hz``.
+    """Drive a manoeuvre on a truth model; the ground truth at ``sample_rate_hz`` (up to the
+    loss of control, if the vehicle lost it: :func:`simulate_with_outcome` also says how the
+    run ended).
 
     maneuver: a type name (``"sine-passing"``) whose keys are given as keyword arguments
     (``speed_kph=80``), a spec mapping as in a suite file, or a :class:`maneuvers.Maneuver`;
     vehicle: a built-in name, a vehicle file or a VehicleParameters; truth: a registered truth
     model (``truthsim truth-models``); seed of the steer process noise, whose standard
     deviation is ``steer_noise_std_deg`` at the road wheel [deg] (SPEC §3a); base_dir: folder
-    a steering trace's relative file is read from. Columns: the truth model's declared
-    columns, then the steering-wheel angle, the commanded road-wheel angle and the target
-    speed (:mod:`truthsim.models.base`).
+    a steering trace's relative file is read from; road_friction: the road's grip relative to
+    the tyre data (> 0; the 7-DOF truth scales its tyres' λμx, λμy, a linear truth takes only
+    1). Columns: the truth model's declared columns, then the steering-wheel angle, the
+    commanded road-wheel angle and the target speed (:mod:`truthsim.models.base`).
     """
+    return simulate_with_outcome(
+        maneuver, vehicle=vehicle, truth=truth, seed=seed, sample_rate_hz=sample_rate_hz,
+        steer_noise_std_deg=steer_noise_std_deg, base_dir=base_dir,
+        road_friction=road_friction, **maneuver_keys,
+    ).truth  # fmt: skip
+
+
+def simulate_with_outcome(
+    maneuver: str | Mapping[str, Any] | Maneuver,
+    *,
+    vehicle: VehicleParameters | str | Path = "paper-sedan",
+    truth: str = "linear-single-track",
+    seed: int | tuple[int, ...] = 1,
+    sample_rate_hz: float = 100.0,
+    steer_noise_std_deg: float = 0.03,
+    base_dir: str | Path | None = None,
+    road_friction: float = 1.0,
+    **maneuver_keys: Any,
+) -> SimulationResult:
+    """As :func:`simulate`, returning the truth with the run's outcome
+    (:class:`~truthsim.pipeline.simulate.SimulationResult`: ``.truth``, ``.outcome``;
+    ``str(result.outcome)`` is ``completed`` or ``lost control at t = 4.21 s: ...``)."""
     car = _vehicle(vehicle)
     if isinstance(maneuver, Maneuver):
         if maneuver_keys:
@@ -79,7 +105,8 @@ def simulate(
         steer_noise_std=math.radians(steer_noise_std_deg),
         seed=seed,
     )
-    return simulate_truth(make_truth_model(truth, car), built, car.steering_ratio, settings)
+    truth_model = make_truth_model(truth, car, road_friction)
+    return simulate_truth(truth_model, built, car.steering_ratio, settings)
 
 
 def measure(

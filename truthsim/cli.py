@@ -4,7 +4,7 @@
     truthsim observers
     truthsim truth-models
     truthsim simulate --maneuver TYPE|FILE [-p KEY=VALUE ...] [--truth NAME] [--vehicle V]
-                      [--seed N] --out FILE.csv|FILE.parquet
+                      [--seed N] [--road-friction MU] --out FILE.csv|FILE.parquet
     truthsim estimate --log FILE --vehicle V --observer NAME [--set KEY=VALUE ...] --out DIR
     truthsim understeer [--truth NAME] [--vehicle V] [--speed-kph U]
 
@@ -117,7 +117,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from truthsim.output.progress import Progress
     from truthsim.pipeline.runner import build_maneuver
     from truthsim.pipeline.sensors import SensorSettings, measure
-    from truthsim.pipeline.simulate import SimulationSettings, simulate
+    from truthsim.pipeline.simulate import SimulationSettings, simulate_with_outcome
     from truthsim.pipeline.truth_checks import truth_warnings
     from truthsim.vehicle import load_vehicle
 
@@ -134,7 +134,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         spec, base_dir = {"type": args.maneuver}, Path.cwd()
     spec.update(_parse_assignments(args.param, "-p"))
     maneuver = build_maneuver(spec, vehicle, base_dir)
-    truth_model = make_truth_model(args.truth, vehicle)
+    truth_model = make_truth_model(args.truth, vehicle, args.road_friction)
     settings = SimulationSettings(seed=args.seed)
     bars: list[Progress] = []  # made at the first report, when the sample count is known
 
@@ -144,10 +144,15 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         bars[0].update(done)
 
     try:
-        truth = simulate(truth_model, maneuver, vehicle.steering_ratio, settings, report)
+        result = simulate_with_outcome(
+            truth_model, maneuver, vehicle.steering_ratio, settings, report
+        )
     finally:
         for bar in bars:
             bar.close()
+    truth = result.truth
+    if result.outcome.lost_control:
+        _warn(f"{result.outcome}; the log stops there")
     for warning in truth_warnings(truth_model, truth):
         _warn(warning)
     log = with_truth(measure(truth, SensorSettings(), seed=(args.seed, 1)), truth)
@@ -232,6 +237,14 @@ def _seed(text: str) -> int:
         raise argparse.ArgumentTypeError(f"{text!r}: expected an integer >= 0") from None
     if value < 0:
         raise argparse.ArgumentTypeError(f"{text!r}: expected an integer >= 0")
+    return value
+
+
+def _road_friction(text: str) -> float:
+    """An argparse type: a finite number > 0."""
+    value = _finite_number(text)
+    if not value > 0.0:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected a number > 0")
     return value
 
 
@@ -345,6 +358,10 @@ def build_parser() -> argparse.ArgumentParser:
     simulate.add_argument(
         "--seed", type=_seed, default=1, help="seed >= 0 of the noise (as the suites)"
     )
+    simulate.add_argument(
+        "--road-friction", type=_road_friction, default=1.0,
+        help="road grip relative to the tyre data, > 0 (two-track-7dof only; default 1)",
+    )  # fmt: skip
     simulate.add_argument("--out", required=True, help="output file, .csv, .csv.gz or .parquet")
     simulate.add_argument("--quiet", action="store_true", help="no progress on stderr")
     simulate.set_defaults(func=cmd_simulate)

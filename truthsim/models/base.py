@@ -72,16 +72,25 @@ class TruthSignals:
     columns: every column :meth:`TruthModel.truth` returns, in order; it must hold the
     :data:`COMMON_TRUTH_COLUMNS`. axles: ``"front"`` and ``"rear"`` -> :class:`AxleSignals`
     for a model with tyre-level truth, empty otherwise; every column an axle names must be
-    among ``columns``.
+    among ``columns``. friction_utilisation: the per-wheel friction-utilisation columns
+    (force over the road's peak friction force, [-]) of a model with friction-limited tyres,
+    empty otherwise; the runner's ``peak_friction_utilisation`` is their largest value.
     """
 
     columns: tuple[str, ...] = COMMON_TRUTH_COLUMNS
     axles: Mapping[str, AxleSignals] = field(default_factory=dict)
+    friction_utilisation: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         missing = [c for c in COMMON_TRUTH_COLUMNS if c not in self.columns]
         if missing:
             raise ConfigError(f"TruthSignals.columns lacks the common column(s) {missing}")
+        missing = [c for c in self.friction_utilisation if c not in self.columns]
+        if missing:
+            raise ConfigError(
+                f"TruthSignals.friction_utilisation names column(s) {missing} that are not in "
+                "its columns"
+            )
         for axle, signals in self.axles.items():
             named = (
                 signals.reference_stiffness,

@@ -224,6 +224,7 @@ TRUTH_SIGNALS = TruthSignals(
             ("rear", cols.CORNERING_STIFFNESS_REAR, WHEELS[2:], AXLE_COLUMNS["rear"]),
         )
     },
+    friction_utilisation=tuple(f"friction_utilisation_{wheel} [-]" for wheel in WHEELS),
 )
 
 #: below this axle slip angle [rad] the secant stiffness (0/0 at α = 0) is replaced by the
@@ -517,7 +518,8 @@ class TwoTrackModel(TruthModel):
         slip_angle, slip_ratio, longitudinal_force and lateral_force (wheel axes),
         friction_utilisation √(F_x² + F_y²) / (μ_peak F_z) with μ_peak the tyre's peak
         lateral friction coefficient at that load (Magic Formula μ_y = D_y / F_z, Pacejka
-        eq. 4.E23; NaN for a tyre model without a peak; 0 for a lifted wheel), wheel_speed.
+        eq. 4.E23, with the road friction's λμy: relative to the scaled peak; NaN for a tyre
+        model without a peak; 0 for a lifted wheel), wheel_speed.
 
         Effective axle cornering stiffness over time, front and rear:
         ``_secant`` = −(F_y,left + F_y,right) / α_axle (α_axle the mean slip angle of the

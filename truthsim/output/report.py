@@ -82,9 +82,16 @@ def results_markdown(result: BenchResult, results: pd.DataFrame) -> str:
         "Values are means over the seeds. — = does not apply (e.g. stiffness of `fixed-ekf`) "
         "or, for settling times, never settled within ±5 %.",
         "",
-        "## All cases",
-        "",
     ]
+    lost = [run for run in result.case_runs if run.outcome.lost_control]
+    for run in lost:
+        lines.append(
+            f"- warning: case `{run.case.name}`, seed {run.seed}: {run.outcome}; its metrics "
+            "are computed on the truth up to there"
+        )
+    if lost:
+        lines.append("")
+    lines += ["## All cases", ""]
     means = mean_over_seeds(results)
     truths = {c.name: c.truth for c in suite.cases}
     shown = [m for m in METRICS if m.in_markdown]

@@ -25,6 +25,12 @@ What is the same as a single run, and what is not:
   work that batching removes: the runs one after the other are that design
   (``benchmarks/truth_speed.py`` times both).
 
+Loss of control: as in :func:`~truthsim.pipeline.simulate.simulate`, each run is asked at every
+sample (:meth:`~truthsim.models.base.TruthModel.loss_of_control`); a run that lost control ends
+at that sample, with its outcome (:func:`simulate_many_with_outcome`), and the others go on
+with a new solver, as when a shorter run ends: their numbers stay within the integration
+tolerance of their single runs.
+
 Closed-loop manoeuvres (lane changes) work too, with the driver asked run by run at each
 sample; their controls then follow the batch's states and differ from the single run's as
 the states do.
@@ -44,7 +50,15 @@ from maneuvers.open_loop import RampSteer, SinePassing, SteeringTrace, StepSteer
 from truthsim.errors import ConfigError, SimulationError
 from truthsim.models.base import ControlInput, SolverSettings, TruthModel
 from truthsim.pipeline.held_control import RETARGETED_METHODS, HeldControlIntegrator
-from truthsim.pipeline.simulate import SimulationSettings, held_input, sample_grid, truth_frame
+from truthsim.pipeline.simulate import (
+    COMPLETED,
+    SimulationOutcome,
+    SimulationResult,
+    SimulationSettings,
+    held_input,
+    sample_grid,
+    truth_frame,
+)
 
 #: manoeuvres whose steering and target speed depend on time only (maneuvers.open_loop)
 OPEN_LOOP_MANEUVERS = (SinePassing, StepSteer, RampSteer, SteeringTrace)
@@ -186,13 +200,24 @@ def simulate_many(
     truth_model: TruthModel, runs: Sequence[Run], steering_ratio: float
 ) -> list[pd.DataFrame]:
     """Run every :class:`Run` on ``truth_model`` together; return their ground truths, in order,
-    each the frame :func:`truthsim.pipeline.simulate.simulate` returns for it.
+    each the frame :func:`truthsim.pipeline.simulate.simulate` returns for it (up to the loss
+    of control, for a run that lost it: :func:`simulate_many_with_outcome` tells which).
 
     All runs share the truth_model and the sample rate (their durations, manoeuvres, noise and
     seeds may differ); the truth_model must be continuous with an explicit Runge-Kutta method
     (RK23, RK45, DOP853). See the module docstring for how the numbers compare with
     single runs.
     """
+    return [
+        result.truth for result in simulate_many_with_outcome(truth_model, runs, steering_ratio)
+    ]
+
+
+def simulate_many_with_outcome(
+    truth_model: TruthModel, runs: Sequence[Run], steering_ratio: float
+) -> list[SimulationResult]:
+    """As :func:`simulate_many`, each run's truth with its outcome
+    (:class:`~truthsim.pipeline.simulate.SimulationResult`), in order."""
     runs = list(runs)
     if not runs:
         return []
@@ -234,6 +259,7 @@ def simulate_many(
     resets_state = type(truth_model).start_interval is not TruthModel.start_interval
 
     active = np.arange(count)
+    outcomes = [COMPLETED] * count
     integrator = None
     for k in range(longest):
         t = time[k]
@@ -245,6 +271,12 @@ def simulate_many(
                 )  # fmt: skip
                 state[i] = truth_model.start_interval(state[i], control)
         history[k, active] = state[active]
+        for i in active if k > 0 else ():
+            control = ControlInput(float(steer_angle[k, i]), float(target_speed[k, i]))
+            reason = truth_model.loss_of_control(t, state[i], control)
+            if reason is not None:  # the run ends at this sample
+                outcomes[i] = SimulationOutcome(lost_control=True, time=float(t), reason=reason)
+                lengths[i] = k + 1
         going_on = active[lengths[active] > k + 1]
         if going_on.size == 0:
             break
@@ -268,21 +300,20 @@ def simulate_many(
                 f"{target_speed[k, bad]:.2f} m/s)"
             )
 
-    frames = []
+    results = []
     for i in range(count):
         samples = slice(0, lengths[i])
-        frames.append(
-            truth_frame(
-                truth_model,
-                grids[i][0],
-                np.ascontiguousarray(history[samples, i]),
-                np.ascontiguousarray(steering_wheel[samples, i]),
-                steering_ratio,
-                grids[i][1],
-                np.ascontiguousarray(target_speed[samples, i]),
-            )
+        truth = truth_frame(
+            truth_model,
+            grids[i][0][samples],
+            np.ascontiguousarray(history[samples, i]),
+            np.ascontiguousarray(steering_wheel[samples, i]),
+            steering_ratio,
+            grids[i][1][samples],
+            np.ascontiguousarray(target_speed[samples, i]),
         )
-    return frames
+        results.append(SimulationResult(truth, outcomes[i]))
+    return results
 
 
 def _controls_at(

@@ -26,6 +26,8 @@ the filter made an update — the *scored* samples):
   its static reference value.
 
 A metric that does not apply (no truth for it, a state the observer does not estimate) is NaN.
+A run that lost control (the ``outcome`` column, :mod:`truthsim.pipeline.simulate`) is scored on
+its truth up to the loss of control.
 """
 
 from __future__ import annotations
@@ -346,6 +348,23 @@ METRICS: tuple[Metric, ...] = (
            "what the truth did beyond its model's range (pipeline/truth_checks.py)", "-", 0,
            _case_value("truth_warnings"), "every observer (a case value; empty: none)",
            summary="first", kind="case", in_markdown=False),
+    Metric("road_friction", "road μ",
+           "road friction: the scaling of the tyres' peak friction λμx, λμy (1 = tyre data)",
+           "-", 2, _case_value("road_friction"), "every observer (a case value)",
+           kind="case", in_markdown=False),
+    Metric("peak_friction_utilisation", "peak friction use",
+           "largest √(Fx² + Fy²) / (μ_peak Fz) of any wheel, μ_peak of the road-scaled tyre",
+           "-", 2, _case_value("peak_friction_utilisation"),
+           "every observer (a case value; NaN for a truth without friction-limited tyres)",
+           kind="case", in_markdown=False),
+    Metric("peak_lateral_acceleration_per_friction", "peak a_y / μ [g]",
+           "peak |lateral acceleration| of the truth over the road friction", "g", 2,
+           _case_value("peak_lateral_acceleration_per_friction"),
+           "every observer (a case value)", kind="case", in_markdown=False),
+    Metric("outcome", "outcome",
+           "how the run ended: completed, or lost control at t (scored up to there)", "-", 0,
+           _case_value("outcome"), "every observer (a case value)", summary="first",
+           kind="case", in_markdown=False),
 )  # fmt: skip
 
 METRICS_BY_NAME: dict[str, Metric] = {metric.name: metric for metric in METRICS}

@@ -23,13 +23,19 @@ from observers import log as cols
 from observers.base import Observer, ObserverRun
 from observers.batch import run_many
 from observers.registry import get_observer
-from truthsim.errors import ConfigError
+from truthsim.errors import ConfigError, SimulationError
 from truthsim.models.base import POSITION_X, POSITION_Y, YAW_ANGLE, TruthModel
 from truthsim.models.registry import make_truth_model
-from truthsim.pipeline.batch import Run, can_batch, simulate_many
+from truthsim.pipeline.batch import Run, can_batch, simulate_many_with_outcome
 from truthsim.pipeline.metrics import METRICS, RESULT_COLUMNS, MetricSettings, RunContext
 from truthsim.pipeline.sensors import measure, sensor_settings_from_mapping
-from truthsim.pipeline.simulate import SimulationSettings, simulate
+from truthsim.pipeline.simulate import (
+    COMPLETED,
+    SimulationOutcome,
+    SimulationResult,
+    SimulationSettings,
+    simulate_with_outcome,
+)
 from truthsim.pipeline.suite import Case, ObserverEntry, Suite
 from truthsim.pipeline.truth_checks import truth_warnings
 from truthsim.vehicle import GRAVITY, VehicleParameters, builtin_vehicles, load_vehicle
@@ -39,7 +45,8 @@ from truthsim.vehicle import GRAVITY, VehicleParameters, builtin_vehicles, load_
 class CaseRun:
     """Everything one (case, seed) produced: the truth model that ran, its truth frame, the
     sensor log, each observer's run and each observer's result row (both by label; a row maps
-    result column -> value, :data:`~truthsim.pipeline.metrics.METRICS`)."""
+    result column -> value, :data:`~truthsim.pipeline.metrics.METRICS`), and how the run
+    ended (``outcome``; the truth, the log and the scores stop where it lost control)."""
 
     case: Case
     seed: int
@@ -50,6 +57,7 @@ class CaseRun:
     metrics: dict[str, dict[str, float | str]]
     maneuver: maneuvers.Maneuver
     cone_hits: float = math.nan
+    outcome: SimulationOutcome = COMPLETED
 
 
 @dataclass(frozen=True)
@@ -95,7 +103,8 @@ def run_suite(
 
     progress(label) is called before each (case, seed) — len(cases) × len(seeds) calls;
     warn(message) for each truth warning (:mod:`truthsim.pipeline.truth_checks`), which also
-    goes in results.csv.
+    goes in results.csv, and for each run that lost control (the ``outcome`` column). The
+    metrics of such a run are computed on its truth up to the loss of control.
 
     batched: evaluate the (case, seed) runs together — the truths of each truth model that
     can be integrated as a batch in one :func:`~truthsim.pipeline.batch.simulate_many` call,
@@ -121,8 +130,8 @@ def run_suite(
     simulated = _simulate_jobs(suite, vehicle, jobs, batched, progress)
     sensor_settings = sensor_settings_from_mapping(suite.sensors)
     logs = [
-        measure(truth, sensor_settings, seed=case_seeds(seed, case.name)[1])
-        for (case, seed), (_, _, truth) in zip(jobs, simulated, strict=True)
+        measure(result.truth, sensor_settings, seed=case_seeds(seed, case.name)[1])
+        for (case, seed), (_, _, result) in zip(jobs, simulated, strict=True)
     ]
     runs_by_label = {
         entry.label: _observe(observer_classes[entry.label], entry, simulated, logs, batched)
@@ -130,20 +139,28 @@ def run_suite(
     }
     metric_settings = MetricSettings(adaptation_window=suite.adaptation_window)
     case_runs = []
-    for index, ((case, seed), (maneuver, truth_model, truth)) in enumerate(
+    for index, ((case, seed), (maneuver, truth_model, result)) in enumerate(
         zip(jobs, simulated, strict=True)
     ):
+        truth, outcome = result.truth, result.outcome
         truth_by_state = {c: truth[c].to_numpy() for c in truth.columns}
         hits = cone_hits(maneuver, truth, vehicle)
         warnings = truth_warnings(truth_model, truth)
         for warning in warnings:
             if warn:
                 warn(f"case {case.name}, seed {seed}: {warning}")
+        if outcome.lost_control and warn:
+            warn(f"case {case.name}, seed {seed}: {outcome} (scored up to there)")
+        peak_g = peak_lateral_acceleration_g(truth)
         case_values = {
             "truth": case.truth,
-            "peak_lateral_acceleration_g": peak_lateral_acceleration_g(truth),
+            "peak_lateral_acceleration_g": peak_g,
             "cone_hits": hits,
             "truth_warnings": "; ".join(warnings),
+            "road_friction": case.road_friction,
+            "peak_friction_utilisation": peak_friction_utilisation(truth_model, truth),
+            "peak_lateral_acceleration_per_friction": peak_g / case.road_friction,
+            "outcome": str(outcome),
         }
         runs, metrics = {}, {}
         for entry in entries:
@@ -158,7 +175,18 @@ def run_suite(
             runs[entry.label] = run
             metrics[entry.label] = {m.name: m.compute(context) for m in METRICS}
         case_runs.append(
-            CaseRun(case, seed, truth_model, truth, logs[index], runs, metrics, maneuver, hits)
+            CaseRun(
+                case,
+                seed,
+                truth_model,
+                truth,
+                logs[index],
+                runs,
+                metrics,
+                maneuver,
+                hits,
+                outcome,
+            )  # fmt: skip
         )
     return BenchResult(suite, vehicle, case_runs)
 
@@ -169,20 +197,21 @@ def _simulate_jobs(
     jobs: list[tuple[Case, int]],
     batched: bool,
     progress: Callable[[str], None] | None,
-) -> list[tuple[maneuvers.Maneuver, TruthModel, pd.DataFrame]]:
-    """(manoeuvre, truth model, truth) of every (case, seed), in order: one by one, or
-    (``batched``) each truth model's batchable jobs in one simulate_many call."""
+) -> list[tuple[maneuvers.Maneuver, TruthModel, SimulationResult]]:
+    """(manoeuvre, truth model, truth and outcome) of every (case, seed), in order: one by
+    one, or (``batched``) the batchable jobs of each (truth model, road friction) in one
+    simulate_many call. A solver failure is a SimulationError naming the case(s) and seed(s)."""
     results: list = [None] * len(jobs)
-    groups: dict[str, list[int]] = {}
+    groups: dict[tuple[str, float], list[int]] = {}
     for index, (case, seed) in enumerate(jobs):
         if progress:
             progress(f"{case.name} (seed {seed}, {case.truth})")
         if batched:
-            groups.setdefault(case.truth, []).append(index)
+            groups.setdefault((case.truth, case.road_friction), []).append(index)
         else:
             results[index] = simulate_case(suite, case, vehicle, case_seeds(seed, case.name)[0])
-    for name, indices in groups.items():
-        truth_model = make_truth_model(name, vehicle)
+    for (name, road_friction), indices in groups.items():
+        truth_model = make_truth_model(name, vehicle, road_friction)
         members = []
         for index in indices:
             case, seed = jobs[index]
@@ -195,21 +224,28 @@ def _simulate_jobs(
                 seed=case_seeds(seed, case.name)[0],
             )
             members.append((index, maneuver, settings))
-        if can_batch(truth_model) and len(members) > 1:
-            truths = simulate_many(
-                truth_model, [Run(m, s) for _, m, s in members], vehicle.steering_ratio
-            )
-        else:
-            truths = [simulate(truth_model, m, vehicle.steering_ratio, s) for _, m, s in members]
-        for (index, maneuver, _), truth in zip(members, truths, strict=True):
-            results[index] = (maneuver, truth_model, truth)
+        where = ", ".join(f"case {jobs[i][0].name} (seed {jobs[i][1]})" for i in indices)
+        try:
+            if can_batch(truth_model) and len(members) > 1:
+                outcomes = simulate_many_with_outcome(
+                    truth_model, [Run(m, s) for _, m, s in members], vehicle.steering_ratio
+                )
+            else:
+                outcomes = [
+                    simulate_with_outcome(truth_model, m, vehicle.steering_ratio, s)
+                    for _, m, s in members
+                ]
+        except SimulationError as exc:
+            raise SimulationError(f"{where}: {exc}") from exc
+        for (index, maneuver, _), result in zip(members, outcomes, strict=True):
+            results[index] = (maneuver, truth_model, result)
     return results
 
 
 def _observe(
     observer_class: type[Observer],
     entry: ObserverEntry,
-    simulated: list[tuple[maneuvers.Maneuver, TruthModel, pd.DataFrame]],
+    simulated: list[tuple[maneuvers.Maneuver, TruthModel, SimulationResult]],
     logs: list[pd.DataFrame],
     batched: bool,
 ) -> list[ObserverRun]:
@@ -233,7 +269,8 @@ def validate_suite(
     observer_classes = {o.label: get_observer(o.name) for o in entries}
     for case in suite.cases:
         build_maneuver(case.maneuver, vehicle, suite.base_dir, where=f"case {case.name}")
-        parameters = make_truth_model(case.truth, vehicle).observer_parameters()
+        truth_model = make_truth_model(case.truth, vehicle, case.road_friction)
+        parameters = truth_model.observer_parameters()
         for entry in entries:
             observer_classes[entry.label].from_settings(parameters, entry.settings)
     return observer_classes
@@ -241,14 +278,19 @@ def validate_suite(
 
 def simulate_case(
     suite: Suite, case: Case, vehicle: VehicleParameters, seed: tuple[int, ...]
-) -> tuple[maneuvers.Maneuver, TruthModel, pd.DataFrame]:
-    """Build the case's manoeuvre and truth model and simulate it."""
+) -> tuple[maneuvers.Maneuver, TruthModel, SimulationResult]:
+    """Build the case's manoeuvre and truth model (on the case's road friction) and simulate
+    it; a solver failure is a SimulationError that names the case and the seed."""
     maneuver = build_maneuver(case.maneuver, vehicle, suite.base_dir, where=f"case {case.name}")
-    truth_model = make_truth_model(case.truth, vehicle)
+    truth_model = make_truth_model(case.truth, vehicle, case.road_friction)
     settings = SimulationSettings(
         sample_rate=suite.sample_rate, steer_noise_std=suite.steer_noise_std, seed=seed
     )
-    return maneuver, truth_model, simulate(truth_model, maneuver, vehicle.steering_ratio, settings)
+    try:
+        result = simulate_with_outcome(truth_model, maneuver, vehicle.steering_ratio, settings)
+    except SimulationError as exc:
+        raise SimulationError(f"case {case.name} (seed {seed[0]}): {exc}") from exc
+    return maneuver, truth_model, result
 
 
 def build_maneuver(
@@ -271,6 +313,17 @@ def build_maneuver(
 def peak_lateral_acceleration_g(truth: pd.DataFrame) -> float:
     """max |a_y| of a truth frame [g]."""
     return float(np.max(np.abs(truth[cols.LATERAL_ACCELERATION]))) / GRAVITY
+
+
+def peak_friction_utilisation(truth_model: TruthModel, truth: pd.DataFrame) -> float:
+    """The largest friction utilisation of any wheel over the run [-], from the truth model's
+    declared utilisation columns (:attr:`~truthsim.models.base.TruthSignals.friction_utilisation`;
+    the 7-DOF truth: √(F_x² + F_y²) / (μ_peak F_z) with μ_peak of the road-scaled tyre); NaN for a
+    model without them."""
+    columns = list(truth_model.signals.friction_utilisation)
+    if not columns:
+        return math.nan
+    return float(np.nanmax(truth[columns].to_numpy(dtype=float)))
 
 
 def cone_hits(

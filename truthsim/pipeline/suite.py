@@ -19,7 +19,16 @@ A suite file (see ``benchmarks/suites/paper-linear.yaml`` for a complete one)::
       - name: sine-passing-80kph
         truth: linear-single-track     # optional override
         maneuver: {type: sine-passing, speed_kph: 80}
+        road_friction: 1.0             # optional, default 1 (a number > 0, see below)
         paper: {adaptive-ekf: {beta_rmse_deg: 0.02}}   # optional reference values (results.md)
+
+``road_friction`` is the road's grip relative to the tyre data: the 7-DOF truth scales both
+tyres' Magic Formula peak-friction factors λμx, λμy (LMUX, LMUY) by it — so μx, μy, the peak
+forces Dx, Dy and the vertical shifts SVx, SVy — and keeps the slip stiffnesses Kxκ, Kyα (the
+cornering stiffness) as they are. A truth without friction-limited tyres (the linear
+single-track ones) refuses a value other than 1. A run that loses control (spins, slides an
+axle, :mod:`truthsim.pipeline.simulate`) ends there: results.csv says so in ``outcome`` and
+its metrics are computed on the truth up to that moment.
 
 Observers are given the vehicle's single-track parameters with the nominal axle stiffness set
 to the truth's reference stiffness (the linear truth's own values; for the 7-DOF truth the
@@ -38,7 +47,7 @@ from typing import Any
 from checks import near_miss, number
 from truthsim.config import read_yaml
 from truthsim.errors import ConfigError
-from truthsim.models.registry import truth_model_names
+from truthsim.models.registry import get_truth_model, truth_model_names
 from truthsim.pipeline.metrics import METRICS_BY_NAME
 
 # an installed wheel carries the suites in truthsim/suites; a source checkout (editable
@@ -59,12 +68,14 @@ class ObserverEntry:
 
 @dataclass(frozen=True)
 class Case:
-    """One manoeuvre on one truth model; ``paper`` holds the paper's values per observer."""
+    """One manoeuvre on one truth model; ``paper`` holds the paper's values per observer;
+    ``road_friction`` [-] the road's grip relative to the tyre data (> 0, module docstring)."""
 
     name: str
     truth: str
     maneuver: dict[str, Any]
     paper: dict[str, dict[str, float]] = field(default_factory=dict)
+    road_friction: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -86,7 +97,7 @@ _SUITE_KEYS = {
     "name", "description", "truth", "vehicle", "seeds", "sample_rate_hz",
     "steer_noise_std_deg", "adaptation_window_s", "sensors", "observers", "cases",
 }  # fmt: skip
-_CASE_KEYS = {"name", "truth", "maneuver", "paper"}
+_CASE_KEYS = {"name", "truth", "maneuver", "paper", "road_friction"}
 _OBSERVER_KEYS = {"name", "label", "settings"}
 
 
@@ -199,6 +210,23 @@ def _truth_name(value: Any, where: str) -> str:
     return str(value)
 
 
+def _road_friction(entry: dict, truth: str, where: str) -> float:
+    """A case's ``road_friction``: a finite number > 0 (default 1), and 1 for a truth model
+    without friction-limited tyres (:attr:`TruthModel.has_road_friction`)."""
+    value = number(f"{where}.road_friction", entry.get("road_friction", 1.0), error=ConfigError)
+    if not (math.isfinite(value) and value > 0.0):
+        raise ConfigError(
+            f"{where}.road_friction = {value!r}: expected a finite number > 0 (the road's grip "
+            "relative to the tyre data, 1 = as measured)"
+        )
+    if value != 1.0 and not get_truth_model(truth).has_road_friction:
+        raise ConfigError(
+            f"{where}.road_friction = {value!r}: truth model {truth!r} has no tyre friction "
+            "limit to scale; use two-track-7dof or leave road_friction at 1"
+        )
+    return float(value)
+
+
 def suite_from_mapping(data: Any, path: Path) -> Suite:
     """A suite from a mapping in the suite-file format; ``path`` stands for the file it came
     from (its folder resolves relative paths, its stem is the default name)."""
@@ -243,7 +271,9 @@ def suite_from_mapping(data: Any, path: Path) -> Suite:
             raise ConfigError(f"{where}.maneuver must be a mapping with a 'type'")
         paper = _paper_values(entry.get("paper") or {}, labels, f"{where}.paper")
         name = path_part(entry["name"], f"{where}.name")
-        cases.append(Case(name, _truth_name(truth, where), dict(entry["maneuver"]), paper))
+        truth_name = _truth_name(truth, where)
+        road_friction = _road_friction(entry, truth_name, f"{where} ({name})")
+        cases.append(Case(name, truth_name, dict(entry["maneuver"]), paper, road_friction))
     names = [c.name for c in cases]
     if len(set(names)) != len(names):
         raise ConfigError(f"cases: names must be unique, got {names}")
