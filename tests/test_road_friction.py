@@ -134,7 +134,7 @@ def test_road_friction_one_is_todays_truth():
 
 def test_a_step_beyond_the_grip_of_a_wet_road_ends_in_a_recorded_loss_of_control():
     # 50 deg at the steering wheel, 80 km/h: the linear single-track model's steady state
-    # is 0.9 g; a road of mu 0.35 gives about 0.37 g
+    # is about 0.9 g (0.875 g); a road of mu 0.35 gives about 0.37 g
     model = make_truth_model("two-track-7dof", VEHICLE, LOW_FRICTION)
     result = simulate_with_outcome(model, _step(50.0), VEHICLE.steering_ratio)
     outcome, truth = result.outcome, result.truth

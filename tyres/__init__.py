@@ -7,6 +7,11 @@ Models (all :class:`TyreModel`, ISO sign convention, vectorised over wheels):
 * :class:`DugoffTyre` — Dugoff's saturating model; :func:`dugoff_lateral_force` gives the
   pure lateral force with exact partial derivatives (for an EKF Jacobian).
 
+Linear range of a Magic Formula tyre (:mod:`tyres.linear_range`): the centred pure-slip lateral
+curve, its peak, where it departs from Kyα·α (:func:`~tyres.linear_range.linear_range_limits`)
+and the slip angle for a lateral force. Road friction:
+:meth:`MagicFormulaTyre.with_friction_scaling` (λμx, λμy).
+
 Property files: :func:`read_tir` returns a :class:`TirFile`. The project's own files (the
 paper's tyres) are in :data:`DATA_DIR`: :data:`PAPER_FRONT_TYRE_FILE`,
 :data:`PAPER_REAR_TYRE_FILE`.

@@ -88,6 +88,15 @@ Motion resistance is zero unless configured: rolling resistance moment
 M_roll,i = f_r F_z,i R_e tanh(ω_i R_e / v_low) and aerodynamic drag
 F_drag = ½ ρ C_d A v_x |v_x| acting at the CG (no lift, no pitch moment).
 
+Road friction (``road_friction``, μ > 0, default 1): both tyres' Magic Formula peak-friction
+factors λμx, λμy (LMUX, LMUY) are multiplied by μ
+(:meth:`tyres.magic_formula.MagicFormulaTyre.with_friction_scaling`): μx, μy, hence Dx, Dy,
+the vertical shifts SVx, SVy and the κ-induced side force SVyk scale with it; Kxκ and Kyα,
+and so the "actual" cornering stiffness, do not (B = K / (C D) grows as 1/μ). The compiled
+kernel reads the scaled coefficients. The friction utilisation columns are relative to the
+scaled peak. Loss of control: :meth:`TwoTrackModel.loss_of_control` (the criteria and the
+values on the built-in suites are at :data:`SIDESLIP_LIMIT_DEG` and below).
+
 Solver: DOP853, rtol 1e-3, atol 1e-5 by default, chosen with ``benchmarks/solver_choice.py``
 (numbers at :data:`DEFAULT_SOLVER`).
 
