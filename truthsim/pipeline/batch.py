@@ -271,12 +271,13 @@ def simulate_many_with_outcome(
                 )  # fmt: skip
                 state[i] = truth_model.start_interval(state[i], control)
         history[k, active] = state[active]
-        for i in active if k > 0 else ():
-            control = ControlInput(float(steer_angle[k, i]), float(target_speed[k, i]))
-            reason = truth_model.loss_of_control(t, state[i], control)
-            if reason is not None:  # the run ends at this sample
-                outcomes[i] = SimulationOutcome(lost_control=True, time=float(t), reason=reason)
-                lengths[i] = k + 1
+        if k > 0:  # as simulate: is each run still in control at this sample?
+            for i in active:
+                control = ControlInput(float(steer_angle[k, i]), float(target_speed[k, i]))
+                reason = truth_model.loss_of_control(t, state[i], control)
+                if reason is not None:  # the run ends at this sample
+                    outcomes[i] = SimulationOutcome(True, float(t), reason)
+                    lengths[i] = k + 1
         going_on = active[lengths[active] > k + 1]
         if going_on.size == 0:
             break

@@ -160,8 +160,6 @@ def simulate_with_outcome(
         reason = truth_model.loss_of_control(t, state, control) if k > 0 else None
         if reason is not None:
             outcome = SimulationOutcome(lost_control=True, time=float(t), reason=reason)
-            if progress:
-                progress(k + 1, k + 1)
             break
         if k < n_samples - 1:
             state = _advance(truth_model, integrator, t, time[k + 1], state, control, step)
