@@ -175,6 +175,21 @@ def test_the_model_says_why_it_lost_control():
     assert "front axle sliding" in model.loss_of_control(0.0, state, steered)
 
 
+@pytest.mark.parametrize("ackermann", [0.0, 1.0])
+def test_the_loss_of_control_check_sees_the_truths_slip_angles(ackermann):
+    model = TwoTrackModel(VEHICLE, ackermann_fraction=ackermann)
+    quiet = SimulationSettings(steer_noise_std=0.0)  # the applied steer is the command
+    truth = simulate(model, _step(60.0, duration=2.0), VEHICLE.steering_ratio, quiet)
+    for k in (0, 60, 150, len(truth) - 1):
+        row = truth.iloc[k]
+        slip = model._wheel_slip_angles(
+            row[cols.SPEED], row["lateral_velocity [m/s]"], row[cols.YAW_RATE],
+            row["steer_angle_command [rad]"],
+        )  # fmt: skip
+        expected = [row[f"slip_angle_{wheel} [rad]"] for wheel in ("fl", "fr", "rl", "rr")]
+        assert slip == pytest.approx(expected, abs=1e-12)
+
+
 def test_an_outcome_that_lost_control_needs_when_and_why():
     with pytest.raises(ConfigError, match="lost control needs"):
         SimulationOutcome(lost_control=True)

@@ -409,6 +409,8 @@ class TwoTrackModel(TruthModel):
         self._wheel_y = 0.5 * np.array(
             [data.track_front, -data.track_front, data.track_rear, -data.track_rear]
         )
+        self._wheel_x_list = [float(x) for x in self._wheel_x]
+        self._wheel_y_list = [float(y) for y in self._wheel_y]
         self._wheel_inertia = np.array(
             [data.wheel_inertia_front] * 2 + [data.wheel_inertia_rear] * 2
         )
@@ -624,41 +626,50 @@ class TwoTrackModel(TruthModel):
         if abs(yaw_rate) > YAW_RATE_LIMIT:
             return f"|yaw rate| > {YAW_RATE_LIMIT:g} rad/s ({yaw_rate:.2f} rad/s)"
         if self._peak_slip_angles is not None:
-            slip = self._wheel_slip_angles(state, control.steer_angle)
-            for axle, wheels, peak in (
-                ("front", slice(0, 2), self._peak_slip_angles[0]),
-                ("rear", slice(2, 4), self._peak_slip_angles[1]),
+            slip = self._wheel_slip_angles(vx, vy, yaw_rate, control.steer_angle)
+            for axle, axle_slip, peak in (
+                ("front", 0.5 * (slip[0] + slip[1]), self._peak_slip_angles[0]),
+                ("rear", 0.5 * (slip[2] + slip[3]), self._peak_slip_angles[1]),
             ):
-                axle_slip = float(np.mean(slip[wheels]))
                 if abs(axle_slip) > AXLE_SLIDE_LIMIT * peak:
                     return (
                         f"{axle} axle sliding: slip angle {math.degrees(axle_slip):.1f} deg, "
                         f"beyond {AXLE_SLIDE_LIMIT:g} x its tyres' peak-force slip angle "
                         f"{math.degrees(peak):.1f} deg"
                     )
-        wheel_slip = (state[WHEEL_SPEEDS] * self._wheel_radius - vx) / max(
-            abs(vx), self.low_speed_limit
-        )
-        worst = int(np.argmax(np.abs(wheel_slip)))
-        if abs(wheel_slip[worst]) > WHEEL_SLIP_LIMIT:
-            kind = "spinning up" if wheel_slip[worst] > 0 else "locking"
-            return (
-                f"wheel {WHEELS[worst].upper()} {kind}: |slip ratio| > {WHEEL_SLIP_LIMIT:g} "
-                f"({wheel_slip[worst]:.2f})"
-            )
+        reference = max(abs(vx), self.low_speed_limit)
+        for i in range(4):
+            wheel_slip = (float(state[3 + i]) * self._wheel_radius - vx) / reference
+            if abs(wheel_slip) > WHEEL_SLIP_LIMIT:
+                kind = "spinning up" if wheel_slip > 0 else "locking"
+                return (
+                    f"wheel {WHEELS[i].upper()} {kind}: |slip ratio| > {WHEEL_SLIP_LIMIT:g} "
+                    f"({wheel_slip:.2f})"
+                )
         return None
 
-    def _wheel_slip_angles(self, state: np.ndarray, steer_angle: float) -> np.ndarray:
-        """The four ISO slip angles [rad] at ``state`` with ``steer_angle`` held (as in
-        :meth:`_rates`)."""
-        vx, vy, yaw_rate = state[LONGITUDINAL_VELOCITY], state[LATERAL_VELOCITY], state[YAW_RATE]
-        steer = self.wheel_steer_angles(steer_angle)
-        cos_steer, sin_steer = np.cos(steer), np.sin(steer)
-        centre_vx = vx - yaw_rate * self._wheel_y
-        centre_vy = vy + yaw_rate * self._wheel_x
-        wheel_vx = cos_steer * centre_vx + sin_steer * centre_vy
-        wheel_vy = -sin_steer * centre_vx + cos_steer * centre_vy
-        return np.arctan(wheel_vy / _regularised_speed(wheel_vx, self.low_speed_limit))
+    def _wheel_slip_angles(
+        self, vx: float, vy: float, yaw_rate: float, steer_angle: float
+    ) -> list[float]:
+        """The four ISO slip angles [rad], FL, FR, RL, RR, at body velocities v_x, v_y [m/s]
+        and yaw rate r [rad/s] with ``steer_angle`` held: the equations of :meth:`_rates`
+        in plain floats (the loop asks at every sample)."""
+        if self.ackermann_fraction == 0.0:
+            steers = (steer_angle, steer_angle, 0.0, 0.0)
+        else:
+            steers = tuple(float(angle) for angle in self.wheel_steer_angles(steer_angle))
+        slip = []
+        for i in range(4):
+            centre_vx = vx - yaw_rate * self._wheel_y_list[i]
+            centre_vy = vy + yaw_rate * self._wheel_x_list[i]
+            cos_steer, sin_steer = math.cos(steers[i]), math.sin(steers[i])
+            wheel_vx = cos_steer * centre_vx + sin_steer * centre_vy
+            wheel_vy = -sin_steer * centre_vx + cos_steer * centre_vy
+            speed = abs(wheel_vx)
+            v_low = self.low_speed_limit
+            reference = speed if speed >= v_low else 0.5 * v_low + 0.5 * speed * speed / v_low
+            slip.append(math.atan(wheel_vy / reference))
+        return slip
 
     # ---------------------------------------------------------------- model pieces
 
