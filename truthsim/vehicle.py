@@ -209,12 +209,14 @@ def vehicle_from_mapping(
     if two_track is not None:
         raw = _checked_fields(TwoTrackData, two_track, "two_track")
         for key in ("tyre_front", "tyre_rear"):
-            raw[key] = _resolve_tyre_file(str(raw[key]), base_dir, key)
+            raw[key] = resolve_tyre_file(str(raw[key]), base_dir, f"two_track.{key}")
         fields["two_track"] = TwoTrackData(**raw)
     return VehicleParameters(**fields, sources={str(k): str(v) for k, v in sources.items()})
 
 
-def _resolve_tyre_file(name: str, base_dir: Path | None, key: str) -> Path:
+def resolve_tyre_file(name: str, base_dir: Path | None, key: str) -> Path:
+    """The .tir file ``name``: beside ``base_dir`` (the vehicle or study file's folder), as
+    given, or in ``tyres/data``; ``key`` names the field in the error."""
     tyre_data_dir = Path(tyres.__file__).parent / "data"
     candidates = [Path(name)]
     if base_dir is not None:
@@ -224,7 +226,7 @@ def _resolve_tyre_file(name: str, base_dir: Path | None, key: str) -> Path:
         if candidate.is_file():
             return candidate.resolve()
     raise ConfigError(
-        f"two_track.{key} = {name!r}: no such tyre property file (looked beside the vehicle file "
+        f"{key} = {name!r}: no such tyre property file (looked beside the file that names it "
         f"and in {tyre_data_dir})"
     )
 

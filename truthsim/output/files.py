@@ -66,12 +66,10 @@ def inside(root: Path, *parts: str) -> Path:
     return path
 
 
-@contextmanager
-def output_folder(out: Path, *, force: bool = False) -> Iterator[Path]:
-    """A new, empty staging folder for a run whose outputs belong in ``out``; when the block
-    ends without an error the staging folder replaces ``out`` (module docstring), else it is
-    removed and ``out`` is untouched. Refuses an existing file, and a non-empty folder without
-    the truthsim marker unless ``force``."""
+def check_output_folder(out: Path, *, force: bool = False) -> Path:
+    """``out`` as an absolute path, refused when it cannot be an output folder: the root,
+    the home folder, a folder holding the working directory, a file, or a non-empty folder
+    without the truthsim marker (unless ``force``)."""
     out = Path(os.path.abspath(out))
     if out == Path(out.anchor) or out == Path.home() or Path.cwd().is_relative_to(out):
         raise ConfigError(
@@ -86,6 +84,28 @@ def output_folder(out: Path, *, force: bool = False) -> Iterator[Path]:
                 f"--out {out}: a non-empty folder that truthsim did not write; it would be "
                 "replaced: choose another folder, or pass --force to replace it"
             )
+    return out
+
+
+def prepare_output_folder(out: Path, *, force: bool = False) -> Path:
+    """A folder that outputs are added to over several runs (a study's run store and
+    report): checked like :func:`output_folder`'s target, created, and marked as truthsim's."""
+    out = check_output_folder(out, force=force)
+    out.mkdir(parents=True, exist_ok=True)
+    marker = out / OUTPUT_MARKER
+    if not marker.is_file():
+        marker.write_text("written by truthsim; its next run adds to it\n")
+        os.chmod(marker, 0o666 & ~_umask())
+    return out
+
+
+@contextmanager
+def output_folder(out: Path, *, force: bool = False) -> Iterator[Path]:
+    """A new, empty staging folder for a run whose outputs belong in ``out``; when the block
+    ends without an error the staging folder replaces ``out`` (module docstring), else it is
+    removed and ``out`` is untouched. Refuses an existing file, and a non-empty folder without
+    the truthsim marker unless ``force``."""
+    out = check_output_folder(out, force=force)
     out.parent.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.", suffix=".new"))
     try:

@@ -144,24 +144,16 @@ def run_suite(
     ):
         truth, outcome = result.truth, result.outcome
         truth_by_state = {c: truth[c].to_numpy() for c in truth.columns}
-        hits = cone_hits(maneuver, truth, vehicle)
         warnings = truth_warnings(truth_model, truth)
         for warning in warnings:
             if warn:
                 warn(f"case {case.name}, seed {seed}: {warning}")
         if outcome.lost_control and warn:
             warn(f"case {case.name}, seed {seed}: {outcome} (scored up to there)")
-        peak_g = peak_lateral_acceleration_g(truth)
-        case_values = {
-            "truth": case.truth,
-            "peak_lateral_acceleration_g": peak_g,
-            "cone_hits": hits,
-            "truth_warnings": "; ".join(warnings),
-            "road_friction": case.road_friction,
-            "peak_friction_utilisation": peak_friction_utilisation(truth_model, truth),
-            "peak_lateral_acceleration_per_friction": peak_g / case.road_friction,
-            "outcome": str(outcome),
-        }
+        values = case_values(
+            case.truth, truth_model, result, maneuver, vehicle, case.road_friction, warnings
+        )
+        hits = values["cone_hits"]
         runs, metrics = {}, {}
         for entry in entries:
             run = runs_by_label[entry.label][index]
@@ -170,7 +162,7 @@ def run_suite(
                 truth_by_state,
                 metric_settings,
                 truth_model.signals,
-                {**case_values, "observer_type": entry.name},
+                {**values, "observer_type": entry.name},
             )
             runs[entry.label] = run
             metrics[entry.label] = {m.name: m.compute(context) for m in METRICS}
@@ -308,6 +300,31 @@ def build_maneuver(
         )
     except ValueError as exc:
         raise ConfigError(f"{where}: {exc}") from None
+
+
+def case_values(
+    truth_name: str,
+    truth_model: TruthModel,
+    result: SimulationResult,
+    maneuver: maneuvers.Maneuver,
+    vehicle: VehicleParameters,
+    road_friction: float,
+    warnings: Sequence[str],
+) -> dict[str, float | str]:
+    """The ``kind="case"`` result columns of one run (besides ``observer_type``): what the
+    truth did, whichever observer watched it (:data:`~truthsim.pipeline.metrics.METRICS`)."""
+    truth = result.truth
+    peak_g = peak_lateral_acceleration_g(truth)
+    return {
+        "truth": truth_name,
+        "peak_lateral_acceleration_g": peak_g,
+        "cone_hits": cone_hits(maneuver, truth, vehicle),
+        "truth_warnings": "; ".join(warnings),
+        "road_friction": road_friction,
+        "peak_friction_utilisation": peak_friction_utilisation(truth_model, truth),
+        "peak_lateral_acceleration_per_friction": peak_g / road_friction,
+        "outcome": str(result.outcome),
+    }
 
 
 def peak_lateral_acceleration_g(truth: pd.DataFrame) -> float:

@@ -136,7 +136,7 @@ def load_suite(name_or_path: str | Path) -> Suite:
         raise ConfigError(f"suite file {path}: {exc}") from None
 
 
-def _check_keys(data: Any, known: set[str], where: str, required: set[str]) -> dict:
+def check_keys(data: Any, known: set[str], where: str, required: set[str]) -> dict:
     if not isinstance(data, dict):
         raise ConfigError(f"{where} must be a mapping, got {type(data).__name__}")
     for key in data:
@@ -151,7 +151,7 @@ def _check_keys(data: Any, known: set[str], where: str, required: set[str]) -> d
     return data
 
 
-def _number(data: dict, key: str, default: float, where: str, minimum: float = 0.0) -> float:
+def number_field(data: dict, key: str, default: float, where: str, minimum: float = 0.0) -> float:
     value = number(f"{where}.{key}", data.get(key, default), error=ConfigError)
     if value < minimum:
         raise ConfigError(f"{where}.{key} = {value!r}: expected a number >= {minimum}")
@@ -200,7 +200,7 @@ def _paper_values(paper: Any, labels: list[str], where: str) -> dict[str, dict[s
     return checked
 
 
-def _truth_name(value: Any, where: str) -> str:
+def truth_name(value: Any, where: str) -> str:
     known = truth_model_names()
     if value not in known:
         raise ConfigError(
@@ -227,12 +227,8 @@ def _road_friction(entry: dict, truth: str, where: str) -> float:
     return float(value)
 
 
-def suite_from_mapping(data: Any, path: Path) -> Suite:
-    """A suite from a mapping in the suite-file format; ``path`` stands for the file it came
-    from (its folder resolves relative paths, its stem is the default name)."""
-    data = _check_keys(data, _SUITE_KEYS, "the suite", {"vehicle", "seeds", "observers", "cases"})
-    default_truth = data.get("truth")
-    seeds = data["seeds"]
+def parse_seeds(seeds: Any) -> list[int]:
+    """A ``seeds`` field: one non-negative integer or a non-empty list of them."""
     if isinstance(seeds, int) and not isinstance(seeds, bool):
         seeds = [seeds]
     if (
@@ -241,14 +237,19 @@ def suite_from_mapping(data: Any, path: Path) -> Suite:
         or not all(isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in seeds)
     ):
         raise ConfigError(f"seeds = {seeds!r}: expected a list of non-negative integers")
+    return seeds
 
-    observers = []
-    if not isinstance(data["observers"], list) or not data["observers"]:
+
+def parse_observers(entries: Any) -> list[ObserverEntry]:
+    """An ``observers`` field: a non-empty list of names or {name, label, settings}; the
+    labels (the names in results and file names) must be unique and safe as path parts."""
+    if not isinstance(entries, list) or not entries:
         raise ConfigError("observers: expected a non-empty list")
-    for i, entry in enumerate(data["observers"]):
+    observers = []
+    for i, entry in enumerate(entries):
         if isinstance(entry, str):
             entry = {"name": entry}
-        entry = _check_keys(entry, _OBSERVER_KEYS, f"observers[{i}]", {"name"})
+        entry = check_keys(entry, _OBSERVER_KEYS, f"observers[{i}]", {"name"})
         settings = entry.get("settings") or {}
         if not isinstance(settings, dict):
             raise ConfigError(f"observers[{i}].settings must be a mapping")
@@ -257,13 +258,24 @@ def suite_from_mapping(data: Any, path: Path) -> Suite:
     labels = [o.label for o in observers]
     if len(set(labels)) != len(labels):
         raise ConfigError(f"observers: labels must be unique, got {labels} (set 'label')")
+    return observers
+
+
+def suite_from_mapping(data: Any, path: Path) -> Suite:
+    """A suite from a mapping in the suite-file format; ``path`` stands for the file it came
+    from (its folder resolves relative paths, its stem is the default name)."""
+    data = check_keys(data, _SUITE_KEYS, "the suite", {"vehicle", "seeds", "observers", "cases"})
+    default_truth = data.get("truth")
+    seeds = parse_seeds(data["seeds"])
+    observers = parse_observers(data["observers"])
+    labels = [o.label for o in observers]
 
     cases = []
     if not isinstance(data["cases"], list) or not data["cases"]:
         raise ConfigError("cases: expected a non-empty list")
     for i, entry in enumerate(data["cases"]):
         where = f"cases[{i}]"
-        entry = _check_keys(entry, _CASE_KEYS, where, {"name", "maneuver"})
+        entry = check_keys(entry, _CASE_KEYS, where, {"name", "maneuver"})
         truth = entry.get("truth", default_truth)
         if truth is None:
             raise ConfigError(f"{where}: no 'truth' here and no suite-level 'truth'")
@@ -271,9 +283,9 @@ def suite_from_mapping(data: Any, path: Path) -> Suite:
             raise ConfigError(f"{where}.maneuver must be a mapping with a 'type'")
         paper = _paper_values(entry.get("paper") or {}, labels, f"{where}.paper")
         name = path_part(entry["name"], f"{where}.name")
-        truth_name = _truth_name(truth, where)
-        road_friction = _road_friction(entry, truth_name, f"{where} ({name})")
-        cases.append(Case(name, truth_name, dict(entry["maneuver"]), paper, road_friction))
+        truth = truth_name(truth, where)
+        road_friction = _road_friction(entry, truth, f"{where} ({name})")
+        cases.append(Case(name, truth, dict(entry["maneuver"]), paper, road_friction))
     names = [c.name for c in cases]
     if len(set(names)) != len(names):
         raise ConfigError(f"cases: names must be unique, got {names}")
@@ -288,9 +300,9 @@ def suite_from_mapping(data: Any, path: Path) -> Suite:
         seeds=tuple(seeds),
         observers=tuple(observers),
         cases=tuple(cases),
-        sample_rate=_number(data, "sample_rate_hz", 100.0, "the suite", minimum=1.0),
-        steer_noise_std=math.radians(_number(data, "steer_noise_std_deg", 0.03, "the suite")),
-        adaptation_window=_number(data, "adaptation_window_s", 1.0, "the suite"),
+        sample_rate=number_field(data, "sample_rate_hz", 100.0, "the suite", minimum=1.0),
+        steer_noise_std=math.radians(number_field(data, "steer_noise_std_deg", 0.03, "the suite")),
+        adaptation_window=number_field(data, "adaptation_window_s", 1.0, "the suite"),
         sensors=sensors,
         base_dir=path.parent,
     )
