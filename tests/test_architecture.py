@@ -5,7 +5,7 @@ Packages, bottom up: ``checks`` imports nothing of the project; ``tyres`` and ``
 only ``checks``; ``observers`` no simulator code (they must run on a real log: ``tyres`` for
 the Dugoff formula, and ``checks``); ``truthsim`` wires them. Inside ``truthsim`` the folders
 follow the data path: the foundations (``errors``, ``config``, ``vehicle``) < ``models`` <
-``pipeline`` < ``output`` < ``api`` < ``cli`` (the package ``__init__`` exposes ``api``
+``pipeline`` < ``output`` < ``study`` < ``api`` < ``cli`` (the package ``__init__`` exposes ``api``
 lazily); a module may import its own layer and those below, never one above.
 """
 
@@ -33,9 +33,10 @@ TRUTHSIM_LAYERS = {
     "truthsim.models": 1,
     "truthsim.pipeline": 2,
     "truthsim.output": 3,
-    "truthsim.api": 4,
-    "truthsim.cli": 5,
-    "truthsim": 6,  # the package __init__: the public API, loaded lazily
+    "truthsim.study": 4,
+    "truthsim.api": 5,
+    "truthsim.cli": 6,
+    "truthsim": 7,  # the package __init__: the public API, loaded lazily
 }
 
 

@@ -12,6 +12,7 @@ The Python API (:mod:`truthsim.api`)::
     run = truthsim.run_observer("adaptive-ekf", log, vehicle, initial_stiffness_fraction=0.7)
     metrics = truthsim.score(run, truth)
     result = truthsim.run_suite("paper-linear", out="truthsim-results/paper-linear")
+    study = truthsim.run_study("regimes", out="truthsim-studies/regimes")
 
 The names are imported on first use, so ``import truthsim`` (and the CLI) stays fast.
 """
@@ -25,6 +26,7 @@ __all__ = [
     "load_vehicle",
     "measure",
     "run_observer",
+    "run_study",
     "run_suite",
     "score",
     "simulate",
@@ -37,6 +39,7 @@ if TYPE_CHECKING:
         load_vehicle,
         measure,
         run_observer,
+        run_study,
         run_suite,
         score,
         simulate,

@@ -1,7 +1,7 @@
 """The Python API: the data path of the CLI as functions for a notebook or a script.
 
     manoeuvre -> truth model -> sensors -> observer -> metrics (-> report)
-    simulate     simulate      measure    run_observer  score     run_suite
+    simulate     simulate      measure    run_observer  score     run_suite, run_study
 
 Every function takes names (a truth model, an observer, a built-in vehicle or suite) or the
 objects themselves, and returns DataFrames or frozen dataclasses. The functions are thin:
@@ -33,6 +33,9 @@ from truthsim.pipeline.sensors import sensor_settings_from_mapping
 from truthsim.pipeline.simulate import SimulationResult, SimulationSettings
 from truthsim.pipeline.simulate import simulate_with_outcome as simulate_truth
 from truthsim.pipeline.suite import Suite, load_suite, suite_from_mapping
+from truthsim.study.design import Study, load_study, study_from_mapping
+from truthsim.study.execute import StudyResult
+from truthsim.study.execute import run_study as run_loaded_study
 from truthsim.vehicle import VehicleParameters, load_vehicle
 
 
@@ -213,4 +216,44 @@ def run_suite(
     with output_folder(Path(out), force=force) as staging:  # checked before the run
         result = run_loaded_suite(loaded, seeds=seeds, observers=observers, batched=batched)
         write_report(result, staging, figures=figures)
+    return result
+
+
+def run_study(
+    study: str | Path | Mapping[str, Any] | Study,
+    *,
+    out: str | Path | None = None,
+    workers: int | None = None,
+    dask: str | None = None,
+    restart: bool = False,
+    figures: bool = True,
+    force: bool = False,
+) -> StudyResult:
+    """Run a regime study: a built-in name, a study file, a mapping in the study-file format
+    (relative paths from the working directory) or a loaded :class:`Study`
+    (:mod:`truthsim.study`).
+
+    workers: local worker processes (default every core; 1 runs in this process — more need
+    the ``if __name__ == "__main__":`` guard in a script); dask: ``"local"`` (a LocalCluster)
+    or a scheduler address. out: the study folder — its run store keeps every finished point,
+    so calling again resumes (``restart=True`` discards the stored runs), and the report
+    (results.csv/.parquet, consistency.csv, breakdown.csv, study.md, figures unless
+    ``figures=False``) is written there; a folder truthsim did not write only with
+    ``force=True``. Without ``out`` nothing is kept or written. Returns the
+    :class:`StudyResult` (``.results``, ``.consistency``: DataFrames).
+    """
+    if isinstance(study, Mapping):
+        loaded = study_from_mapping(study, Path.cwd() / "study.yaml")
+    elif isinstance(study, Study):
+        loaded = study
+    else:
+        loaded = load_study(study)
+    if out is None:
+        return run_loaded_study(loaded, workers=workers, dask=dask)
+    from truthsim.study.report import write_report
+
+    result = run_loaded_study(
+        loaded, Path(out), workers=workers, dask=dask, restart=restart, force=force
+    )
+    write_report(result, Path(out), figures=figures)
     return result

@@ -7,6 +7,7 @@
                       [--seed N] [--road-friction MU] --out FILE.csv|FILE.parquet
     truthsim estimate --log FILE --vehicle V --observer NAME [--set KEY=VALUE ...] --out DIR
     truthsim understeer [--truth NAME] [--vehicle V] [--speed-kph U]
+    truthsim study NAME|FILE [--out DIR] [--workers N] [--dask ADDRESS|local] [--restart]
 
 Errors the user can fix (a bad file, an unknown name, a malformed log) print one line naming
 what is wrong and exit with status 2; nothing half-written is left behind.
@@ -80,6 +81,34 @@ def cmd_bench(args: argparse.Namespace) -> int:
             write_report(result, staging, figures=not args.no_figures, on_figure=progress.step)
     print(console_table(result.results_frame()))
     print(f"\nreport: {out / 'results.md'}   table: {out / 'results.csv'}")
+    return 0
+
+
+def cmd_study(args: argparse.Namespace) -> int:
+    from truthsim.output.progress import Progress
+    from truthsim.study import load_study, run_study, write_report
+
+    study = load_study(args.study)
+    out = Path(args.out) if args.out else Path("truthsim-studies") / study.name
+    total = len(study.points())
+    with Progress("points", total, quiet=args.quiet) as progress:
+        result = run_study(
+            study, out, workers=args.workers, dask=args.dask, restart=args.restart,
+            force=args.force, progress=lambda done, _total, label: progress.update(done, label),
+        )  # fmt: skip
+    written = write_report(result, out, figures=not args.no_figures)
+    failed = result.results[result.results["status"] != "ok"]
+    if len(failed):
+        reasons = failed["reason"].value_counts().head(3)
+        _warn(
+            f"{len(failed)} of {len(result.results)} runs did not finish: "
+            + "; ".join(f"{n} × {reason}" for reason, n in reasons.items())
+        )
+    print(
+        f"{len(result.results)} rows ({result.ran} points run, {result.resumed} resumed) in "
+        f"{result.seconds:.1f} s on {result.executor}"
+    )
+    print(f"report: {out / 'study.md'}   table: {out / 'results.csv'}   ({len(written)} files)")
     return 0
 
 
@@ -240,6 +269,17 @@ def _seed(text: str) -> int:
     return value
 
 
+def _workers(text: str) -> int:
+    """An argparse type: a number of worker processes, an integer >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected an integer >= 1") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected an integer >= 1")
+    return value
+
+
 def _road_friction(text: str) -> float:
     """An argparse type: a finite number > 0."""
     value = _finite_number(text)
@@ -294,6 +334,10 @@ def _valid_names(kind: str) -> list[str]:
         from truthsim.pipeline.suite import builtin_suites
 
         return builtin_suites()
+    if kind == "studies":
+        from truthsim.study.design import builtin_studies
+
+        return builtin_studies()
     if kind == "manoeuvre types":
         from maneuvers import MANEUVER_TYPES
 
@@ -339,6 +383,30 @@ def build_parser() -> argparse.ArgumentParser:
         "runs within the integration tolerance)",
     )
     bench.set_defaults(func=cmd_bench)
+
+    study = sub.add_parser(
+        "study",
+        help="run a regime study (factors x levels x seeds) and write its report",
+        names=("studies",),
+    )
+    study.add_argument("study", help="built-in study name or YAML file")
+    study.add_argument("--out", help="study folder (default truthsim-studies/STUDY)")
+    study.add_argument("--workers", type=_workers, help="worker processes (default: every core)")
+    study.add_argument(
+        "--dask",
+        metavar="ADDRESS",
+        help="run on Dask: 'local' starts a LocalCluster of --workers processes, "
+        "tcp://HOST:PORT joins a running scheduler (extra 'dask')",
+    )
+    study.add_argument(
+        "--restart", action="store_true", help="discard the stored runs and start again"
+    )
+    study.add_argument(
+        "--force", action="store_true", help="use --out even if truthsim did not write it"
+    )
+    study.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    study.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    study.set_defaults(func=cmd_study)
 
     observers = sub.add_parser("observers", help="list the registered observers")
     observers.set_defaults(func=cmd_observers)

@@ -1,0 +1,306 @@
+"""One study point: its Monte Carlo runs — truth, sensors, every observer — and their scores.
+
+:func:`run_point` is a plain function of (study, point) and returns plain data, so it runs
+the same in this process, in a worker process or on a Dask worker, and a point's numbers do
+not depend on where or with what else it ran. Its random streams come from (seed, CRC-32 of
+the point's key), as a suite case's come from its name
+(:func:`truthsim.pipeline.runner.case_seeds`).
+
+A run that fails — the truth's solver gives up, an observer raises or diverges — is a row
+with ``status`` ``failed`` or ``diverged`` and its ``reason``, not the end of the study; a
+truth that lost control (low friction, a spin) is scored on the part before, with its outcome
+in the ``outcome`` column.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+import time as clock
+import zlib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from observers.base import Observer, ObserverRun
+from observers.batch import run_many
+from observers.model import SingleTrackParameters
+from observers.registry import get_observer
+from truthsim.errors import ConfigError
+from truthsim.models.base import TruthModel
+from truthsim.models.registry import make_truth_model
+from truthsim.pipeline.metrics import METRICS, MetricSettings, RunContext
+from truthsim.pipeline.runner import build_maneuver, case_values
+from truthsim.pipeline.sensors import SensorSettings, measure, sensor_settings_from_mapping
+from truthsim.pipeline.simulate import SimulationResult, SimulationSettings, simulate_with_outcome
+from truthsim.pipeline.truth_checks import truth_warnings
+from truthsim.study.consistency import monte_carlo_consistency
+from truthsim.study.design import Point, Study
+from truthsim.study.steering import steering_for_lateral_acceleration
+from truthsim.vehicle import (
+    GRAVITY,
+    VehicleParameters,
+    builtin_vehicles,
+    load_vehicle,
+    resolve_tyre_file,
+)
+
+#: the columns of a study's results table that identify a row, then the point's status
+KEY_COLUMNS = ("study", "point", "observer", "seed")
+STATUS_COLUMNS = ("status", "reason")
+
+
+@dataclass(frozen=True)
+class PointResult:
+    """What one point produced: ``rows`` (one per observer and seed, the results table's
+    columns), ``consistency`` (one per observer: ANEES/ANIS verdicts) and ``series`` (per
+    observer label: time [s], ANEES_k, ANIS_k and runs present — the consistency figure),
+    and the wall time of the point [s]."""
+
+    index: int
+    key: str
+    rows: list[dict[str, Any]]
+    consistency: list[dict[str, Any]]
+    series: dict[str, np.ndarray] = field(default_factory=dict)
+    seconds: float = 0.0
+
+
+def point_seeds(seed: int, point: Point) -> tuple[tuple[int, ...], tuple[int, ...]]:
+    """(truth process-noise seed, sensor seed) of one run of ``point``."""
+    tag = zlib.crc32(point.key.encode())
+    return (seed, tag, 0), (seed, tag, 1)
+
+
+def point_vehicle(study: Study, point: Point) -> VehicleParameters:
+    """The study's vehicle with the point's ``tyres`` (``FILE`` or ``FRONT|REAR``, resolved
+    like a vehicle file's tyre names: relative to the study file, then ``tyres/data``)."""
+    return _vehicle(study.vehicle, str(study.base_dir), point.value("tyres"))
+
+
+def point_truth_model(study: Study, point: Point, vehicle: VehicleParameters) -> TruthModel:
+    """The study's truth model of ``vehicle`` (:func:`point_vehicle`) on the point's road."""
+    road_friction = point.value("road_friction", 1.0)
+    return _truth_model(study.truth, study.vehicle, str(study.base_dir), point.value("tyres"),
+                        road_friction)  # fmt: skip
+
+
+# A study builds the same few vehicles and truth models (one per tyre set and road) for
+# hundreds of points; each process builds each once. Both are immutable in use: a truth model
+# keeps no state between runs (its state is the integrated vector).
+@functools.lru_cache(maxsize=64)
+def _vehicle(reference: str, base_dir: str, tyres: str | None) -> VehicleParameters:
+    if reference not in builtin_vehicles():
+        reference = str((Path(base_dir) / reference).resolve())
+    vehicle = load_vehicle(reference)
+    if tyres is None:
+        return vehicle
+    front, _, rear = tyres.partition("|")
+    data = dataclasses.replace(
+        vehicle.require_two_track(),
+        tyre_front=resolve_tyre_file(front, Path(base_dir), "factors.tyres"),
+        tyre_rear=resolve_tyre_file(rear or front, Path(base_dir), "factors.tyres"),
+    )
+    return dataclasses.replace(vehicle, two_track=data)
+
+
+@functools.lru_cache(maxsize=64)
+def _truth_model(
+    truth: str, reference: str, base_dir: str, tyres: str | None, road_friction: float
+) -> TruthModel:
+    return make_truth_model(
+        truth, _vehicle(reference, base_dir, tyres), road_friction=road_friction
+    )
+
+
+@functools.cache
+def _observer_class(name: str) -> type[Observer]:
+    return get_observer(name)
+
+
+def point_maneuver_spec(
+    study: Study, point: Point, truth_model: TruthModel, vehicle: VehicleParameters
+) -> dict[str, Any]:
+    """The manoeuvre spec of ``point``: its named manoeuvre with the point's speed and
+    steering amplitude (a steering-wheel angle, or the one that reaches the target a_y)."""
+    spec = dict(study.maneuvers[point.value("maneuver")])
+    amplitude_key = (
+        "amplitude_deg" if "amplitude_deg" in _spec_keys(spec) else ("steering_wheel_angle_deg")
+    )
+    speed_kph = point.value("speed_kph")
+    if speed_kph is not None:
+        spec["speed_kph"] = speed_kph
+    if point.value("steering_wheel_angle_deg") is not None:
+        spec[amplitude_key] = point.value("steering_wheel_angle_deg")
+    target = point.value("target_lateral_acceleration_mu_g")
+    if target is not None:
+        if "speed_kph" not in spec:
+            raise ConfigError(
+                f"maneuver {point.value('maneuver')}: target_lateral_acceleration_mu_g needs "
+                "a speed_kph (in the manoeuvre or as a factor)"
+            )
+        road_friction = point.value("road_friction", 1.0)
+        amplitude = steering_for_lateral_acceleration(
+            truth_model,
+            vehicle.steering_ratio,
+            float(spec["speed_kph"]) / 3.6,
+            target * road_friction * GRAVITY,
+        )
+        spec[amplitude_key] = math.degrees(amplitude.steering_wheel_angle)
+    return spec
+
+
+def _spec_keys(spec: dict[str, Any]) -> set[str]:
+    """The keys the spec's manoeuvre type takes."""
+    from maneuvers.factory import MANEUVER_TYPES
+
+    kind = MANEUVER_TYPES.get(spec.get("type"))
+    return {key.name for key in kind.keys} if kind is not None else set()
+
+
+def point_sensors(study: Study, point: Point) -> SensorSettings:
+    """The study's sensors with the point's noise scale and biases."""
+    base = sensor_settings_from_mapping(study.sensors)
+    scale = point.value("sensor_noise_scale", 1.0)
+    gyro_bias = point.value("gyro_bias_deg_s")
+    accelerometer_bias = point.value("accelerometer_bias_m_s2")
+    return dataclasses.replace(
+        base,
+        gyro_noise_std=base.gyro_noise_std * scale,
+        accelerometer_noise_std=base.accelerometer_noise_std * scale,
+        gyro_bias=base.gyro_bias if gyro_bias is None else math.radians(gyro_bias),
+        accelerometer_bias=(
+            base.accelerometer_bias if accelerometer_bias is None else accelerometer_bias
+        ),
+    )
+
+
+def point_observer_parameters(
+    parameters: SingleTrackParameters, point: Point
+) -> SingleTrackParameters:
+    """The observers' model with the point's mismatch (mass, yaw inertia, CG position as ± %,
+    stiffness prior) applied to the truth's own single-track parameters."""
+    shift = point.value("cg_position_error_pct", 0.0) / 100.0 * parameters.wheelbase
+    if not shift < parameters.cg_to_front_axle or not -shift < parameters.cg_to_rear_axle:
+        raise ConfigError(
+            f"cg_position_error_pct = {point.value('cg_position_error_pct')}: moves the CG "
+            "beyond an axle"
+        )
+    stiffness = 1.0 + point.value("stiffness_prior_error_pct", 0.0) / 100.0
+    return SingleTrackParameters(
+        mass=parameters.mass * (1.0 + point.value("mass_error_pct", 0.0) / 100.0),
+        yaw_inertia=parameters.yaw_inertia
+        * (1.0 + point.value("yaw_inertia_error_pct", 0.0) / 100.0),
+        cg_to_front_axle=parameters.cg_to_front_axle - shift,
+        cg_to_rear_axle=parameters.cg_to_rear_axle + shift,
+        cornering_stiffness_front=parameters.cornering_stiffness_front * stiffness,
+        cornering_stiffness_rear=parameters.cornering_stiffness_rear * stiffness,
+    )
+
+
+def check_point(study: Study, point: Point) -> None:
+    """Build everything ``point`` needs without running it (a study is checked whole before
+    its first run): vehicle, truth model, manoeuvre, sensors, observers with their settings."""
+    vehicle = point_vehicle(study, point)
+    truth_model = point_truth_model(study, point, vehicle)
+    spec = point_maneuver_spec(study, point, truth_model, vehicle)
+    build_maneuver(spec, vehicle, study.base_dir, where="maneuver")
+    point_sensors(study, point)
+    parameters = point_observer_parameters(truth_model.observer_parameters(), point)
+    for entry in study.observers:
+        _observer_class(entry.name).from_settings(parameters, entry.settings)
+
+
+def run_point(study: Study, point: Point) -> PointResult:
+    """Every Monte Carlo run of ``point`` (module docstring)."""
+    started = clock.perf_counter()
+    vehicle = point_vehicle(study, point)
+    truth_model = point_truth_model(study, point, vehicle)
+    spec = point_maneuver_spec(study, point, truth_model, vehicle)
+    maneuver = build_maneuver(spec, vehicle, study.base_dir, where="maneuver")
+    sensors = point_sensors(study, point)
+    parameters = point_observer_parameters(truth_model.observer_parameters(), point)
+    road_friction = point.value("road_friction", 1.0)
+    factor_values = {name: value for name, value in point.values}
+
+    simulated: list[tuple[int, SimulationResult]] = []
+    failed: dict[int, str] = {}
+    for seed in study.seeds:
+        truth_seed, sensor_seed = point_seeds(seed, point)
+        settings = SimulationSettings(
+            sample_rate=study.sample_rate, steer_noise_std=study.steer_noise_std, seed=truth_seed
+        )
+        try:
+            simulation = simulate_with_outcome(
+                truth_model, maneuver, vehicle.steering_ratio, settings
+            )
+        except Exception as exc:  # noqa: BLE001 - a failed run is a row, not the end (docstring)
+            failed[seed] = f"truth: {type(exc).__name__}: {exc}"
+            continue
+        simulated.append((seed, simulation))
+    logs = [measure(s.truth, sensors, seed=point_seeds(seed, point)[1]) for seed, s in simulated]
+    truths = [{c: s.truth[c].to_numpy() for c in s.truth.columns} for _, s in simulated]
+    metric_settings = MetricSettings(adaptation_window=study.adaptation_window)
+
+    rows: list[dict[str, Any]] = []
+    consistency: list[dict[str, Any]] = []
+    series: dict[str, np.ndarray] = {}
+    base = {"study": study.name, "point": point.label}
+    for entry in study.observers:
+        observer_class = _observer_class(entry.name)
+        runs: list[ObserverRun | None] = [None] * len(simulated)
+        errors: list[str] = [""] * len(simulated)
+        if simulated:
+            try:
+                runs = list(run_many(observer_class, parameters, entry.settings, logs))
+            except Exception as exc:  # noqa: BLE001 - recorded per run, see the docstring
+                errors = [f"observer: {type(exc).__name__}: {exc}"] * len(simulated)
+        for seed in study.seeds:
+            if seed in failed:
+                rows.append(
+                    {**base, "observer": entry.label, "seed": seed, **factor_values,
+                     "status": "failed", "reason": failed[seed]}
+                )  # fmt: skip
+        for i, (seed, simulation) in enumerate(simulated):
+            row = {**base, "observer": entry.label, "seed": seed, **factor_values}
+            run = runs[i]
+            if run is None:
+                rows.append({**row, "status": "failed", "reason": errors[i]})
+                continue
+            values = {**case_values(
+                study.truth, truth_model, simulation, maneuver, vehicle, road_friction,
+                truth_warnings(truth_model, simulation.truth),
+            ), "observer_type": entry.name}  # fmt: skip
+            context = RunContext(run, truths[i], metric_settings, truth_model.signals, values)
+            status, reason = _run_status(run)
+            row.update(status=status, reason=reason)
+            row.update({m.name: m.compute(context) for m in METRICS})
+            rows.append(row)
+        finished = [(run, truths[i]) for i, run in enumerate(runs) if run is not None]
+        if finished:
+            result = monte_carlo_consistency(
+                [r for r, _ in finished], [t for _, t in finished], study.adaptation_window
+            )
+            consistency.append(
+                {**base, "observer": entry.label, **factor_values, **result.summaries()}
+            )
+            series[entry.label] = result.series()
+    rows.sort(key=lambda row: (_observer_order(study, row["observer"]), row["seed"]))
+    return PointResult(
+        point.index, point.key, rows, consistency, series, clock.perf_counter() - started
+    )
+
+
+def _observer_order(study: Study, label: str) -> int:
+    return [o.label for o in study.observers].index(label)
+
+
+def _run_status(run: ObserverRun) -> tuple[str, str]:
+    """("ok", "") or ("diverged", where) for a run whose estimates left the finite numbers."""
+    bad = ~np.all(np.isfinite(run.states), axis=1)
+    if np.any(bad):
+        first = int(np.argmax(bad))
+        return "diverged", f"estimates not finite from t = {run.time[first]:.2f} s"
+    return "ok", ""
