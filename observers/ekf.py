@@ -37,6 +37,8 @@ class ExtendedKalmanFilter(Observer):
 
     #: below this forward speed [m/s] the filter holds its estimate (module docstring)
     min_speed: float = 3.0
+    #: keep each sample's prediction for the RTS smoother (:func:`observers.rts.smooth` sets it)
+    record_predictions: bool = False
 
     def _reset_estimate(self) -> None:
         self.x = np.array(self.initial_state(), dtype=float)
@@ -46,6 +48,17 @@ class ExtendedKalmanFilter(Observer):
         self._last_input: tuple[float, float] | None = None
         self._nan_innovation = np.full(len(self.measurement_names), np.nan)
         self._nan_innovation_cov = np.full((len(self.measurement_names),) * 2, np.nan)
+        #: per sample (F, x⁻, P⁻) while ``record_predictions`` is set (:mod:`observers.rts`)
+        self.prediction_record: list[tuple[np.ndarray, np.ndarray, np.ndarray]] | None = (
+            [] if self.record_predictions else None
+        )
+
+    def _record_prediction(self, F: np.ndarray, x: np.ndarray, P: np.ndarray) -> None:
+        """Keep the transition Jacobian and the predicted mean and covariance of this sample
+        for the RTS smoother; a held sample or the first one records F = I and the estimate
+        it starts from (no prediction)."""
+        if self.prediction_record is not None:
+            self.prediction_record.append((F, x, P))
 
     # --- the model a subclass supplies -----------------------------------------------------
     @abstractmethod
@@ -83,11 +96,15 @@ class ExtendedKalmanFilter(Observer):
     def _step(self, sample: Sample, time_step: float) -> Estimate:
         # self.x and self.P are replaced, never modified in place, so an Estimate can hold them
         if sample.speed < self.min_speed:
+            self._record_prediction(self._identity, self.x, self.P)
             return Estimate(self.x, self.P, self._nan_innovation, self._nan_innovation_cov, False)
         if self._last_input is not None:
             steer_angle, speed = self._last_input
             self.x, F, Qd = self.transition(self.x, steer_angle, speed, time_step)
             self.P = F @ self.P @ F.T + Qd
+            self._record_prediction(F, self.x, self.P)
+        else:
+            self._record_prediction(self._identity, self.x, self.P)
         self._last_input = (sample.steer_angle, sample.speed)
 
         z = np.array((sample.yaw_rate, sample.lateral_acceleration))

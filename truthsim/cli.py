@@ -6,6 +6,7 @@
     truthsim simulate --maneuver TYPE|FILE [-p KEY=VALUE ...] [--truth NAME] [--vehicle V]
                       [--seed N] --out FILE.csv|FILE.parquet
     truthsim estimate --log FILE --vehicle V --observer NAME [--set KEY=VALUE ...] --out DIR
+                      [--smooth]
     truthsim understeer [--truth NAME] [--vehicle V] [--speed-kph U]
 
 Errors the user can fix (a bad file, an unknown name, a malformed log) print one line naming
@@ -26,10 +27,12 @@ def _user_errors() -> tuple[type[BaseException], ...]:
     from observers.base import ObserverSettingsError
     from observers.log import LogError
     from observers.registry import UnknownObserverError
+    from observers.rts import SmoothingError
     from truthsim.errors import TruthsimError
 
     errors: list[type[BaseException]] = [
         TruthsimError,
+        SmoothingError,
         LogError,
         ObserverSettingsError,
         UnknownObserverError,
@@ -160,6 +163,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 def cmd_estimate(args: argparse.Namespace) -> int:
     from observers.log import log_signals, read_log, truth_columns
     from observers.registry import get_observer
+    from observers.rts import check_smoothable, smooth
     from truthsim.output.files import output_folder, write_frame, write_text
     from truthsim.output.progress import Progress
     from truthsim.pipeline.metrics import OBSERVER_METRICS, score
@@ -170,6 +174,8 @@ def cmd_estimate(args: argparse.Namespace) -> int:
     observer = observer_class.from_settings(
         vehicle.single_track(), _parse_assignments(args.set, "--set")
     )
+    if args.smooth:
+        check_smoothable(observer)  # before anything is read or written
     with Progress("estimate", 4, quiet=args.quiet) as progress:
         progress.step(f"reading {args.log}")
         log = read_log(args.log, observer_class.state_names)
@@ -178,7 +184,7 @@ def cmd_estimate(args: argparse.Namespace) -> int:
         del log  # an hour-long log is hundreds of MB; the signals and the truth suffice
         with output_folder(Path(args.out), force=args.force) as staging:
             progress.step(f"{args.observer} on {len(signals)} samples")
-            run = observer.run(signals)
+            run = smooth(observer, signals) if args.smooth else observer.run(signals)
             progress.step("scoring")
             metrics = score(run, truth)
             lines = [
@@ -363,6 +369,11 @@ def build_parser() -> argparse.ArgumentParser:
         "--force", action="store_true", help="replace --out even if truthsim did not write it"
     )
     estimate.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    estimate.add_argument(
+        "--smooth",
+        action="store_true",
+        help="offline RTS smoother over the whole log (EKF-type observers; observers/rts.py)",
+    )
     estimate.set_defaults(func=cmd_estimate)
 
     understeer = sub.add_parser(

@@ -1,0 +1,422 @@
+"""An EKF for real driving at the limit (not the paper's): saturating axle forces, a friction
+state, sensor offsets and excitation-gated stiffness adaptation (SPEC §7b).
+
+Why: on the real track log (SPEC §7b) the paper's adaptive EKF loses to a fixed one, because
+its linear-tyre random walk pulls CF, CR down wherever the tyres saturate and wanders on
+straights. This observer changes the model structure as a vehicle-dynamics engineer would:
+
+1. **Saturating axle curves with a friction state.** Each axle's lateral force follows a tanh
+   curve with the axle cornering stiffness C as its slope at zero slip and μ Fz as its limit,
+   so saturation is explained by μ instead of by a falling C::
+
+       Fy_i = −μ Fz_i tanh(C_i α_i / (μ Fz_i)),     i = F, R                             (T1)
+
+   Fz_i are the static axle loads (FzF = M g b/L, FzR = M g a/L). For small slip Fy = −C α,
+   the paper's linear axle. The friction coefficient μ is that of the axle curves (their
+   asymptote), one value for both axles.
+2. **a_y from the axle forces, no rates as states.** State x = [β, r, CF, CR, μ, b_ay, δ0]
+   (indices 0..6): sideslip [rad], yaw rate [rad/s], front and rear axle cornering stiffness
+   [N/rad], friction coefficient [-], accelerometer offset b_ay [m/s²], steer-angle offset
+   δ0 [rad] (what the steer channel reads with the wheels straight). With the slip angles
+   αF = β + a r/u − (δ − δ0), αR = β − b r/u (SPEC §2) the continuous model is::
+
+       β̇ = (FyF + FyR)/(M u) − r          ṙ = (a FyF − b FyR)/I                         (T2)
+
+   and the measurements at sample k, with that sample's own steer angle and speed::
+
+       h1 = r        h2 = (FyF + FyR)/M + b_ay                                           (T3)
+
+   (T3) is what a body-fixed accelerometer at the CG reads: the specific force, i.e. the
+   tyre forces over the mass, plus its mounting/bank offset. The paper's h2 = u (β̇ + r) with
+   β̇ a lagged state (SPEC §7 "known subtlety") is avoided altogether.
+3. **Discretisation.** (T2) is stepped from sample k−1 to k with the input of sample k−1
+   held, by explicit Euler on the continuous model: x_k = x_{k−1} + Δt f(x_{k−1}). With the
+   rates not states, its error is O(Δt²) per step (a few thousandths of a degree per step
+   at 100 Hz), not the one-sample lag of the paper's form. The Jacobian F = I + Δt ∂f/∂x is
+   exact (see :meth:`TrackEKF.transition`; tested by finite differences).
+4. **Excitation gating (Schmidt-style).** CF, CR are adapted only while the measured |a_y| lies
+   in ``stiffness_excitation_band`` (the tyres are loaded enough for the slip to show, and not
+   yet near saturation). Outside it their random walk is off *and* their gain rows are zero,
+   so their estimate and σ are held (a straight teaches nothing about stiffness). μ is
+   adapted only while |a_y| > ``friction_excitation_fraction`` · μ g (near the limit, where it
+   is observable). The Joseph update is exact for such a suboptimal gain.
+5. **Friction floor.** The tyres have just produced |a_y|; the prediction projects μ onto
+   μ ≥ ``friction_margin`` · |a_y|/g (and ≥ ``friction_coefficient_floor``), so the limit can
+   never sit below what was measured. CF, CR are projected onto ≥ ``stiffness_floor_fraction``
+   of nominal. The covariance uses the unprojected identity rows (as in ``dugoff-ekf``).
+
+Process noise (continuous, integrated over Δt): an axle-force disturbance of σ_F per axle
+[N/√s] entering β̇ and ṙ through (T2), the random walks of CF, CR (σ_C, gated), μ (σ_μ,
+gated), b_ay (σ_b) and δ0 (σ_δ0). R = diag(σ_gyro², σ_acc²) as in the paper.
+
+The ``tyre_model = "linear"`` and ``estimate_*`` settings switch single ingredients off, for
+the ablation in the README; the defaults are the full observer. Settings were chosen on the
+first half of the real log (README, "An observer for real driving").
+
+Low speed and the first sample: as for every EKF here (:mod:`observers.ekf`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from observers import log as cols
+from observers.base import Estimate, ObserverSettingsError, Sample, require_positive
+from observers.ekf import ExtendedKalmanFilter
+from observers.model import sensor_noise_covariance, stiffness_prior
+
+#: gravitational acceleration used for the static axle loads and the friction floor [m/s²]
+GRAVITY = 9.81
+ACCELEROMETER_OFFSET = "accelerometer_offset [m/s^2]"
+STEER_OFFSET = "steer_offset [rad]"
+TYRE_MODELS = ("tanh", "linear")
+#: indices into the state
+SIDESLIP, YAW_RATE, STIFFNESS_FRONT, STIFFNESS_REAR, FRICTION, ACC_OFFSET, STEER_OFF = range(7)
+
+
+@dataclass(frozen=True)
+class TrackEKFSettings:
+    """Settings of ``track-ekf`` (module docstring for the model).
+
+    initial_stiffness_fraction: CF0, CR0 as a fraction of the vehicle's nominal stiffness;
+    initial_stiffness_std_fraction: their prior σ, same fraction;
+    initial_friction_coefficient μ0 [-] and initial_friction_std its prior σ [-];
+    axle_force_noise_std σ_F [N/√s] per axle; stiffness_noise_std σ_C [N/rad/√s];
+    friction_noise_std σ_μ [1/√s]; accelerometer_offset_noise_std σ_b [m/s²/√s];
+    steer_offset_noise_std_deg σ_δ0 [deg/√s];
+    initial_accelerometer_offset_std [m/s²] and initial_steer_offset_std_deg [deg]: prior σ
+    (prior means 0);
+    stiffness_excitation_band: (low, high) |a_y| [m/s²] inside which CF, CR adapt;
+    friction_excitation_fraction: μ adapts while |a_y| > this · μ g;
+    friction_margin: μ ≥ this · |a_y|/g; friction_coefficient_floor, stiffness_floor_fraction:
+    positivity guards; gyro_noise_std_deg_s σ_gyro; accelerometer_noise_std σ_acc [m/s²];
+    initial_std: prior σ of (β [deg], r [deg/s]);
+    tyre_model: "tanh" (T1) or "linear" (Fy = −C α, μ unused and held);
+    estimate_accelerometer_offset, estimate_steer_offset: carry those states (False: held at 0).
+    """
+
+    initial_stiffness_fraction: float = 1.0
+    initial_stiffness_std_fraction: float = 0.3
+    initial_friction_coefficient: float = 1.5
+    initial_friction_std: float = 0.3
+    axle_force_noise_std: float = 10.0
+    stiffness_noise_std: float = 2000.0
+    friction_noise_std: float = 0.01
+    accelerometer_offset_noise_std: float = 0.002
+    steer_offset_noise_std_deg: float = 0.006
+    initial_accelerometer_offset_std: float = 0.5
+    initial_steer_offset_std_deg: float = 0.5
+    stiffness_excitation_band: tuple[float, float] = (1.0, 100.0)
+    friction_excitation_fraction: float = 0.0
+    friction_margin: float = 1.05
+    friction_coefficient_floor: float = 0.3
+    stiffness_floor_fraction: float = 0.2
+    gyro_noise_std_deg_s: float = 1.0
+    accelerometer_noise_std: float = 0.5
+    initial_std: tuple[float, float] = (1.0, 1.0)
+    tyre_model: str = "tanh"
+    estimate_accelerometer_offset: bool = True
+    estimate_steer_offset: bool = True
+
+    def __post_init__(self) -> None:
+        owner = "track-ekf"
+        for name, value in vars(self).items():
+            if isinstance(value, bool) or name in ("tyre_model", "friction_excitation_fraction"):
+                continue
+            if isinstance(value, tuple):
+                if len(value) != 2:
+                    raise ObserverSettingsError(f"{owner}: {name} = {value!r}: expected 2 numbers")
+                for i, item in enumerate(value):
+                    require_positive(owner, **{f"{name}[{i}]": item})
+            else:
+                require_positive(owner, **{name: value})
+        if not self.friction_excitation_fraction >= 0.0:
+            raise ObserverSettingsError(
+                f"{owner}: friction_excitation_fraction = {self.friction_excitation_fraction!r}: "
+                "expected a number >= 0"
+            )
+        low, high = self.stiffness_excitation_band
+        if not low < high:
+            raise ObserverSettingsError(
+                f"{owner}: stiffness_excitation_band = {self.stiffness_excitation_band!r}: "
+                "expected (low, high) with low < high [m/s^2]"
+            )
+        if self.tyre_model not in TYRE_MODELS:
+            raise ObserverSettingsError(
+                f"{owner}: tyre_model = {self.tyre_model!r}: expected one of {TYRE_MODELS}"
+            )
+        if not self.friction_coefficient_floor < self.initial_friction_coefficient:
+            raise ObserverSettingsError(
+                f"{owner}: friction_coefficient_floor = {self.friction_coefficient_floor!r}: "
+                f"must be below initial_friction_coefficient = "
+                f"{self.initial_friction_coefficient!r}"
+            )
+        if not self.stiffness_floor_fraction < self.initial_stiffness_fraction:
+            raise ObserverSettingsError(
+                f"{owner}: stiffness_floor_fraction = {self.stiffness_floor_fraction!r}: "
+                f"must be below initial_stiffness_fraction = {self.initial_stiffness_fraction!r}"
+            )
+        for name in ("estimate_accelerometer_offset", "estimate_steer_offset"):
+            if not isinstance(getattr(self, name), bool):
+                raise ObserverSettingsError(
+                    f"{owner}: {name} = {getattr(self, name)!r}: expected true or false"
+                )
+
+
+def axle_force(
+    slip_angle: float, cornering_stiffness: float, friction_coefficient: float, load: float
+) -> tuple[float, float, float, float]:
+    """(T1) Fy = −μ Fz tanh(C α/(μ Fz)) [N] and its partials ∂Fy/∂α [N/rad], ∂Fy/∂C [rad],
+    ∂Fy/∂μ [N]. slip_angle α [rad], cornering_stiffness C [N/rad] > 0, friction μ > 0,
+    load Fz [N] > 0. With s = C α/(μ Fz)::
+
+        ∂Fy/∂α = −C sech² s      ∂Fy/∂C = −α sech² s      ∂Fy/∂μ = −Fz (tanh s − s sech² s)
+    """
+    limit = friction_coefficient * load
+    s = cornering_stiffness * slip_angle / limit
+    tanh_s = math.tanh(s)
+    sech2 = 1.0 - tanh_s * tanh_s
+    return (
+        -limit * tanh_s,
+        -cornering_stiffness * sech2,
+        -slip_angle * sech2,
+        -load * (tanh_s - s * sech2),
+    )
+
+
+def linear_axle_force(
+    slip_angle: float, cornering_stiffness: float, friction_coefficient: float, load: float
+) -> tuple[float, float, float, float]:
+    """Fy = −C α [N] and its partials (α, C, μ), the paper's linear axle (SPEC §2)."""
+    return -cornering_stiffness * slip_angle, -cornering_stiffness, -slip_angle, 0.0
+
+
+class TrackEKF(ExtendedKalmanFilter):
+    """Sideslip, yaw rate, axle stiffness, friction and sensor offsets for real driving at the
+    limit (module docstring)."""
+
+    name = "track-ekf"
+    description = (
+        "EKF for real driving (not the paper's): tanh axle curves with μ, a_y offset, steer "
+        "offset, excitation-gated stiffness"
+    )
+    state_names = (
+        cols.SIDESLIP,
+        cols.YAW_RATE,
+        cols.CORNERING_STIFFNESS_FRONT,
+        cols.CORNERING_STIFFNESS_REAR,
+        cols.FRICTION_COEFFICIENT,
+        ACCELEROMETER_OFFSET,
+        STEER_OFFSET,
+    )
+    Settings = TrackEKFSettings
+
+    def _reset_estimate(self) -> None:
+        v, s = self.vehicle, self.settings
+        weight = v.mass * GRAVITY
+        #: static axle loads [N]: front M g b/L, rear M g a/L
+        self.axle_loads = (
+            weight * v.cg_to_rear_axle / v.wheelbase,
+            weight * v.cg_to_front_axle / v.wheelbase,
+        )
+        self.stiffness_floors = (
+            s.stiffness_floor_fraction * v.cornering_stiffness_front,
+            s.stiffness_floor_fraction * v.cornering_stiffness_rear,
+        )
+        self._force = axle_force if s.tyre_model == "tanh" else linear_axle_force
+        self._last_lateral_acceleration = 0.0
+        super()._reset_estimate()
+
+    # --- the model ---------------------------------------------------------------------------
+    def initial_state(self) -> np.ndarray:
+        """β, r = 0; CF, CR at ``initial_stiffness_fraction`` of nominal; μ0; offsets 0."""
+        stiffness = stiffness_prior(self.vehicle, self.settings)[0]
+        return np.array(
+            [0.0, 0.0, *stiffness, self.settings.initial_friction_coefficient, 0.0, 0.0]
+        )
+
+    def initial_covariance(self) -> np.ndarray:
+        s = self.settings
+        kinematic = np.radians(np.asarray(s.initial_std, dtype=float))
+        stiffness = stiffness_prior(self.vehicle, s)[1]
+        spread = np.array(
+            [
+                *kinematic,
+                *stiffness,
+                s.initial_friction_std if s.tyre_model == "tanh" else 0.0,
+                s.initial_accelerometer_offset_std if s.estimate_accelerometer_offset else 0.0,
+                math.radians(s.initial_steer_offset_std_deg) if s.estimate_steer_offset else 0.0,
+            ]
+        )
+        return np.diag(spread**2)
+
+    def measurement_covariance(self) -> np.ndarray:
+        s = self.settings
+        return sensor_noise_covariance(s.gyro_noise_std_deg_s, s.accelerometer_noise_std)
+
+    def _axle_forces(self, x: np.ndarray, steer_angle: float, speed: float) -> tuple:
+        """Slip angles (SPEC §2, with the steer offset) and (T1) forces with their partials:
+        ((FyF, ∂α, ∂C, ∂μ), (FyR, ∂α, ∂C, ∂μ))."""
+        v = self.vehicle
+        beta, r, cf, cr, mu, _, steer_offset = x.tolist()
+        slip_front = beta + v.cg_to_front_axle * r / speed - (steer_angle - steer_offset)
+        slip_rear = beta - v.cg_to_rear_axle * r / speed
+        return (
+            self._force(slip_front, cf, mu, self.axle_loads[0]),
+            self._force(slip_rear, cr, mu, self.axle_loads[1]),
+        )
+
+    def _projected(self, x: np.ndarray, lateral_acceleration: float) -> np.ndarray:
+        """The parameters the model may use (module docstring, 5): CF, CR above their floors,
+        μ above the floor and above ``friction_margin`` |a_y|/g."""
+        s = self.settings
+        x = x.copy()
+        x[STIFFNESS_FRONT] = max(x[STIFFNESS_FRONT], self.stiffness_floors[0])
+        x[STIFFNESS_REAR] = max(x[STIFFNESS_REAR], self.stiffness_floors[1])
+        if s.tyre_model == "tanh":
+            x[FRICTION] = max(
+                x[FRICTION],
+                s.friction_coefficient_floor,
+                s.friction_margin * abs(lateral_acceleration) / GRAVITY,
+            )
+        return x
+
+    def transition(
+        self, x: np.ndarray, steer_angle: float, speed: float, time_step: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Euler step of (T2) over Δt, its exact Jacobian F = I + Δt ∂f/∂x, and Qd for the
+        axle-force disturbance and the ungated random walks (b_ay, δ0); the gated ones are
+        added by :meth:`_step`. With Fα_i, FC_i, Fμ_i the partials of :func:`axle_force`
+        and ∂αF/∂(β, r, δ0) = (1, a/u, 1), ∂αR/∂(β, r) = (1, −b/u)::
+
+            ∂β̇/∂β = (FαF + FαR)/(M u)            ∂ṙ/∂β = (a FαF − b FαR)/I
+            ∂β̇/∂r = (a FαF − b FαR)/(M u²) − 1   ∂ṙ/∂r = (a² FαF + b² FαR)/(I u)
+            ∂β̇/∂CF = FCF/(M u), ∂β̇/∂CR = FCR/(M u)   ∂ṙ/∂CF = a FCF/I, ∂ṙ/∂CR = −b FCR/I
+            ∂β̇/∂μ = (FμF + FμR)/(M u)            ∂ṙ/∂μ = (a FμF − b FμR)/I
+            ∂β̇/∂δ0 = FαF/(M u)                    ∂ṙ/∂δ0 = a FαF/I
+        """
+        v, s = self.vehicle, self.settings
+        m, i_z, a, b, u, dt = (
+            v.mass, v.yaw_inertia, v.cg_to_front_axle, v.cg_to_rear_axle, speed, time_step
+        )  # fmt: skip
+        front, rear = self._axle_forces(x, steer_angle, speed)
+        force_front, slope_front, by_stiffness_front, by_friction_front = front
+        force_rear, slope_rear, by_stiffness_rear, by_friction_rear = rear
+        beta_dot = (force_front + force_rear) / (m * u) - x[YAW_RATE]
+        r_dot = (a * force_front - b * force_rear) / i_z
+        x_next = x.copy()
+        x_next[SIDESLIP] += dt * beta_dot
+        x_next[YAW_RATE] += dt * r_dot
+        F = np.eye(7)
+        F[SIDESLIP] += dt * np.array(
+            [
+                (slope_front + slope_rear) / (m * u),
+                (a * slope_front - b * slope_rear) / (m * u * u) - 1.0,
+                by_stiffness_front / (m * u),
+                by_stiffness_rear / (m * u),
+                (by_friction_front + by_friction_rear) / (m * u),
+                0.0,
+                slope_front / (m * u),
+            ]
+        )
+        F[YAW_RATE] += dt * np.array(
+            [
+                (a * slope_front - b * slope_rear) / i_z,
+                (a * a * slope_front + b * b * slope_rear) / (i_z * u),
+                a * by_stiffness_front / i_z,
+                -b * by_stiffness_rear / i_z,
+                (a * by_friction_front - b * by_friction_rear) / i_z,
+                0.0,
+                a * slope_front / i_z,
+            ]
+        )
+        # axle-force disturbance: per axle σ_F, entering β̇ as 1/(M u) and ṙ as (a, −b)/I
+        to_kinematic = np.array([[1.0 / (m * u), 1.0 / (m * u)], [a / i_z, -b / i_z]])
+        Qd = np.zeros((7, 7))
+        Qd[:2, :2] = dt * s.axle_force_noise_std**2 * (to_kinematic @ to_kinematic.T)
+        if s.estimate_accelerometer_offset:
+            Qd[ACC_OFFSET, ACC_OFFSET] = dt * s.accelerometer_offset_noise_std**2
+        if s.estimate_steer_offset:
+            Qd[STEER_OFF, STEER_OFF] = dt * math.radians(s.steer_offset_noise_std_deg) ** 2
+        return x_next, F, Qd
+
+    def measurement(
+        self, x: np.ndarray, steer_angle: float, speed: float
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(T3): h = [r, (FyF + FyR)/M + b_ay] and its Jacobian H."""
+        v = self.vehicle
+        m, a, b, u = v.mass, v.cg_to_front_axle, v.cg_to_rear_axle, speed
+        front, rear = self._axle_forces(x, steer_angle, speed)
+        H = np.zeros((2, 7))
+        H[0, YAW_RATE] = 1.0
+        H[1] = [
+            (front[1] + rear[1]) / m,
+            (a * front[1] - b * rear[1]) / (m * u),
+            front[2] / m,
+            rear[2] / m,
+            (front[3] + rear[3]) / m,
+            1.0,
+            front[1] / m,
+        ]
+        return np.array([x[YAW_RATE], (front[0] + rear[0]) / m + x[ACC_OFFSET]]), H
+
+    # --- excitation gating -------------------------------------------------------------------
+    def stiffness_excited(self, lateral_acceleration: float) -> bool:
+        """CF, CR adapt at this measured |a_y| [m/s²] (``stiffness_excitation_band``)."""
+        low, high = self.settings.stiffness_excitation_band
+        return low <= abs(lateral_acceleration) <= high
+
+    def friction_excited(self, lateral_acceleration: float, friction_coefficient: float) -> bool:
+        """μ adapts at this measured |a_y| [m/s²]: near the limit (tanh tyre only)."""
+        s = self.settings
+        return s.tyre_model == "tanh" and abs(lateral_acceleration) > (
+            s.friction_excitation_fraction * friction_coefficient * GRAVITY
+        )
+
+    def _step(self, sample: Sample, time_step: float) -> Estimate:
+        """The EKF cycle of :mod:`observers.ekf` with the projection and the gating of the
+        module docstring (4, 5); records the prediction when smoothing (:mod:`observers.rts`)."""
+        if sample.speed < self.min_speed:
+            self._record_prediction(self._identity, self.x, self.P)
+            return Estimate(self.x, self.P, self._nan_innovation, self._nan_innovation_cov, False)
+        s = self.settings
+        if self._last_input is not None:
+            steer_angle, speed = self._last_input
+            previous_acceleration = self._last_lateral_acceleration
+            x = self._projected(self.x, previous_acceleration)
+            x, F, Qd = self.transition(x, steer_angle, speed, time_step)
+            if self.stiffness_excited(previous_acceleration):
+                Qd[STIFFNESS_FRONT, STIFFNESS_FRONT] = time_step * s.stiffness_noise_std**2
+                Qd[STIFFNESS_REAR, STIFFNESS_REAR] = time_step * s.stiffness_noise_std**2
+            if self.friction_excited(previous_acceleration, x[FRICTION]):
+                Qd[FRICTION, FRICTION] = time_step * s.friction_noise_std**2
+            self.x = x
+            self.P = F @ self.P @ F.T + Qd
+            self._record_prediction(F, self.x, self.P)
+        else:
+            self._record_prediction(self._identity, self.x, self.P)
+        self._last_input = (sample.steer_angle, sample.speed)
+        self._last_lateral_acceleration = sample.lateral_acceleration
+
+        z = np.array((sample.yaw_rate, sample.lateral_acceleration))
+        z_predicted, H = self.measurement(self.x, sample.steer_angle, sample.speed)
+        innovation = z - z_predicted
+        PHt = self.P @ H.T
+        S = H @ PHt + self._R
+        K = PHt @ np.linalg.inv(S)
+        if not self.stiffness_excited(sample.lateral_acceleration):
+            K[STIFFNESS_FRONT:STIFFNESS_REAR + 1] = 0.0  # Schmidt: held with their σ  # fmt: skip
+        if not self.friction_excited(sample.lateral_acceleration, self.x[FRICTION]):
+            K[FRICTION] = 0.0
+        self.x = self.x + K @ innovation
+        I_KH = self._identity - K @ H
+        P = I_KH @ self.P @ I_KH.T + K @ self._R @ K.T  # Joseph form: valid for any gain
+        self.P = 0.5 * (P + P.T)
+        return Estimate(self.x, self.P, innovation, S, True)
+
+    def _run_compiled(self, signals: np.ndarray) -> None:
+        """No compiled kernel: the Python loop (about 1 s per 25 000 samples)."""
+        return None

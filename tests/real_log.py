@@ -1,0 +1,57 @@
+"""The real track log of ``shared/data/real/`` (SPEC §7b) in our log format, for tests.
+
+The source's columns are renamed to ours here; the channel map of the log-reading pipeline
+replaces this at merge time. Tests that need the log skip with the reason when it is absent.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from observers import log as cols
+from observers.model import SingleTrackParameters
+
+REAL_LOG = (
+    Path(__file__).resolve().parents[2]
+    / "shared" / "data" / "real" / "stanford_track_20140222_part1.csv"
+)  # fmt: skip
+#: the source's column -> ours
+SOURCE_COLUMNS = {
+    "t": cols.TIME,
+    "delta": cols.STEER_ANGLE,
+    "vx": cols.SPEED,
+    "yawRate": cols.YAW_RATE,
+    "ayCG": cols.LATERAL_ACCELERATION,
+    "beta_true": "true_sideslip [rad]",
+}
+#: the car's published single-track data (truthsim/vehicles/stanford-track-car.yaml)
+STANFORD_TRACK_CAR = SingleTrackParameters(
+    mass=982.0,
+    yaw_inertia=1606.0,
+    cg_to_front_axle=1.33,
+    cg_to_rear_axle=1.07,
+    cornering_stiffness_front=70000.0,
+    cornering_stiffness_rear=120000.0,
+)
+#: the two halves of the log [s]: settings were chosen on the first (README)
+HALF_SPLIT = 275.0
+
+
+def read_real_log() -> pd.DataFrame:
+    """The real log with our column names; skips the calling test if the file is absent."""
+    if not REAL_LOG.is_file():
+        pytest.skip(f"real track log not found at {REAL_LOG} (shared/data/real, SPEC §7b)")
+    source = pd.read_csv(REAL_LOG)
+    return source[list(SOURCE_COLUMNS)].rename(columns=SOURCE_COLUMNS)
+
+
+def sideslip_rmse_deg(
+    time: np.ndarray, sideslip: np.ndarray, truth: np.ndarray, start: float, stop: float
+) -> float:
+    """RMSE [deg] of a sideslip estimate [rad] against the truth for start <= t < stop [s]."""
+    inside = (time >= start) & (time < stop)
+    return float(np.degrees(np.sqrt(np.mean((sideslip[inside] - truth[inside]) ** 2))))
