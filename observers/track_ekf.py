@@ -34,12 +34,14 @@ straights. This observer changes the model structure as a vehicle-dynamics engin
    rates not states, its error is O(Δt²) per step (a few thousandths of a degree per step
    at 100 Hz), not the one-sample lag of the paper's form. The Jacobian F = I + Δt ∂f/∂x is
    exact (see :meth:`TrackEKF.transition`; tested by finite differences).
-4. **Excitation gating (Schmidt-style).** CF, CR are adapted only while the measured |a_y| lies
-   in ``stiffness_excitation_band`` (the tyres are loaded enough for the slip to show, and not
-   yet near saturation). Outside it their random walk is off *and* their gain rows are zero,
-   so their estimate and σ are held (a straight teaches nothing about stiffness). μ is
-   adapted only while |a_y| > ``friction_excitation_fraction`` · μ g (near the limit, where it
-   is observable). The Joseph update is exact for such a suboptimal gain.
+4. **Excitation gating (Schmidt-style).** CF, CR are adapted only while the measured |a_y|
+   lies in ``stiffness_excitation_band`` (default from 1 m/s², no upper limit: 100 m/s²).
+   Below it their random walk is off *and* their gain rows are zero, so their estimate and σ
+   are held (a straight teaches nothing about stiffness, SPEC §2). No upper limit is needed
+   because μ, not a falling C, explains saturation; a 1–5 m/s² band was worse on the data the
+   settings were chosen on (README). μ is adapted while |a_y| > ``friction_excitation_fraction``
+   · μ g (default 0: always; its Jacobian column vanishes at small slip anyway). The Joseph
+   update is exact for such a suboptimal gain.
 5. **Friction floor.** The tyres have just produced |a_y|; the prediction projects μ onto
    μ ≥ ``friction_margin`` · |a_y|/g (and ≥ ``friction_coefficient_floor``), so the limit can
    never sit below what was measured. CF, CR are projected onto ≥ ``stiffness_floor_fraction``

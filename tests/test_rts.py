@@ -141,7 +141,8 @@ def test_smoothing_leaves_the_observer_as_it_was():
     observer = LinearTestFilter(PAPER_VEHICLE)
     smooth(observer, log)
     assert observer.prediction_record is None and not observer.record_predictions
-    np.testing.assert_array_equal(observer.run(log).states, LinearTestFilter(PAPER_VEHICLE).run(log).states)  # fmt: skip
+    fresh = LinearTestFilter(PAPER_VEHICLE).run(log)
+    np.testing.assert_array_equal(observer.run(log).states, fresh.states)
 
 
 @pytest.mark.slow

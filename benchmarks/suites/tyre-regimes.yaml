@@ -24,6 +24,8 @@ observers:
   - name: fixed-ekf
     label: fixed-ekf-actual
     settings: {stiffness_fraction: 1.0}
+  - name: track-ekf   # not the paper's: tanh axles with μ, sensor offsets (README)
+    settings: {initial_stiffness_fraction: 0.65}
 cases:
   - name: step-80kph-20deg
     maneuver: {type: step-steer, speed_kph: 80, steering_wheel_angle_deg: 20, duration_s: 8}
