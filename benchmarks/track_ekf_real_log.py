@@ -1,15 +1,20 @@
 """track-ekf on the real track log (SPEC §7b): β RMSE of each ingredient switched off, both
 stiffness priors (0.7 and 1.3 × the published Cf, Cr), on the whole log after 1 s and on each
-half (settings were chosen on the first half, t < 275 s), causal and RTS-smoothed.
+half (settings were chosen on the first half, t < 275 s), causal and RTS-smoothed; the
+built-in EKFs, causal and smoothed, for scale.
 
-    python benchmarks/track_ekf_real_log.py [LOG.csv]
+    python benchmarks/track_ekf_real_log.py [LOG.csv]            # the ablation, about 1.5 min
+    python benchmarks/track_ekf_real_log.py --select [LOG.csv]   # the selection grid, ~4 min
 
-The log's columns are renamed to ours here (the channel map of ``truthsim estimate`` does the
-same for foreign logs). About 1 min on one core.
+``--select`` runs the 48 candidate settings the defaults were chosen from and ranks them by
+the worse of the two priors on the first half (the choice), and, for cross-validation, on the
+second half. The log's columns are renamed to ours here (the channel map of
+``truthsim estimate`` does the same for foreign logs). One core.
 """
 
 from __future__ import annotations
 
+import itertools
 import sys
 from pathlib import Path
 
@@ -18,9 +23,11 @@ import pandas as pd
 
 from observers import log as cols
 from observers.adaptive_ekf import AdaptiveEKF, AdaptiveEKFSettings
-from observers.fixed_ekf import FixedEKFSettings, FixedStiffnessEKF
+from observers.adaptive_ekf_zoh import AdaptiveEKFZOH
+from observers.dugoff_ekf import DugoffEKF
+from observers.fixed_ekf import FixedStiffnessEKF
 from observers.model import SingleTrackParameters
-from observers.rts import smooth
+from observers.rts import SmoothingError, smooth
 from observers.track_ekf import TrackEKF, TrackEKFSettings
 
 DEFAULT_LOG = (
@@ -37,13 +44,24 @@ CAR = SingleTrackParameters(982.0, 1606.0, 1.33, 1.07, 70000.0, 120000.0)
 HALF_SPLIT = 275.0
 ABLATION = {
     "track-ekf (all ingredients)": {},
-    "  linear axle instead of tanh + μ": {"tyre_model": "linear"},
+    "  tanh axle curve instead of algebraic": {"tyre_model": "tanh"},
+    "  linear axle instead of a saturating one with μ": {"tyre_model": "linear"},
     "  no accelerometer offset state": {"estimate_accelerometer_offset": False},
     "  no steer offset state": {"estimate_steer_offset": False},
+    "  roll in a_y, 1 deg/g": {"roll_gradient_deg_per_g": 1.0},
     "  no gating (CF, CR adapt on straights too)": {"stiffness_excitation_band": (1e-4, 100.0)},
     "  gated to 1-5 m/s² (Schmidt band of SPEC §7b)": {"stiffness_excitation_band": (1.0, 5.0)},
     "  axle-force noise 30 N/√s instead of 10": {"axle_force_noise_std": 30.0},
 }
+#: the candidates the defaults were chosen from (``--select``)
+SELECTION_GRID = {
+    "tyre_model": ("tanh", "algebraic"),
+    "axle_force_noise_std": (10.0, 30.0),
+    "stiffness_excitation_band": ((0.5, 100.0), (1.0, 100.0), (1.0, 5.0)),
+    "estimate_steer_offset": (True, False),
+    "roll_gradient_deg_per_g": (0.0, 1.0),
+}
+PRIORS = (0.7, 1.3)
 
 
 def rmse(time: np.ndarray, error_rad: np.ndarray) -> tuple[float, float, float]:
@@ -53,30 +71,67 @@ def rmse(time: np.ndarray, error_rad: np.ndarray) -> tuple[float, float, float]:
     return tuple(float(np.degrees(np.sqrt(np.mean(error_rad[p] ** 2)))) for p in parts)
 
 
-def main(path: Path) -> None:
-    source = pd.read_csv(path)
+def _formatted(values: tuple[float, ...]) -> str:
+    return " / ".join(f"{v:.3f}" for v in values)
+
+
+def _track_rmse(log, time, truth, settings, smoothed=False):
+    observer = TrackEKF(CAR, TrackEKFSettings(**settings))
+    run = smooth(observer, log) if smoothed else observer.run(log)
+    return rmse(time, run.states[:, 0] - truth)
+
+
+def ablation(log: pd.DataFrame, time: np.ndarray, truth: np.ndarray) -> None:
+    """The README's table: built-in EKFs, then track-ekf with one ingredient changed."""
+    print("| observer | prior | causal: all / 1st / 2nd half [deg] | smoothed: all / 1st / 2nd |")
+    print("|---|---|---|---|")
+    for observer, prior in (
+        (FixedStiffnessEKF(CAR), "0.8, fixed"),
+        (AdaptiveEKF(CAR, AdaptiveEKFSettings(initial_stiffness_fraction=0.7)), 0.7),
+        (AdaptiveEKFZOH(CAR), 0.7),
+        (DugoffEKF(CAR), 0.7),
+    ):
+        causal = rmse(time, observer.run(log).states[:, 0] - truth)
+        smoothed = rmse(time, smooth(observer, log).states[:, 0] - truth)
+        print(f"| {observer.name} | {prior} | {_formatted(causal)} | {_formatted(smoothed)} |")
+    for label, changes in ABLATION.items():
+        for prior in PRIORS:
+            settings = {"initial_stiffness_fraction": prior, **changes}
+            causal = _track_rmse(log, time, truth, settings)
+            try:
+                smoothed = _formatted(_track_rmse(log, time, truth, settings, smoothed=True))
+            except SmoothingError as exc:
+                smoothed = f"refused: {str(exc).split(' (')[0].split(': ', 1)[1]}"
+            print(f"| {label} | {prior} | {_formatted(causal)} | {smoothed} |", flush=True)
+
+
+def select(log: pd.DataFrame, time: np.ndarray, truth: np.ndarray) -> None:
+    """Every candidate of SELECTION_GRID from both priors; ranked by the worse prior on the
+    first half (how the defaults were chosen) and on the second half (cross-validation)."""
+    rows = []
+    for values in itertools.product(*SELECTION_GRID.values()):
+        candidate = dict(zip(SELECTION_GRID, values, strict=True))
+        scores = [
+            _track_rmse(log, time, truth, {"initial_stiffness_fraction": p, **candidate})
+            for p in PRIORS
+        ]
+        worst = tuple(max(s[i] for s in scores) for i in range(3))  # all, 1st, 2nd half
+        rows.append((candidate, worst))
+        print(f"{candidate}: worse prior all / 1st / 2nd {_formatted(worst)}", flush=True)
+    for half, name in ((1, "first"), (2, "second")):
+        print(f"\nranked on the {name} half (worse of the two priors):")
+        for candidate, worst in sorted(rows, key=lambda row: row[1][half])[:5]:
+            print(f"  {_formatted(worst)}  {candidate}")
+
+
+def main(arguments: list[str]) -> None:
+    selecting = "--select" in arguments
+    paths = [a for a in arguments if a != "--select"]
+    source = pd.read_csv(Path(paths[0]) if paths else DEFAULT_LOG)
     log = source[list(SOURCE_COLUMNS)].rename(columns=SOURCE_COLUMNS)
     time, truth = source["t"].to_numpy(), source["beta_true"].to_numpy()
-    print("| observer | prior | causal all / 1st / 2nd half [deg] | smoothed all / 1st / 2nd |")
-    print("|---|---|---|---|")
-    rows = [
-        ("fixed-ekf (0.8 × published)", FixedStiffnessEKF(CAR, FixedEKFSettings()), None),
-        ("adaptive-ekf (paper)", AdaptiveEKF(CAR, AdaptiveEKFSettings(0.7)), 0.7),
-    ]
-    for label, observer, prior in rows:
-        causal = rmse(time, observer.run(log).states[:, 0] - truth)
-        print(f"| {label} | {prior or '-'} | {'/'.join(f'{v:.3f}' for v in causal)} | |")
-    for label, changes in ABLATION.items():
-        for prior in (0.7, 1.3):
-            observer = TrackEKF(CAR, TrackEKFSettings(initial_stiffness_fraction=prior, **changes))
-            causal = rmse(time, observer.run(log).states[:, 0] - truth)
-            smoothed = rmse(time, smooth(observer, log).states[:, 0] - truth)
-            print(
-                f"| {label} | {prior} | {'/'.join(f'{v:.3f}' for v in causal)} | "
-                f"{'/'.join(f'{v:.3f}' for v in smoothed)} |",
-                flush=True,
-            )
+    (select if selecting else ablation)(log, time, truth)
 
 
 if __name__ == "__main__":
-    main(Path(sys.argv[1]) if len(sys.argv) > 1 else DEFAULT_LOG)
+    main(sys.argv[1:])

@@ -30,6 +30,9 @@ import pandas as pd
 from observers.base import Observer, ObserverRun
 from observers.ekf import ExtendedKalmanFilter
 
+#: relative slack of the check Pˢ_k ≤ P⁺_k on the diagonal (rounding)
+VARIANCE_TOLERANCE = 1e-6
+
 
 class SmoothingError(ValueError):
     """The observer cannot be smoothed, or its recorded predictions cannot be inverted."""
@@ -96,7 +99,10 @@ def rts_backward_pass(
 ) -> tuple[np.ndarray, np.ndarray]:
     """(RTS) of the module docstring. Arrays per sample k = 0..n−1: x⁺_k (n, m), P⁺_k
     (n, m, m), and F_k, x⁻_k, P⁻_k of the prediction *into* sample k (entry 0 is unused).
-    Returns the smoothed states (n, m) and covariances (n, m, m).
+    Returns the smoothed states (n, m) and covariances (n, m, m). A smoothed variance above
+    the filter's (beyond rounding), which (RTS) cannot give when the filter's covariances are
+    posteriors, or a non-finite state raises :class:`SmoothingError` (never a silently
+    diverged result).
 
     A P⁻ that is exactly singular (a state the filter holds with zero variance) is inverted
     in the least-squares sense (pseudo-inverse), which leaves such a state as filtered.
@@ -122,4 +128,14 @@ def rts_backward_pass(
         states[k] = filtered_states[k] + gain @ (states[k + 1] - predicted)
         smoothed = P + gain @ (covariances[k + 1] - P_predicted) @ gain.T
         covariances[k] = 0.5 * (smoothed + smoothed.T)
+        variance, filtered_variance = np.diagonal(covariances[k]), np.diagonal(P)
+        grown = ~(variance <= filtered_variance * (1.0 + VARIANCE_TOLERANCE) + 1e-300)
+        if np.any(grown) or not np.all(np.isfinite(states[k])):
+            i = int(np.argmax(grown)) if np.any(grown) else 0
+            raise SmoothingError(
+                f"{owner}: the backward pass is unstable at sample {k} (state {i}: smoothed "
+                f"variance {variance[i]:.3g} above the filter's {filtered_variance[i]:.3g}); "
+                "the filter's covariances are not posteriors there (e.g. a gain held to zero "
+                "for long stretches), so no smoothed estimate is given"
+            )
     return states, covariances

@@ -5,15 +5,18 @@ Why: on the real track log (SPEC §7b) the paper's adaptive EKF loses to a fixed
 its linear-tyre random walk pulls CF, CR down wherever the tyres saturate and wanders on
 straights. This observer changes the model structure as a vehicle-dynamics engineer would:
 
-1. **Saturating axle curves with a friction state.** Each axle's lateral force follows a tanh
-   curve with the axle cornering stiffness C as its slope at zero slip and μ Fz as its limit,
-   so saturation is explained by μ instead of by a falling C::
+1. **Saturating axle curves with a friction state.** Each axle's lateral force has the axle
+   cornering stiffness C as its slope at zero slip and μ Fz as its limit, so saturation is
+   explained by μ instead of by a falling C. With s_i = C_i α_i / (μ Fz_i), i = F, R::
 
-       Fy_i = −μ Fz_i tanh(C_i α_i / (μ Fz_i)),     i = F, R                             (T1)
+       Fy_i = −C_i α_i / √(1 + s_i²)          (algebraic curve, the default)            (T1b)
+       Fy_i = −μ Fz_i tanh(s_i)               (tanh curve, ``tyre_model = "tanh"``)      (T1)
 
-   Fz_i are the static axle loads (FzF = M g b/L, FzR = M g a/L). For small slip Fy = −C α,
-   the paper's linear axle. The friction coefficient μ is that of the axle curves (their
-   asymptote), one value for both axles.
+   Fz_i are the static axle loads (FzF = M g b/L, FzR = M g a/L). For small slip both give
+   Fy = −C α, the paper's linear axle. The algebraic curve bends earlier and approaches the
+   limit more slowly, as a real axle does (load transfer, the tyres' load sensitivity); it
+   ranked first on the data the settings were chosen on (README). μ is the curves' asymptote,
+   one value for both axles (a front and a rear μ did worse).
 2. **a_y from the axle forces, no rates as states.** State x = [β, r, CF, CR, μ, b_ay, δ0]
    (indices 0..6): sideslip [rad], yaw rate [rad/s], front and rear axle cornering stiffness
    [N/rad], friction coefficient [-], accelerometer offset b_ay [m/s²], steer-angle offset
@@ -27,12 +30,15 @@ straights. This observer changes the model structure as a vehicle-dynamics engin
        h1 = r        h2 = (FyF + FyR)/M + b_ay                                           (T3)
 
    (T3) is what a body-fixed accelerometer at the CG reads: the specific force, i.e. the
-   tyre forces over the mass, plus its mounting/bank offset. The paper's h2 = u (β̇ + r) with
-   β̇ a lagged state (SPEC §7 "known subtlety") is avoided altogether.
+   tyre forces over the mass, plus its mounting/bank offset. With a roll gradient κ
+   [rad per g] (``roll_gradient_deg_per_g``, default 0) the body rolls by κ a_y/g and the
+   sensor also reads g sin(κ a_y/g) ≈ κ a_y, so h2 = (1 + κ)(FyF + FyR)/M + b_ay. The
+   paper's h2 = u (β̇ + r) with β̇ a lagged state (SPEC §7 "known subtlety") is avoided.
 3. **Discretisation.** (T2) is stepped from sample k−1 to k with the input of sample k−1
    held, by explicit Euler on the continuous model: x_k = x_{k−1} + Δt f(x_{k−1}). With the
    rates not states, its error is O(Δt²) per step (a few thousandths of a degree per step
-   at 100 Hz), not the one-sample lag of the paper's form. The Jacobian F = I + Δt ∂f/∂x is
+   at 100 Hz), not the one-sample lag of the paper's form: on the real log, four Euler
+   substeps per sample change the β RMSE by 0.004 deg. The Jacobian F = I + Δt ∂f/∂x is
    exact (see :meth:`TrackEKF.transition`; tested by finite differences).
 4. **Excitation gating (Schmidt-style).** CF, CR are adapted only while the measured |a_y|
    lies in ``stiffness_excitation_band`` (default from 1 m/s², no upper limit: 100 m/s²).
@@ -51,9 +57,9 @@ Process noise (continuous, integrated over Δt): an axle-force disturbance of σ
 [N/√s] entering β̇ and ṙ through (T2), the random walks of CF, CR (σ_C, gated), μ (σ_μ,
 gated), b_ay (σ_b) and δ0 (σ_δ0). R = diag(σ_gyro², σ_acc²) as in the paper.
 
-The ``tyre_model = "linear"`` and ``estimate_*`` settings switch single ingredients off, for
-the ablation in the README; the defaults are the full observer. Settings were chosen on the
-first half of the real log (README, "An observer for real driving").
+The ``tyre_model``, ``roll_gradient_deg_per_g`` and ``estimate_*`` settings switch single
+ingredients, for the ablation in the README; the defaults are the full observer. Settings
+were chosen on the first half of the real log (README, "An observer for real driving").
 
 Low speed and the first sample: as for every EKF here (:mod:`observers.ekf`).
 """
@@ -74,9 +80,13 @@ from observers.model import sensor_noise_covariance, stiffness_prior
 GRAVITY = 9.81
 ACCELEROMETER_OFFSET = "accelerometer_offset [m/s^2]"
 STEER_OFFSET = "steer_offset [rad]"
-TYRE_MODELS = ("tanh", "linear")
+TYRE_MODELS = ("algebraic", "tanh", "linear")
 #: indices into the state
 SIDESLIP, YAW_RATE, STIFFNESS_FRONT, STIFFNESS_REAR, FRICTION, ACC_OFFSET, STEER_OFF = range(7)
+
+
+#: settings that may be zero
+NON_NEGATIVE = ("friction_excitation_fraction", "roll_gradient_deg_per_g")
 
 
 @dataclass(frozen=True)
@@ -96,7 +106,8 @@ class TrackEKFSettings:
     friction_margin: μ ≥ this · |a_y|/g; friction_coefficient_floor, stiffness_floor_fraction:
     positivity guards; gyro_noise_std_deg_s σ_gyro; accelerometer_noise_std σ_acc [m/s²];
     initial_std: prior σ of (β [deg], r [deg/s]);
-    tyre_model: "tanh" (T1) or "linear" (Fy = −C α, μ unused and held);
+    tyre_model: "algebraic" (T1b), "tanh" (T1) or "linear" (Fy = −C α, μ unused and held);
+    roll_gradient_deg_per_g: body roll per g of lateral acceleration in (T3) [deg/g], ≥ 0;
     estimate_accelerometer_offset, estimate_steer_offset: carry those states (False: held at 0).
     """
 
@@ -119,14 +130,15 @@ class TrackEKFSettings:
     gyro_noise_std_deg_s: float = 1.0
     accelerometer_noise_std: float = 0.5
     initial_std: tuple[float, float] = (1.0, 1.0)
-    tyre_model: str = "tanh"
+    tyre_model: str = "algebraic"
+    roll_gradient_deg_per_g: float = 0.0
     estimate_accelerometer_offset: bool = True
     estimate_steer_offset: bool = True
 
     def __post_init__(self) -> None:
         owner = "track-ekf"
         for name, value in vars(self).items():
-            if isinstance(value, bool) or name in ("tyre_model", "friction_excitation_fraction"):
+            if isinstance(value, bool) or name in NON_NEGATIVE + ("tyre_model",):
                 continue
             if isinstance(value, tuple):
                 if len(value) != 2:
@@ -135,11 +147,11 @@ class TrackEKFSettings:
                     require_positive(owner, **{f"{name}[{i}]": item})
             else:
                 require_positive(owner, **{name: value})
-        if not self.friction_excitation_fraction >= 0.0:
-            raise ObserverSettingsError(
-                f"{owner}: friction_excitation_fraction = {self.friction_excitation_fraction!r}: "
-                "expected a number >= 0"
-            )
+        for name in NON_NEGATIVE:
+            if not getattr(self, name) >= 0.0:
+                raise ObserverSettingsError(
+                    f"{owner}: {name} = {getattr(self, name)!r}: expected a number >= 0"
+                )
         low, high = self.stiffness_excitation_band
         if not low < high:
             raise ObserverSettingsError(
@@ -168,7 +180,7 @@ class TrackEKFSettings:
                 )
 
 
-def axle_force(
+def tanh_axle_force(
     slip_angle: float, cornering_stiffness: float, friction_coefficient: float, load: float
 ) -> tuple[float, float, float, float]:
     """(T1) Fy = −μ Fz tanh(C α/(μ Fz)) [N] and its partials ∂Fy/∂α [N/rad], ∂Fy/∂C [rad],
@@ -189,11 +201,42 @@ def axle_force(
     )
 
 
+def algebraic_axle_force(
+    slip_angle: float, cornering_stiffness: float, friction_coefficient: float, load: float
+) -> tuple[float, float, float, float]:
+    """(T1b) Fy = −C α / √(1 + s²), s = C α/(μ Fz) [N], and its partials (α, C, μ)::
+
+        ∂Fy/∂α = −C (1 + s²)^(−3/2)     ∂Fy/∂C = −α (1 + s²)^(−3/2)
+        ∂Fy/∂μ = −Fz s³ (1 + s²)^(−3/2)
+
+    The same slope C at zero slip and limit μ Fz as (T1), but it bends earlier and approaches
+    the limit more slowly (1 − 1/(2 s²) instead of 1 − 2 e^(−2 s)).
+    """
+    limit = friction_coefficient * load
+    s = cornering_stiffness * slip_angle / limit
+    root = math.sqrt(1.0 + s * s)
+    bend = 1.0 / (root * root * root)
+    return (
+        -limit * s / root,
+        -cornering_stiffness * bend,
+        -slip_angle * bend,
+        -load * s * s * s * bend,
+    )
+
+
 def linear_axle_force(
     slip_angle: float, cornering_stiffness: float, friction_coefficient: float, load: float
 ) -> tuple[float, float, float, float]:
     """Fy = −C α [N] and its partials (α, C, μ), the paper's linear axle (SPEC §2)."""
     return -cornering_stiffness * slip_angle, -cornering_stiffness, -slip_angle, 0.0
+
+
+#: tyre_model setting -> axle force function
+AXLE_FORCES = {
+    "algebraic": algebraic_axle_force,
+    "tanh": tanh_axle_force,
+    "linear": linear_axle_force,
+}
 
 
 class TrackEKF(ExtendedKalmanFilter):
@@ -202,8 +245,8 @@ class TrackEKF(ExtendedKalmanFilter):
 
     name = "track-ekf"
     description = (
-        "EKF for real driving (not the paper's): tanh axle curves with μ, a_y offset, steer "
-        "offset, excitation-gated stiffness"
+        "EKF for real driving (not the paper's): saturating axle curves with μ, a_y and steer "
+        "offsets, stiffness held on straights"
     )
     state_names = (
         cols.SIDESLIP,
@@ -228,7 +271,9 @@ class TrackEKF(ExtendedKalmanFilter):
             s.stiffness_floor_fraction * v.cornering_stiffness_front,
             s.stiffness_floor_fraction * v.cornering_stiffness_rear,
         )
-        self._force = axle_force if s.tyre_model == "tanh" else linear_axle_force
+        self._force = AXLE_FORCES[s.tyre_model]
+        #: κ of (T3): roll angle per g of lateral acceleration [rad/g]
+        self.roll_gain = math.radians(s.roll_gradient_deg_per_g)
         self._last_lateral_acceleration = 0.0
         super()._reset_estimate()
 
@@ -248,7 +293,7 @@ class TrackEKF(ExtendedKalmanFilter):
             [
                 *kinematic,
                 *stiffness,
-                s.initial_friction_std if s.tyre_model == "tanh" else 0.0,
+                s.initial_friction_std if s.tyre_model != "linear" else 0.0,
                 s.initial_accelerometer_offset_std if s.estimate_accelerometer_offset else 0.0,
                 math.radians(s.initial_steer_offset_std_deg) if s.estimate_steer_offset else 0.0,
             ]
@@ -278,7 +323,7 @@ class TrackEKF(ExtendedKalmanFilter):
         x = x.copy()
         x[STIFFNESS_FRONT] = max(x[STIFFNESS_FRONT], self.stiffness_floors[0])
         x[STIFFNESS_REAR] = max(x[STIFFNESS_REAR], self.stiffness_floors[1])
-        if s.tyre_model == "tanh":
+        if s.tyre_model != "linear":
             x[FRICTION] = max(
                 x[FRICTION],
                 s.friction_coefficient_floor,
@@ -291,8 +336,8 @@ class TrackEKF(ExtendedKalmanFilter):
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Euler step of (T2) over Δt, its exact Jacobian F = I + Δt ∂f/∂x, and Qd for the
         axle-force disturbance and the ungated random walks (b_ay, δ0); the gated ones are
-        added by :meth:`_step`. With Fα_i, FC_i, Fμ_i the partials of :func:`axle_force`
-        and ∂αF/∂(β, r, δ0) = (1, a/u, 1), ∂αR/∂(β, r) = (1, −b/u)::
+        added by :meth:`_step`. With Fα_i, FC_i, Fμ_i the partials of the axle curve
+        (:data:`AXLE_FORCES`) and ∂αF/∂(β, r, δ0) = (1, a/u, 1), ∂αR/∂(β, r) = (1, −b/u)::
 
             ∂β̇/∂β = (FαF + FαR)/(M u)            ∂ṙ/∂β = (a FαF − b FαR)/I
             ∂β̇/∂r = (a FαF − b FαR)/(M u²) − 1   ∂ṙ/∂r = (a² FαF + b² FαR)/(I u)
@@ -352,18 +397,19 @@ class TrackEKF(ExtendedKalmanFilter):
         v = self.vehicle
         m, a, b, u = v.mass, v.cg_to_front_axle, v.cg_to_rear_axle, speed
         front, rear = self._axle_forces(x, steer_angle, speed)
+        scale = (1.0 + self.roll_gain) / m  # (T3): the roll's share of gravity
         H = np.zeros((2, 7))
         H[0, YAW_RATE] = 1.0
         H[1] = [
-            (front[1] + rear[1]) / m,
-            (a * front[1] - b * rear[1]) / (m * u),
-            front[2] / m,
-            rear[2] / m,
-            (front[3] + rear[3]) / m,
+            scale * (front[1] + rear[1]),
+            scale * (a * front[1] - b * rear[1]) / u,
+            scale * front[2],
+            scale * rear[2],
+            scale * (front[3] + rear[3]),
             1.0,
-            front[1] / m,
+            scale * front[1],
         ]
-        return np.array([x[YAW_RATE], (front[0] + rear[0]) / m + x[ACC_OFFSET]]), H
+        return np.array([x[YAW_RATE], scale * (front[0] + rear[0]) + x[ACC_OFFSET]]), H
 
     # --- excitation gating -------------------------------------------------------------------
     def stiffness_excited(self, lateral_acceleration: float) -> bool:
@@ -372,9 +418,10 @@ class TrackEKF(ExtendedKalmanFilter):
         return low <= abs(lateral_acceleration) <= high
 
     def friction_excited(self, lateral_acceleration: float, friction_coefficient: float) -> bool:
-        """μ adapts at this measured |a_y| [m/s²]: near the limit (tanh tyre only)."""
+        """μ adapts at this measured |a_y| [m/s²] (``friction_excitation_fraction``; saturating
+        curves only)."""
         s = self.settings
-        return s.tyre_model == "tanh" and abs(lateral_acceleration) > (
+        return s.tyre_model != "linear" and abs(lateral_acceleration) > (
             s.friction_excitation_fraction * friction_coefficient * GRAVITY
         )
 

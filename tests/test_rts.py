@@ -146,9 +146,9 @@ def test_smoothing_leaves_the_observer_as_it_was():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("prior, expected", [(0.7, 0.254), (1.3, 0.255)])
+@pytest.mark.parametrize("prior, expected", [(0.7, 0.248), (1.3, 0.248)])
 def test_smoothed_track_ekf_on_the_real_log(prior, expected):
-    """The smoothed β RMSE (after 1 s) is below the causal filter's 0.364 / 0.362 deg."""
+    """The smoothed β RMSE (after 1 s) is below the causal filter's 0.357 / 0.356 deg."""
     log = read_real_log()
     observer = TrackEKF(STANFORD_TRACK_CAR, TrackEKFSettings(initial_stiffness_fraction=prior))
     run = smooth(observer, log)
@@ -178,3 +178,29 @@ def test_estimate_smooth_flag_writes_the_smoothed_run(tmp_path):
     assert smoothed[beta].iloc[-1] == pytest.approx(filtered[beta].iloc[-1], rel=1e-9)
     assert np.max(np.abs(smoothed[beta] - filtered[beta])) > 1e-4
     assert np.all(smoothed[upper] - smoothed[beta] <= filtered[upper] - filtered[beta] + 1e-12)
+
+
+@pytest.mark.slow
+def test_unstable_backward_pass_is_refused_not_returned():
+    """With CF, CR held by a Schmidt gate above 5 m/s² the filter's covariances are not
+    posteriors and the backward pass diverges: a SmoothingError, never a diverged run."""
+    log = read_real_log()
+    settings = TrackEKFSettings(stiffness_excitation_band=(1.0, 5.0))
+    with pytest.raises(SmoothingError, match="backward pass is unstable at sample"):
+        smooth(TrackEKF(STANFORD_TRACK_CAR, settings), log)
+
+
+@pytest.mark.slow
+def test_smoothing_the_paper_filter_on_the_real_log():
+    """Any EKF can be smoothed: adaptive-ekf (0.7 × published) 0.837 deg causal, 0.500 smoothed."""
+    from observers.adaptive_ekf import AdaptiveEKF
+
+    log = read_real_log()
+    time, truth = log[cols.TIME].to_numpy(), log["true_sideslip [rad]"].to_numpy()
+    observer = AdaptiveEKF(STANFORD_TRACK_CAR)
+    causal = sideslip_rmse_deg(time, observer.run(log).states[:, 0], truth, time[0] + 1, math.inf)
+    smoothed = smooth(observer, log).states[:, 0]
+    assert causal == pytest.approx(0.837, abs=0.005)
+    assert sideslip_rmse_deg(time, smoothed, truth, time[0] + 1, math.inf) == pytest.approx(
+        0.500, abs=0.005
+    )

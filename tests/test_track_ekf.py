@@ -15,7 +15,8 @@ from observers.track_ekf import (
     STIFFNESS_REAR,
     TrackEKF,
     TrackEKFSettings,
-    axle_force,
+    algebraic_axle_force,
+    tanh_axle_force,
 )
 from tests.real_log import HALF_SPLIT, STANFORD_TRACK_CAR, read_real_log, sideslip_rmse_deg
 
@@ -38,9 +39,12 @@ def _finite_difference_jacobian(function, x: np.ndarray) -> np.ndarray:
     return np.column_stack(columns)
 
 
-@pytest.mark.parametrize("tyre_model", ["tanh", "linear"])
-def test_transition_and_measurement_jacobians_match_finite_differences(tyre_model):
-    observer = _observer(tyre_model=tyre_model)
+@pytest.mark.parametrize(
+    "tyre_model, roll_gradient",
+    [("algebraic", 0.0), ("tanh", 0.0), ("linear", 0.0), ("algebraic", 1.0)],
+)
+def test_transition_and_measurement_jacobians_match_finite_differences(tyre_model, roll_gradient):
+    observer = _observer(tyre_model=tyre_model, roll_gradient_deg_per_g=roll_gradient)
     steer, speed, dt = 0.06, 25.0, 0.01
     x_next, F, _ = observer.transition(STATE_AT_THE_LIMIT, steer, speed, dt)
     numeric = _finite_difference_jacobian(
@@ -55,14 +59,20 @@ def test_transition_and_measurement_jacobians_match_finite_differences(tyre_mode
     np.testing.assert_allclose(H * scale, numeric_h * scale, rtol=1e-6, atol=1e-9)
 
 
-def test_axle_force_is_linear_at_small_slip_and_saturates_at_mu_fz():
+@pytest.mark.parametrize(
+    "curve, limit_tolerance", [(tanh_axle_force, 1e-4), (algebraic_axle_force, 0.02)]
+)
+def test_axle_curves_are_linear_at_small_slip_and_saturate_at_mu_fz(curve, limit_tolerance):
+    """Slope C at zero slip (the paper's linear axle), limit μ Fz: tanh(5.8) = 1 − 2e-5,
+    5.8/√(1 + 5.8²) = 1 − 0.015."""
     stiffness, mu, load = 70000.0, 1.4, 4300.0
-    small = axle_force(1e-4, stiffness, mu, load)
+    small = curve(1e-4, stiffness, mu, load)
     assert small[0] == pytest.approx(-stiffness * 1e-4, rel=1e-6)
-    assert small[1] == pytest.approx(-stiffness, rel=1e-5)  # sech² s = 1 − s² + …
-    large = axle_force(0.5, stiffness, mu, load)
-    assert large[0] == pytest.approx(-mu * load, rel=1e-4)  # tanh(5.8)
-    assert abs(large[1]) < 1e-3 * stiffness  # no slope left at the limit
+    assert small[1] == pytest.approx(-stiffness, rel=1e-5)  # 1 − O(s²)
+    large = curve(0.5, stiffness, mu, load)
+    assert large[0] == pytest.approx(-mu * load, rel=limit_tolerance)
+    assert abs(large[1]) < 0.01 * stiffness  # hardly any slope left at the limit
+    assert curve(-0.5, stiffness, mu, load)[0] == pytest.approx(-large[0])  # odd in α
 
 
 def test_straight_driving_holds_stiffness_and_its_sigma():
@@ -107,14 +117,14 @@ def test_bad_settings_name_the_setting(settings, message):
 
 
 #: measured β RMSE [deg] on the real log: (whole after 1 s, first half, second half) per prior
-REAL_LOG_RMSE = {0.7: (0.364, 0.316, 0.407), 1.3: (0.362, 0.311, 0.407)}
+REAL_LOG_RMSE = {0.7: (0.357, 0.310, 0.399), 1.3: (0.356, 0.307, 0.399)}
 
 
 @pytest.mark.parametrize("prior", sorted(REAL_LOG_RMSE))
 def test_real_log_sideslip_rmse_from_either_prior(prior):
     """SPEC §7b target: β RMSE ≤ 0.40 deg on the whole log with the same settings from 0.7 or
-    1.3 × the published stiffness (settings chosen on the first half; the second half is
-    0.407 deg, just above). Regression to ±0.005 deg."""
+    1.3 × the published stiffness; settings chosen on the first half, t < 275 s (README).
+    Regression to ±0.005 deg; both priors end at the same stiffness."""
     log = read_real_log()
     run = _observer(initial_stiffness_fraction=prior).run(log)
     time, truth = log[cols.TIME].to_numpy(), log["true_sideslip [rad]"].to_numpy()
@@ -127,6 +137,8 @@ def test_real_log_sideslip_rmse_from_either_prior(prior):
     np.testing.assert_allclose(measured, REAL_LOG_RMSE[prior], atol=0.005)
     assert measured[0] <= 0.40
     assert np.all(np.isfinite(run.states))
+    final_stiffness = run.states[-1, STIFFNESS_FRONT : STIFFNESS_REAR + 1]
+    np.testing.assert_allclose(final_stiffness, (84782.0, 128572.0), rtol=2e-3)
 
 
 def test_deterministic():
