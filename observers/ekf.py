@@ -39,6 +39,8 @@ class ExtendedKalmanFilter(Observer):
     min_speed: float = 3.0
     #: keep each sample's prediction for the RTS smoother (:func:`observers.rts.smooth` sets it)
     record_predictions: bool = False
+    #: samples the record holds before it grows (the smoother sets the log's length)
+    prediction_capacity: int = 1024
 
     def _reset_estimate(self) -> None:
         self.x = np.array(self.initial_state(), dtype=float)
@@ -49,8 +51,10 @@ class ExtendedKalmanFilter(Observer):
         self._nan_innovation = np.full(len(self.measurement_names), np.nan)
         self._nan_innovation_cov = np.full((len(self.measurement_names),) * 2, np.nan)
         #: per sample (F, x⁻, P⁻) while ``record_predictions`` is set (:mod:`observers.rts`)
-        self.prediction_record: list[tuple[np.ndarray, np.ndarray, np.ndarray]] | None = (
-            [] if self.record_predictions else None
+        self.prediction_record: PredictionRecord | None = (
+            PredictionRecord(self.x.size, self.prediction_capacity)
+            if self.record_predictions
+            else None
         )
 
     def _record_prediction(self, F: np.ndarray, x: np.ndarray, P: np.ndarray) -> None:
@@ -58,7 +62,7 @@ class ExtendedKalmanFilter(Observer):
         for the RTS smoother; a held sample or the first one records F = I and the estimate
         it starts from (no prediction)."""
         if self.prediction_record is not None:
-            self.prediction_record.append((F, x, P))
+            self.prediction_record.append(F, x, P)
 
     # --- the model a subclass supplies -----------------------------------------------------
     @abstractmethod
@@ -118,6 +122,30 @@ class ExtendedKalmanFilter(Observer):
         P = I_KH @ self.P @ I_KH.T + K @ self._R @ K.T
         self.P = 0.5 * (P + P.T)
         return Estimate(self.x, self.P, innovation, S, True)
+
+
+class PredictionRecord:
+    """Per sample k: the Jacobian F_k of the transition into k, the predicted x⁻_k and P⁻_k
+    (state size m), in arrays that grow by doubling (no per-sample Python objects kept)."""
+
+    def __init__(self, size: int, capacity: int = 1024) -> None:
+        self.count = 0
+        self.jacobians = np.empty((capacity, size, size))
+        self.states = np.empty((capacity, size))
+        self.covariances = np.empty((capacity, size, size))
+
+    def append(self, F: np.ndarray, x: np.ndarray, P: np.ndarray) -> None:
+        if self.count == self.states.shape[0]:
+            grow = self.states.shape[0]
+            self.jacobians = np.concatenate([self.jacobians, np.empty_like(self.jacobians)])
+            self.states = np.concatenate([self.states, np.empty((grow, self.states.shape[1]))])
+            self.covariances = np.concatenate([self.covariances, np.empty_like(self.covariances)])
+        k = self.count
+        self.jacobians[k], self.states[k], self.covariances[k] = F, x, P
+        self.count += 1
+
+    def __len__(self) -> int:
+        return self.count
 
 
 def _inverse(matrix: np.ndarray) -> np.ndarray:

@@ -45,24 +45,27 @@ def smooth(observer: Observer, log: pd.DataFrame | np.ndarray) -> ObserverRun:
     """
     check_smoothable(observer)
     observer.record_predictions = True
+    observer.prediction_capacity = max(len(log), 1)
     try:
         filtered = observer.run(log, reference=True)  # resets, then records every sample
-        record = observer.prediction_record or []
+        record = observer.prediction_record
     finally:
-        observer.record_predictions = False
+        del observer.record_predictions, observer.prediction_capacity  # back to the class's
         observer.prediction_record = None
-    if len(record) != filtered.time.size:
+    if record is None or len(record) != filtered.time.size:
         raise SmoothingError(
-            f"{observer.name}: recorded {len(record)} predictions for {filtered.time.size} "
+            f"{observer.name}: recorded {len(record or ())} predictions for "
+            f"{filtered.time.size} "
             "samples; its _step must call _record_prediction once per sample"
         )
     start = wall_clock.perf_counter()
+    n = record.count
     states, covariances = rts_backward_pass(
         filtered.states,
         filtered.covariances,
-        np.array([r[0] for r in record]),
-        np.array([r[1] for r in record]),
-        np.array([r[2] for r in record]),
+        record.jacobians[:n],
+        record.states[:n],
+        record.covariances[:n],
         observer.name,
     )
     elapsed = wall_clock.perf_counter() - start

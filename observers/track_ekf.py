@@ -85,8 +85,9 @@ TYRE_MODELS = ("algebraic", "tanh", "linear")
 SIDESLIP, YAW_RATE, STIFFNESS_FRONT, STIFFNESS_REAR, FRICTION, ACC_OFFSET, STEER_OFF = range(7)
 
 
-#: settings that may be zero
+#: settings that may be zero, and the switches
 NON_NEGATIVE = ("friction_excitation_fraction", "roll_gradient_deg_per_g")
+BOOLEAN = ("estimate_accelerometer_offset", "estimate_steer_offset")
 
 
 @dataclass(frozen=True)
@@ -137,8 +138,13 @@ class TrackEKFSettings:
 
     def __post_init__(self) -> None:
         owner = "track-ekf"
+        for name in BOOLEAN:
+            if not isinstance(getattr(self, name), bool):
+                raise ObserverSettingsError(
+                    f"{owner}: {name} = {getattr(self, name)!r}: expected true or false"
+                )
         for name, value in vars(self).items():
-            if isinstance(value, bool) or name in NON_NEGATIVE + ("tyre_model",):
+            if name in BOOLEAN or name in NON_NEGATIVE or name == "tyre_model":
                 continue
             if isinstance(value, tuple):
                 if len(value) != 2:
@@ -148,9 +154,11 @@ class TrackEKFSettings:
             else:
                 require_positive(owner, **{name: value})
         for name in NON_NEGATIVE:
-            if not getattr(self, name) >= 0.0:
+            value = getattr(self, name)
+            number = isinstance(value, int | float) and not isinstance(value, bool)
+            if not (number and math.isfinite(value) and value >= 0.0):
                 raise ObserverSettingsError(
-                    f"{owner}: {name} = {getattr(self, name)!r}: expected a number >= 0"
+                    f"{owner}: {name} = {value!r}: expected a finite number >= 0"
                 )
         low, high = self.stiffness_excitation_band
         if not low < high:
@@ -173,11 +181,6 @@ class TrackEKFSettings:
                 f"{owner}: stiffness_floor_fraction = {self.stiffness_floor_fraction!r}: "
                 f"must be below initial_stiffness_fraction = {self.initial_stiffness_fraction!r}"
             )
-        for name in ("estimate_accelerometer_offset", "estimate_steer_offset"):
-            if not isinstance(getattr(self, name), bool):
-                raise ObserverSettingsError(
-                    f"{owner}: {name} = {getattr(self, name)!r}: expected true or false"
-                )
 
 
 def tanh_axle_force(

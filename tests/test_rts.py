@@ -204,3 +204,15 @@ def test_smoothing_the_paper_filter_on_the_real_log():
     assert sideslip_rmse_deg(time, smoothed, truth, time[0] + 1, math.inf) == pytest.approx(
         0.500, abs=0.005
     )
+
+
+def test_prediction_record_grows_and_keeps_every_sample():
+    from observers.ekf import PredictionRecord
+
+    record = PredictionRecord(2, capacity=2)
+    for k in range(5):
+        record.append(np.full((2, 2), k), np.full(2, k), np.full((2, 2), -k))
+    assert len(record) == 5
+    np.testing.assert_array_equal(record.states[:5, 0], np.arange(5))
+    np.testing.assert_array_equal(record.covariances[:5, 1, 1], -np.arange(5))
+    np.testing.assert_array_equal(record.jacobians[:5, 0, 1], np.arange(5))
