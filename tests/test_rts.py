@@ -216,3 +216,14 @@ def test_prediction_record_grows_and_keeps_every_sample():
     np.testing.assert_array_equal(record.states[:5, 0], np.arange(5))
     np.testing.assert_array_equal(record.covariances[:5, 1, 1], -np.arange(5))
     np.testing.assert_array_equal(record.jacobians[:5, 0, 1], np.arange(5))
+
+
+def test_api_run_observer_smooth_equals_the_smoother():
+    import truthsim
+
+    log = read_real_log().iloc[:800]
+    via_api = truthsim.run_observer("track-ekf", log, "stanford-track-car", smooth=True)
+    direct = smooth(TrackEKF(STANFORD_TRACK_CAR), log)
+    np.testing.assert_array_equal(via_api.states, direct.states)
+    causal = truthsim.run_observer("track-ekf", log, "stanford-track-car")
+    assert not np.array_equal(causal.states, direct.states)

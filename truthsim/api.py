@@ -18,6 +18,7 @@ from typing import Any
 import pandas as pd
 
 from maneuvers import Maneuver
+from observers import rts
 from observers.base import ObserverRun
 from observers.log import TRUE_PREFIX, truth_columns
 from observers.model import SingleTrackParameters
@@ -98,6 +99,7 @@ def run_observer(
     vehicle: VehicleParameters | SingleTrackParameters | str | Path = "paper-sedan",
     *,
     truth_model: str | None = None,
+    smooth: bool = False,
     **settings: Any,
 ) -> ObserverRun:
     """Run the registered observer ``name`` on a log (:mod:`observers.log` format).
@@ -106,8 +108,10 @@ def run_observer(
     (its nominal axle stiffness) or SingleTrackParameters as they are; truth_model: tell it
     that truth model's reference stiffness instead, as the benchmark does (e.g. the 7-DOF
     truth's "actual" axle stiffness). settings: the observer's settings
-    (``initial_stiffness_fraction=0.7``). Returns the frozen :class:`ObserverRun`
-    (``.to_frame()`` for a DataFrame of estimates and 3σ bounds).
+    (``initial_stiffness_fraction=0.7``); smooth: the offline RTS smoother over the whole
+    log instead of the causal filter (:func:`observers.rts.smooth`, EKF-type observers only).
+    Returns the frozen :class:`ObserverRun` (``.to_frame()`` for a DataFrame of estimates and
+    3σ bounds).
     """
     if isinstance(vehicle, SingleTrackParameters):
         if truth_model is not None:
@@ -118,7 +122,8 @@ def run_observer(
         parameters = make_truth_model(truth_model, _vehicle(vehicle)).observer_parameters()
     else:
         parameters = _vehicle(vehicle).single_track()
-    return get_observer(name).from_settings(parameters, settings).run(log)
+    observer = get_observer(name).from_settings(parameters, settings)
+    return rts.smooth(observer, log) if smooth else observer.run(log)
 
 
 def score(
