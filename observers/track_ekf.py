@@ -308,9 +308,8 @@ class TrackEKF(ExtendedKalmanFilter):
         return sensor_noise_covariance(s.gyro_noise_std_deg_s, s.accelerometer_noise_std)
 
     def _axle_forces(self, x: np.ndarray, steer_angle: float, speed: float) -> tuple:
-        """Slip angles (SPEC §2, with the steer offset) and the axle curve's forces (T1b or T1) with
-        their partials:
-        ((FyF, ∂α, ∂C, ∂μ), (FyR, ∂α, ∂C, ∂μ))."""
+        """Slip angles (SPEC §2, with the steer offset) and the axle curve's forces (T1b or T1)
+        with their partials: ((FyF, ∂α, ∂C, ∂μ), (FyR, ∂α, ∂C, ∂μ))."""
         v = self.vehicle
         beta, r, cf, cr, mu, _, steer_offset = x.tolist()
         slip_front = beta + v.cg_to_front_axle * r / speed - (steer_angle - steer_offset)
