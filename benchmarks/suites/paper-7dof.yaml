@@ -22,7 +22,7 @@ observers:
     settings: {initial_stiffness_fraction: 0.65}
   - name: fixed-ekf
     settings: {stiffness_fraction: 0.8}
-  - name: track-ekf   # not the paper's: tanh axles with μ, sensor offsets (README)
+  - name: track-ekf   # not the paper's: saturating axles with μ, sensor offsets (README)
     settings: {initial_stiffness_fraction: 0.65}
 cases:
   - name: dlc-40kph

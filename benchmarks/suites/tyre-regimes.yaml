@@ -24,7 +24,7 @@ observers:
   - name: fixed-ekf
     label: fixed-ekf-actual
     settings: {stiffness_fraction: 1.0}
-  - name: track-ekf   # not the paper's: tanh axles with μ, sensor offsets (README)
+  - name: track-ekf   # not the paper's: saturating axles with μ, sensor offsets (README)
     settings: {initial_stiffness_fraction: 0.65}
 cases:
   - name: step-80kph-20deg
