@@ -37,6 +37,10 @@ class ExtendedKalmanFilter(Observer):
 
     #: below this forward speed [m/s] the filter holds its estimate (module docstring)
     min_speed: float = 3.0
+    #: keep each sample's prediction for the RTS smoother (:func:`observers.rts.smooth` sets it)
+    record_predictions: bool = False
+    #: samples the record holds before it grows (the smoother sets the log's length)
+    prediction_capacity: int = 1024
 
     def _reset_estimate(self) -> None:
         self.x = np.array(self.initial_state(), dtype=float)
@@ -46,6 +50,19 @@ class ExtendedKalmanFilter(Observer):
         self._last_input: tuple[float, float] | None = None
         self._nan_innovation = np.full(len(self.measurement_names), np.nan)
         self._nan_innovation_cov = np.full((len(self.measurement_names),) * 2, np.nan)
+        #: per sample (F, x⁻, P⁻) while ``record_predictions`` is set (:mod:`observers.rts`)
+        self.prediction_record: PredictionRecord | None = (
+            PredictionRecord(self.x.size, self.prediction_capacity)
+            if self.record_predictions
+            else None
+        )
+
+    def _record_prediction(self, F: np.ndarray, x: np.ndarray, P: np.ndarray) -> None:
+        """Keep the transition Jacobian and the predicted mean and covariance of this sample
+        for the RTS smoother; a held sample or the first one records F = I and the estimate
+        it starts from (no prediction)."""
+        if self.prediction_record is not None:
+            self.prediction_record.append(F, x, P)
 
     # --- the model a subclass supplies -----------------------------------------------------
     @abstractmethod
@@ -83,11 +100,15 @@ class ExtendedKalmanFilter(Observer):
     def _step(self, sample: Sample, time_step: float) -> Estimate:
         # self.x and self.P are replaced, never modified in place, so an Estimate can hold them
         if sample.speed < self.min_speed:
+            self._record_prediction(self._identity, self.x, self.P)
             return Estimate(self.x, self.P, self._nan_innovation, self._nan_innovation_cov, False)
         if self._last_input is not None:
             steer_angle, speed = self._last_input
             self.x, F, Qd = self.transition(self.x, steer_angle, speed, time_step)
             self.P = F @ self.P @ F.T + Qd
+            self._record_prediction(F, self.x, self.P)
+        else:
+            self._record_prediction(self._identity, self.x, self.P)
         self._last_input = (sample.steer_angle, sample.speed)
 
         z = np.array((sample.yaw_rate, sample.lateral_acceleration))
@@ -101,6 +122,30 @@ class ExtendedKalmanFilter(Observer):
         P = I_KH @ self.P @ I_KH.T + K @ self._R @ K.T
         self.P = 0.5 * (P + P.T)
         return Estimate(self.x, self.P, innovation, S, True)
+
+
+class PredictionRecord:
+    """Per sample k: the Jacobian F_k of the transition into k, the predicted x⁻_k and P⁻_k
+    (state size m), in arrays that grow by doubling (no per-sample Python objects kept)."""
+
+    def __init__(self, size: int, capacity: int = 1024) -> None:
+        self.count = 0
+        self.jacobians = np.empty((capacity, size, size))
+        self.states = np.empty((capacity, size))
+        self.covariances = np.empty((capacity, size, size))
+
+    def append(self, F: np.ndarray, x: np.ndarray, P: np.ndarray) -> None:
+        if self.count == self.states.shape[0]:
+            grow = self.states.shape[0]
+            self.jacobians = np.concatenate([self.jacobians, np.empty_like(self.jacobians)])
+            self.states = np.concatenate([self.states, np.empty((grow, self.states.shape[1]))])
+            self.covariances = np.concatenate([self.covariances, np.empty_like(self.covariances)])
+        k = self.count
+        self.jacobians[k], self.states[k], self.covariances[k] = F, x, P
+        self.count += 1
+
+    def __len__(self) -> int:
+        return self.count
 
 
 def _inverse(matrix: np.ndarray) -> np.ndarray:
