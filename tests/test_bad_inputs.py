@@ -155,7 +155,8 @@ def test_estimate_replaces_its_own_folder_and_refuses_a_foreign_one(tmp_path):
                         "--observer", observer, cwd=tmp_path)  # fmt: skip
         assert done.returncode == 0, done.stderr
     assert files_below(tmp_path / "truthsim-estimates") == [
-        ".truthsim-output", "fixed-ekf.csv", "fixed-ekf_metrics.txt",
+        ".truthsim-output", "checks.md", "fixed-ekf.csv", "fixed-ekf_consistency.md",
+        "fixed-ekf_metrics.txt", "fixed-ekf_nis.png",
     ]  # fmt: skip
     (tmp_path / "notes").mkdir()
     (tmp_path / "notes" / "a.txt").write_text("mine")

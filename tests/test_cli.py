@@ -152,8 +152,9 @@ def _write_log(path: Path, edit=None) -> Path:
     "edit, message",
     [
         (lambda f: f.pop(cols.SPEED), r"missing column\(s\) 'speed \[m/s\]'"),
-        (lambda f: f.__setitem__(cols.YAW_RATE, f[cols.YAW_RATE].where(f.index != 7)),
-         r"column 'yaw_rate \[rad/s\]', row 7 \(line 9 of the file\): value nan"),
+        (lambda f: f.__setitem__(cols.YAW_RATE, f[cols.YAW_RATE].astype(object).where(
+            f.index != 7, "high")),
+         r"column 'yaw_rate \[rad/s\]', row 7 \(line 9 of the file\): value 'high' is not a"),
         (lambda f: f.__setitem__(cols.TIME, f[cols.TIME].where(f.index != 9, 0.05)),
          r"column 't \[s\]', row 9 \(line 11 of the file\): time 0.05 does not increase"),
     ],

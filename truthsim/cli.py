@@ -5,7 +5,8 @@
     truthsim truth-models
     truthsim simulate --maneuver TYPE|FILE [-p KEY=VALUE ...] [--truth NAME] [--vehicle V]
                       [--seed N] --out FILE.csv|FILE.parquet
-    truthsim estimate --log FILE --vehicle V --observer NAME [--set KEY=VALUE ...] --out DIR
+    truthsim estimate --log FILE [--channels MAP.yaml] --vehicle V --observer NAME
+                      [--set KEY=VALUE ...] [--strict] [--no-figures] --out DIR
     truthsim understeer [--truth NAME] [--vehicle V] [--speed-kph U]
 
 Errors the user can fix (a bad file, an unknown name, a malformed log) print one line naming
@@ -158,11 +159,11 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def cmd_estimate(args: argparse.Namespace) -> int:
-    from observers.log import log_signals, read_log, truth_columns
     from observers.registry import get_observer
-    from truthsim.output.files import output_folder, write_frame, write_text
+    from truthsim.output.estimate_report import metric_lines, write_estimate
+    from truthsim.output.files import output_folder
     from truthsim.output.progress import Progress
-    from truthsim.pipeline.metrics import OBSERVER_METRICS, score
+    from truthsim.pipeline.estimate import estimate_log
     from truthsim.vehicle import load_vehicle
 
     vehicle = load_vehicle(args.vehicle)
@@ -170,31 +171,34 @@ def cmd_estimate(args: argparse.Namespace) -> int:
     observer = observer_class.from_settings(
         vehicle.single_track(), _parse_assignments(args.set, "--set")
     )
+    out = Path(args.out)
     with Progress("estimate", 4, quiet=args.quiet) as progress:
-        progress.step(f"reading {args.log}")
-        log = read_log(args.log, observer_class.state_names)
-        truth = truth_columns(log, observer_class.state_names)  # checked before any output
-        signals = log_signals(log, args.log)
-        del log  # an hour-long log is hundreds of MB; the signals and the truth suffice
-        with output_folder(Path(args.out), force=args.force) as staging:
-            progress.step(f"{args.observer} on {len(signals)} samples")
-            run = observer.run(signals)
-            progress.step("scoring")
-            metrics = score(run, truth)
-            lines = [
-                f"{m.name} = {metrics[m.name]:.6g}"
-                for m in OBSERVER_METRICS
-                if not math.isnan(metrics[m.name])
-            ]
+        with output_folder(out, force=args.force) as staging:
+            result = estimate_log(
+                args.log, observer, args.channels, strict=args.strict, progress=progress.step
+            )
             progress.step(f"writing {args.out}")
-            estimates = run.columns()
-            del run  # its covariances are not written: let them go before the CSV text is made
-            write_frame(estimates, staging / f"{args.observer}.csv")
-            write_text("\n".join(lines) + "\n", staging / f"{args.observer}_metrics.txt")
-    scored = ", ".join(truth) if truth else "none (NIS and cost only)"
-    print(f"{len(signals)} samples -> {Path(args.out) / f'{args.observer}.csv'}")
+            write_estimate(result, staging, figures=not args.no_figures)
+    for finding in result.findings:
+        if finding.level == "warning":
+            _warn(f"{finding.column}: {finding.message}")
+    if result.scored_samples:
+        scored = ", ".join(
+            f"{name} ({used} of {result.run.time.size} samples)"
+            for name, (_, used) in result.scored_samples.items()
+        )
+    else:
+        scored = "none (NIS and cost only)"
+    lines = metric_lines(result)
+    c = result.consistency
+    print(f"{result.run.time.size} samples -> {out / f'{args.observer}.csv'}")
     print(f"truth columns scored: {scored}")
     print("\n".join(lines))
+    print(
+        f"NIS inside its 95 % band: {100 * c.share_in_band:.1f} % of the updates; "
+        f"{len(c.segments)} inconsistent segment(s); report: "
+        f"{out / f'{args.observer}_consistency.md'}, checks: {out / 'checks.md'}"
+    )
     return 0
 
 
@@ -353,7 +357,20 @@ def build_parser() -> argparse.ArgumentParser:
         "estimate", help="run an observer on a measurement log", names=("observers", "vehicles")
     )
     estimate.add_argument(
-        "--log", required=True, help="CSV, .csv.gz or Parquet log (observers/log.py)"
+        "--log",
+        required=True,
+        help="CSV, .csv.gz, Parquet or MDF4 (.mf4) log (observers/log.py, observers/sources.py)",
+    )
+    estimate.add_argument(
+        "--channels",
+        help="channel map YAML: the log's channel names, units, signs (observers/channels.py); "
+        "not needed when the channels carry our names and units",
+    )
+    estimate.add_argument(
+        "--strict", action="store_true", help="plausibility warnings are errors too"
+    )
+    estimate.add_argument(
+        "--no-figures", action="store_true", help="skip the NIS figure (OBSERVER_nis.png)"
     )
     estimate.add_argument("--vehicle", required=True, help="built-in name or YAML file")
     estimate.add_argument("--observer", required=True, help="registered observer name")

@@ -10,7 +10,9 @@ entry at the end (published columns are never renamed or reordered; SPEC §6).
 Definitions (k runs over the samples at or after the adaptation window, default 1 s, where
 the filter made an update — the *scored* samples):
 
-* RMSE of β [deg] and r [deg/s]: sqrt(mean((x̂_k − x_k)²)).
+* RMSE of β [deg] and r [deg/s]: sqrt(mean((x̂_k − x_k)²)). A truth sample that is NaN (a
+  real log's truth channel with holes) is left out of the RMSE, the mean relative error and
+  the Mahalanobis share.
 * mean relative error [%]: 100 · mean|x̂_k − x_k| / mean|x_k| — a ratio of means, so it
   stays finite where the truth crosses zero (the paper does not publish its definition).
 * final error [%]: signed, 100 · (x̂ − x)/x at the last sample (negative = underestimate).
@@ -151,7 +153,10 @@ def rmse_deg(context: RunContext, state: str) -> float:
     if pair is None:
         return math.nan
     estimate, true = pair
-    error = estimate[context.scored] - true[context.scored]
+    scored = context.scored & np.isfinite(true)  # a real log's truth may have holes
+    if not np.any(scored):
+        return math.nan
+    error = estimate[scored] - true[scored]
     return math.degrees(1.0) * float(np.sqrt(np.mean(error**2)))
 
 
@@ -163,7 +168,9 @@ def mean_relative_error_pct(
     if pair is None:
         return math.nan
     estimate, true = pair
-    scored = context.scored
+    scored = context.scored & np.isfinite(true)
+    if not np.any(scored):
+        return math.nan
     mean_true = float(np.mean(np.abs(true[scored])))
     if not mean_true > 0:
         return math.nan
@@ -242,7 +249,13 @@ def mahalanobis_outlier_share(context: RunContext) -> float:
     distance, dimension = mahalanobis_distance(context.run, context.truth)
     if not dimension or not np.any(context.scored):
         return math.nan
-    distances = distance[context.scored]
+    used = [name for name in context.run.state_names if name in context.truth]
+    with_truth = context.scored & np.all(
+        [np.isfinite(np.asarray(context.truth[name], float)) for name in used], axis=0
+    )
+    if not np.any(with_truth):
+        return math.nan
+    distances = distance[with_truth]
     if not np.all(np.isfinite(distances)):  # no covariances (observers.batch) or broken
         return math.nan
     cutoff = mahalanobis_cutoff(dimension, context.settings.confidence)

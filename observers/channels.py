@@ -1,0 +1,299 @@
+"""Channel maps: a foreign log's channel names, units and signs, read into our signals.
+
+Real logs do not use the column names and units of :mod:`observers.log`: a yaw rate called
+``yawRate`` in deg/s, a speed ``speedo_obd`` in km/h, a steering-wheel angle in degrees, time
+in milliseconds. A channel map says, for each signal, where it is and how to convert it; a
+map file (YAML) looks like this::
+
+    time: {channel: t, unit: s}              # s, ms, us (µs), ns or datetime
+    signals:                                 # the four measured signals, all required
+      steer_angle: {channel: SW_pos_obd, unit: deg, steering_ratio: 15.0}
+      speed: {channel: speedo_obd, unit: km/h}
+      yaw_rate: {channel: yawRate, unit: deg/s, sign: -1}
+      lateral_acceleration: {channel: ayCG, unit: g}
+    truth:                                   # optional: ground truth to score against
+      sideslip: {channel: beta_true, unit: rad}
+
+``sign: -1`` flips a channel (a log in another sign convention: ISO 8855 and this project use
++ left for δ, r and a_y; SAE J670 has the lateral axis to the right). ``steering_ratio``
+marks a steering-wheel angle: it is divided by the ratio to give the road-wheel angle. The
+value in SI units is ``sign * factor * raw / steering_ratio``; the factors are in
+:data:`UNITS` (exact: 1 deg = π/180 rad, 1 km/h = 1/3.6 m/s, 1 g = 9.80665 m/s², ISO 80000).
+
+A log whose channels already carry our names needs no map: ``yaw_rate [rad/s]`` (a column of
+:mod:`observers.log`), or ``yaw_rate`` with the unit ``rad/s`` stored beside it (an MDF4
+channel's unit) — :func:`map_from_units` builds the map from the names and units it finds.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from checks import near_miss
+from observers import log as cols
+from observers.log import LogError
+
+#: factor to SI for each unit a quantity may be given in, by the kind of quantity
+UNITS: dict[str, dict[str, float]] = {
+    "angle": {"rad": 1.0, "deg": math.pi / 180.0, "°": math.pi / 180.0},
+    "angular rate": {"rad/s": 1.0, "deg/s": math.pi / 180.0, "°/s": math.pi / 180.0},
+    "angular acceleration": {
+        "rad/s^2": 1.0, "rad/s²": 1.0, "deg/s^2": math.pi / 180.0, "deg/s²": math.pi / 180.0,
+    },
+    "speed": {"m/s": 1.0, "km/h": 1.0 / 3.6, "kph": 1.0 / 3.6, "mph": 0.44704},
+    "acceleration": {"m/s^2": 1.0, "m/s²": 1.0, "g": 9.80665},
+    "stiffness": {"N/rad": 1.0, "N/deg": 180.0 / math.pi},
+    "ratio": {"-": 1.0, "1": 1.0, "": 1.0},
+}  # fmt: skip
+#: factor to seconds for each unit a numeric time channel may be given in
+TIME_UNITS: dict[str, float] = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "µs": 1e-6, "ns": 1e-9}
+DATETIME = "datetime"
+
+#: the measured signals (short name -> log column) and the kind of each
+SIGNALS: dict[str, tuple[str, str]] = {
+    "steer_angle": (cols.STEER_ANGLE, "angle"),
+    "speed": (cols.SPEED, "speed"),
+    "yaw_rate": (cols.YAW_RATE, "angular rate"),
+    "lateral_acceleration": (cols.LATERAL_ACCELERATION, "acceleration"),
+}
+#: the truth quantities a map may name (short name -> observer state column) and their kinds
+TRUTH: dict[str, tuple[str, str]] = {
+    "sideslip": (cols.SIDESLIP, "angle"),
+    "yaw_rate": (cols.YAW_RATE, "angular rate"),
+    "lateral_acceleration": (cols.LATERAL_ACCELERATION, "acceleration"),
+    "sideslip_rate": (cols.SIDESLIP_RATE, "angular rate"),
+    "yaw_acceleration": (cols.YAW_ACCELERATION, "angular acceleration"),
+    "cornering_stiffness_front": (cols.CORNERING_STIFFNESS_FRONT, "stiffness"),
+    "cornering_stiffness_rear": (cols.CORNERING_STIFFNESS_REAR, "stiffness"),
+    "friction_coefficient": (cols.FRICTION_COEFFICIENT, "ratio"),
+}
+
+
+class ChannelMapError(LogError):
+    """A channel map is malformed or does not fit the log; the message names the entry."""
+
+
+@dataclass(frozen=True)
+class ChannelSpec:
+    """Where one signal is and how to convert it to SI (module docstring).
+
+    name: the short signal name (``yaw_rate``); column: our log column it becomes
+    (``yaw_rate [rad/s]``); channel: the source channel; unit: its unit (a key of
+    :data:`UNITS` for the signal's kind); sign: +1 or -1; steering_ratio: for a
+    steering-wheel angle, steering-wheel / road-wheel angle [-], else None.
+    """
+
+    name: str
+    column: str
+    channel: str
+    unit: str
+    sign: float = 1.0
+    steering_ratio: float | None = None
+
+    @property
+    def factor(self) -> float:
+        """Raw value -> SI: sign · unit factor / steering ratio."""
+        kind = _kind_of(self.name, self.column)
+        ratio = 1.0 if self.steering_ratio is None else self.steering_ratio
+        return self.sign * UNITS[kind][self.unit] / ratio
+
+    def describe(self) -> str:
+        """``yawRate [deg/s, sign -1]`` for reports."""
+        extras = [self.unit]
+        if self.sign < 0:
+            extras.append("sign flipped")
+        if self.steering_ratio is not None:
+            extras.append(f"steering wheel / {self.steering_ratio:g}")
+        return f"{self.channel} [{', '.join(extras)}]"
+
+
+@dataclass(frozen=True)
+class ChannelMap:
+    """Time channel and unit, the four measured signals, optional truth (module docstring).
+
+    time_channel None: the time comes with each channel (an MDF4 file's master channels).
+    """
+
+    time_channel: str | None
+    time_unit: str
+    signals: tuple[ChannelSpec, ...]
+    truth: tuple[ChannelSpec, ...] = ()
+    source: str = "channel map"
+
+    def __post_init__(self) -> None:
+        if self.time_unit not in TIME_UNITS and self.time_unit != DATETIME:
+            hint = near_miss(self.time_unit, [*TIME_UNITS, DATETIME])
+            raise ChannelMapError(
+                f"{self.source}: time unit {self.time_unit!r}{hint}; expected one of "
+                f"{', '.join([*TIME_UNITS, DATETIME])}"
+            )
+        names = [spec.name for spec in self.signals]
+        missing = [name for name in SIGNALS if name not in names]
+        if missing:
+            raise ChannelMapError(
+                f"{self.source}: signals: missing {', '.join(missing)}; a map needs "
+                f"{', '.join(SIGNALS)}"
+            )
+
+    def channels(self) -> list[str]:
+        """Every source channel the map reads (time first, then signals, then truth)."""
+        found = [self.time_channel] if self.time_channel else []
+        for spec in (*self.signals, *self.truth):
+            if spec.channel not in found:
+                found.append(spec.channel)
+        return found
+
+
+def _kind_of(name: str, column: str) -> str:
+    for table in (SIGNALS, TRUTH):
+        if name in table and table[name][0] == column:
+            return table[name][1]
+    raise ChannelMapError(f"no signal {name!r}")  # pragma: no cover - built by the loaders
+
+
+def load_channel_map(path: str | Path) -> ChannelMap:
+    """A channel map from a YAML file (module docstring); ChannelMapError naming the entry."""
+    import yaml
+
+    path = Path(path)
+    if not path.is_file():
+        raise ChannelMapError(f"--channels {path}: no such file")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise ChannelMapError(f"{path}: not valid YAML: {exc}") from None
+    return channel_map_from_mapping(data, str(path))
+
+
+def channel_map_from_mapping(data: Any, source: str = "channel map") -> ChannelMap:
+    """A channel map from a plain mapping in the file's format (module docstring)."""
+    if not isinstance(data, Mapping):
+        raise ChannelMapError(f"{source}: expected a mapping with time, signals (and truth)")
+    unknown = [key for key in data if key not in ("time", "signals", "truth")]
+    if unknown:
+        hint = near_miss(str(unknown[0]), ["time", "signals", "truth"])
+        raise ChannelMapError(
+            f"{source}: unknown key {unknown[0]!r}{hint}; expected time, signals, truth"
+        )
+    time = data.get("time")
+    if time is None:
+        time_channel, time_unit = None, "s"
+    elif isinstance(time, Mapping) and set(time) <= {"channel", "unit"} and "channel" in time:
+        time_channel, time_unit = str(time["channel"]), str(time.get("unit", "s"))
+    else:
+        raise ChannelMapError(
+            f"{source}: time: expected {{channel: NAME, unit: s|ms|us|ns|datetime}}"
+        )
+    signals = _specs(data.get("signals"), SIGNALS, f"{source}: signals", required=True)
+    truth = _specs(data.get("truth") or {}, TRUTH, f"{source}: truth", required=False)
+    return ChannelMap(time_channel, time_unit, signals, truth, source)
+
+
+def _specs(
+    entries: Any, table: Mapping[str, tuple[str, str]], where: str, required: bool
+) -> tuple[ChannelSpec, ...]:
+    if not isinstance(entries, Mapping):
+        raise ChannelMapError(f"{where}: expected a mapping of {', '.join(table)}")
+    specs = []
+    for name, entry in entries.items():
+        if name not in table:
+            raise ChannelMapError(
+                f"{where}: unknown signal {name!r}{near_miss(str(name), table)}; known: "
+                f"{', '.join(table)}"
+            )
+        specs.append(_spec(str(name), entry, table[name], f"{where}.{name}"))
+    return tuple(specs)
+
+
+def _spec(name: str, entry: Any, column_and_kind: tuple[str, str], where: str) -> ChannelSpec:
+    column, kind = column_and_kind
+    keys = ("channel", "unit", "sign", "steering_ratio")
+    if not isinstance(entry, Mapping) or "channel" not in entry:
+        raise ChannelMapError(f"{where}: expected {{channel: NAME, unit: UNIT}}")
+    for key in entry:
+        if key not in keys:
+            raise ChannelMapError(
+                f"{where}: unknown key {key!r}{near_miss(str(key), keys)}; known: {', '.join(keys)}"
+            )
+    unit = str(entry.get("unit", next(iter(UNITS[kind]))))
+    if unit not in UNITS[kind]:
+        raise ChannelMapError(
+            f"{where}: unit {unit!r}{near_miss(unit, UNITS[kind])}; a {kind} is given in "
+            f"{', '.join(u for u in UNITS[kind] if u)}"
+        )
+    sign = entry.get("sign", 1)
+    if sign not in (1, -1) or isinstance(sign, bool):
+        raise ChannelMapError(f"{where}: sign = {sign!r}: expected 1 or -1")
+    ratio = entry.get("steering_ratio")
+    if ratio is not None:
+        if name != "steer_angle":
+            raise ChannelMapError(f"{where}: steering_ratio applies only to steer_angle")
+        if isinstance(ratio, bool) or not isinstance(ratio, int | float) or not ratio > 0:
+            raise ChannelMapError(f"{where}: steering_ratio = {ratio!r}: expected a number > 0")
+        ratio = float(ratio)
+    return ChannelSpec(name, column, str(entry["channel"]), unit, float(sign), ratio)
+
+
+def map_from_units(
+    channel_units: Mapping[str, str | None], state_names: tuple[str, ...] = (), source: str = "log"
+) -> ChannelMap | None:
+    """The map of a log whose channels carry our names (module docstring), or None when the
+    four measured signals are not all there.
+
+    channel_units: channel name -> its unit (None if the file stores none). A channel named
+    like one of our columns (``yaw_rate [rad/s]``) is taken in that unit; one named by the
+    short name (``yaw_rate``) needs a unit of :data:`UNITS`. Truth: ``true_NAME`` or, for a
+    state that is not measured, ``NAME`` — for the states in ``state_names``.
+    """
+    signals = []
+    for name, (column, kind) in SIGNALS.items():
+        spec = _by_name(name, column, kind, channel_units, source)
+        if spec is None:
+            return None
+        signals.append(spec)
+    truth = []
+    for name, (column, kind) in TRUTH.items():
+        if column not in state_names:
+            continue
+        candidates = [cols.TRUE_PREFIX + name]
+        if name not in SIGNALS:
+            candidates.append(name)
+        for candidate in candidates:
+            spec = _by_name(name, column, kind, channel_units, source, candidate)
+            if spec is not None:
+                truth.append(spec)
+                break
+    time_channel = next((c for c in (cols.TIME, "t", "time") if c in channel_units), None)
+    time_unit = "s"
+    if time_channel not in (None, cols.TIME):
+        unit = channel_units[time_channel] or "s"
+        time_unit = unit if unit in TIME_UNITS else "s"
+    return ChannelMap(time_channel, time_unit, tuple(signals), tuple(truth), source)
+
+
+def _by_name(
+    name: str,
+    column: str,
+    kind: str,
+    channel_units: Mapping[str, str | None],
+    source: str,
+    short: str | None = None,
+) -> ChannelSpec | None:
+    short = short or name
+    unit_of_column = column.partition(" [")[2].rstrip("]")
+    full = (cols.TRUE_PREFIX + column) if short.startswith(cols.TRUE_PREFIX) else column
+    if full in channel_units:
+        return ChannelSpec(name, column, full, unit_of_column)
+    if short in channel_units:
+        unit = channel_units[short]
+        if unit is None or unit not in UNITS[kind]:
+            raise ChannelMapError(
+                f"{source}: channel {short!r} has unit {unit!r}; expected one of "
+                f"{', '.join(u for u in UNITS[kind] if u)} (or give a channel map, --channels)"
+            )
+        return ChannelSpec(name, column, short, unit)
+    return None

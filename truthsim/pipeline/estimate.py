@@ -1,0 +1,105 @@
+"""An observer on a measurement file: read through a channel map, check, resample, run, score.
+
+    file --read_source--> channels in SI --check_source--> --prepare_log--> the observer's grid
+         --check_signals--> --run_with_gaps--> estimates --score / consistency--> results
+
+Every step but the wiring lives in :mod:`observers` (channels, sources, resample,
+plausibility, consistency): it runs on a real car's log without any simulator code. This is
+what ``truthsim estimate`` and :func:`truthsim.api.estimate` call. A plausibility error (or a
+warning with ``strict``) raises :class:`observers.plausibility.PlausibilityError` before the
+observer runs, so nothing is written.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from observers.base import Observer, ObserverRun
+from observers.channels import ChannelMap, load_channel_map
+from observers.consistency import Consistency, consistency
+from observers.plausibility import (
+    Finding,
+    check_signals,
+    check_source,
+    check_truth,
+    raise_on_errors,
+)
+from observers.resample import GapSettings, PreparedLog, prepare_log, run_with_gaps
+from observers.sources import read_source
+from truthsim.pipeline.metrics import MetricSettings, RunContext, score
+
+DEFAULT_GAPS = GapSettings()
+DEFAULT_METRICS = MetricSettings()
+
+
+@dataclass(frozen=True)
+class EstimateResult:
+    """One observer on one log: the run, the log as the observer got it, the plausibility
+    findings, the metrics (NaN without truth), the no-truth consistency summary, and for each
+    truth column the (valid, scored) sample counts."""
+
+    observer: str
+    run: ObserverRun
+    prepared: PreparedLog
+    findings: tuple[Finding, ...]
+    metrics: dict[str, float]
+    consistency: Consistency
+    scored_samples: dict[str, tuple[int, int]]
+
+
+def check_log(
+    path: str | Path,
+    observer: Observer,
+    channels: ChannelMap | str | Path | None = None,
+    *,
+    strict: bool = False,
+    gaps: GapSettings = DEFAULT_GAPS,
+) -> tuple[PreparedLog, list[Finding]]:
+    """Read ``path`` through the map (None: the file's channels carry our names), run the
+    plausibility checks and put the signals on the observer's grid; raises
+    PlausibilityError on an error (or a warning under ``strict``)."""
+    channel_map = channels if isinstance(channels, ChannelMap) or channels is None else (
+        load_channel_map(channels))  # fmt: skip
+    source = read_source(path, channel_map, tuple(observer.state_names))
+    time_step = float(observer.nominal_time_step)
+    findings = check_source(source, time_step)
+    raise_on_errors(findings, str(path), strict)
+    prepared = prepare_log(source, time_step, gaps)
+    min_speed = float(getattr(observer, "min_speed", 0.0))
+    findings += check_signals(prepared, observer.vehicle.wheelbase, min_speed, time_step)
+    raise_on_errors(findings, str(path), strict)
+    return prepared, findings
+
+
+def estimate_log(
+    path: str | Path,
+    observer: Observer,
+    channels: ChannelMap | str | Path | None = None,
+    *,
+    strict: bool = False,
+    gaps: GapSettings = DEFAULT_GAPS,
+    metric_settings: MetricSettings = DEFAULT_METRICS,
+    progress: Callable[[str], None] | None = None,
+) -> EstimateResult:
+    """Check, run and score ``observer`` on the log at ``path`` (module docstring)."""
+    say = progress or (lambda message: None)
+    say(f"reading and checking {path}")
+    prepared, findings = check_log(path, observer, channels, strict=strict, gaps=gaps)
+    say(f"{observer.name} on {len(prepared.frame)} samples")
+    run = run_with_gaps(observer, prepared)
+    say("scoring")
+    truth = prepared.truth()
+    context = RunContext(run, truth, metric_settings)
+    findings += check_truth(prepared, context.scored)
+    raise_on_errors(findings, str(path), strict)
+    metrics = score(run, truth, metric_settings)
+    counts = {
+        name: (int(np.isfinite(values).sum()), int((np.isfinite(values) & context.scored).sum()))
+        for name, values in truth.items()
+    }
+    summary = consistency(run, prepared.signals(), observer.vehicle)
+    return EstimateResult(observer.name, run, prepared, tuple(findings), metrics, summary, counts)
