@@ -16,7 +16,8 @@ The physical relations used (ISO 8855 signs, + left; SPEC §2 single-track model
 * kinematics: a_y = u (β̇ + r) ≈ u r — the least-squares slope of a_y on u·r over the samples
   with |u r| > 1 m/s² is 1 within about 10 % on real and simulated logs (0.99 on the track
   log); a slope near 1/9.81 says a_y is in g, near 1/3.6 the speed is in km/h, near π/180
-  the yaw rate is in deg/s; a negative correlation says one of the two signs is flipped;
+  the yaw rate is in deg/s; a negative correlation says one of the two signs is flipped
+  (correlations here are about zero, Σxy / sqrt(Σx² Σy²), so that a steady corner counts);
 * steady cornering: δ = L r / u + K_us a_y, so δ is of the order of the kinematic angle
   L r / u (L the wheelbase) — slope 1.75 on the track log at up to 1.7 g; a slope of a
   steering ratio (10-20) says δ is the steering-wheel angle; corr(δ, r) > 0 at speed;
@@ -302,11 +303,14 @@ def _magnitude(
 
 
 def _slope_and_correlation(y: np.ndarray, x: np.ndarray) -> tuple[float, float]:
-    """Least-squares slope of y = k x through the origin, and the correlation of x and y."""
-    slope = float(np.dot(x, y) / np.dot(x, x))
-    if np.std(x) == 0 or np.std(y) == 0:
-        return slope, 0.0
-    return slope, float(np.corrcoef(x, y)[0, 1])
+    """Least-squares slope of y = k x through the origin, and the correlation of x and y
+    about zero, Σxy / sqrt(Σx² Σy²) (not about their means: a steady corner, where both are
+    nearly constant, agrees in sign as much as a slalom)."""
+    xx, yy = float(np.dot(x, x)), float(np.dot(y, y))
+    if xx == 0 or yy == 0:
+        return 0.0, 0.0
+    xy = float(np.dot(x, y))
+    return xy / xx, xy / np.sqrt(xx * yy)
 
 
 #: unit mistakes that scale a_y / (u r), with the slope each leaves

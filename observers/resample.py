@@ -16,8 +16,9 @@ Sampling (:func:`prepare_log`):
 
 Gaps: in each measured channel, an interval between two valid samples longer than
 ``interval_factor`` (2.5) times that channel's median interval is a gap, and so is any
-stretch of missing samples (empty or NaN cells), however short. Gaps of all channels are merged; grid points inside a gap are not given to
-the observer — nothing is interpolated across it. Then:
+stretch of missing samples (empty or NaN cells), however short. Gaps of all channels are
+merged; grid points inside a gap are not given to the observer — nothing is interpolated
+across it. Then:
 
 * a gap up to ``max_predicted_gap`` (0.1 s, ten steps of 0.01 s) is predicted through: the
   observer's next step spans the gap (the EKFs predict over Δt = the gap length and update at

@@ -10,6 +10,8 @@ The Python API (:mod:`truthsim.api`)::
     run = truthsim.run_observer("adaptive-ekf", log, vehicle, initial_stiffness_fraction=0.7)
     metrics = truthsim.score(run, truth)
     result = truthsim.run_suite("paper-linear", out="truthsim-results/paper-linear")
+    real = truthsim.estimate("drive.csv", "adaptive-ekf", "stanford-track-car",
+                             channels="drive.channels.yaml", out="estimates")
 
 The names are imported on first use, so ``import truthsim`` (and the CLI) stays fast.
 """
@@ -19,6 +21,8 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 __all__ = [
+    "check_log",
+    "estimate",
     "load_suite",
     "load_vehicle",
     "measure",
@@ -30,6 +34,8 @@ __all__ = [
 
 if TYPE_CHECKING:
     from truthsim.api import (
+        check_log,
+        estimate,
         load_suite,
         load_vehicle,
         measure,

@@ -3,6 +3,9 @@
     manoeuvre -> truth model -> sensors -> observer -> metrics (-> report)
     simulate     simulate      measure    run_observer  score     run_suite
 
+    a measurement file (a real car's log) -> checks -> observer -> metrics, NIS report
+                                             check_log  estimate
+
 Every function takes names (a truth model, an observer, a built-in vehicle or suite) or the
 objects themselves, and returns DataFrames or frozen dataclasses. The functions are thin:
 they validate, call the pipeline in :mod:`truthsim.pipeline` and return its results.
@@ -18,12 +21,16 @@ from typing import Any
 import pandas as pd
 
 from maneuvers import Maneuver
-from observers.base import ObserverRun
+from observers.base import Observer, ObserverRun
+from observers.channels import ChannelMap, channel_map_from_mapping, load_channel_map
 from observers.log import TRUE_PREFIX, truth_columns
 from observers.model import SingleTrackParameters
+from observers.plausibility import Finding
 from observers.registry import get_observer
 from truthsim.errors import ConfigError
 from truthsim.models.registry import make_truth_model
+from truthsim.pipeline.estimate import EstimateResult, estimate_log
+from truthsim.pipeline.estimate import check_log as check_estimate_log
 from truthsim.pipeline.metrics import MetricSettings
 from truthsim.pipeline.metrics import score as score_run
 from truthsim.pipeline.runner import BenchResult, build_maneuver
@@ -187,3 +194,72 @@ def run_suite(
         result = run_loaded_suite(loaded, seeds=seeds, observers=observers, batched=batched)
         write_report(result, staging, figures=figures)
     return result
+
+
+def _observer(
+    name: str, vehicle: VehicleParameters | SingleTrackParameters | str | Path, settings: Any
+) -> Observer:
+    parameters = vehicle if isinstance(vehicle, SingleTrackParameters) else (
+        _vehicle(vehicle).single_track())  # fmt: skip
+    return get_observer(name).from_settings(parameters, settings)
+
+
+def check_log(
+    log: str | Path,
+    observer: str = "adaptive-ekf",
+    vehicle: VehicleParameters | SingleTrackParameters | str | Path = "paper-sedan",
+    *,
+    channels: ChannelMap | Mapping[str, Any] | str | Path | None = None,
+    strict: bool = False,
+) -> list[Finding]:
+    """The plausibility checks of a measurement file (:mod:`observers.plausibility`) for an
+    observer (its time step and minimum speed) on a vehicle (its wheelbase), without running
+    it. channels: a channel map — a YAML file, a mapping in that format or a
+    :class:`~observers.channels.ChannelMap` (:mod:`observers.channels`); None when the file's
+    channels carry our names and units. Raises PlausibilityError on an error (or a warning
+    with ``strict``); returns every finding otherwise."""
+    _, findings = check_estimate_log(
+        log, _observer(observer, vehicle, {}), _channel_map(channels), strict=strict
+    )
+    return findings
+
+
+def estimate(
+    log: str | Path,
+    observer: str,
+    vehicle: VehicleParameters | SingleTrackParameters | str | Path,
+    *,
+    channels: ChannelMap | Mapping[str, Any] | str | Path | None = None,
+    strict: bool = False,
+    out: str | Path | None = None,
+    figures: bool = True,
+    force: bool = False,
+    **settings: Any,
+) -> EstimateResult:
+    """``truthsim estimate`` as a function: read a CSV/Parquet/MDF4 log through a channel map
+    (see :func:`check_log`), check it, put it on the observer's grid, run the observer
+    through the gaps, score it against the truth the map names, and summarise its NIS and
+    excitation (:mod:`observers.consistency`). out: write the estimate folder there
+    (:mod:`truthsim.output.estimate_report`). settings: the observer's settings. Returns the
+    :class:`~truthsim.pipeline.estimate.EstimateResult` (``.metrics``, ``.findings``,
+    ``.consistency``, ``.run``, ``.prepared.frame``)."""
+    built = _observer(observer, vehicle, settings)
+    if out is None:
+        return estimate_log(log, built, _channel_map(channels), strict=strict)
+    from truthsim.output.estimate_report import write_estimate
+    from truthsim.output.files import output_folder
+
+    with output_folder(Path(out), force=force) as staging:
+        result = estimate_log(log, built, _channel_map(channels), strict=strict)
+        write_estimate(result, staging, figures=figures)
+    return result
+
+
+def _channel_map(
+    channels: ChannelMap | Mapping[str, Any] | str | Path | None,
+) -> ChannelMap | None:
+    if channels is None or isinstance(channels, ChannelMap):
+        return channels
+    if isinstance(channels, Mapping):
+        return channel_map_from_mapping(channels)
+    return load_channel_map(channels)
