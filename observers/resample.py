@@ -152,9 +152,10 @@ def prepare_log(
         valid = ~np.isnan(channel.values)
         intervals[channel.column] = median_interval(channel.time[valid])
     if source.shared_time and not missing and _steady(source.signals[0].time, settings):
-        frame = pd.DataFrame({cols.TIME: source.signals[0].time})
+        columns = {cols.TIME: source.signals[0].time}
         for channel in (*source.signals, *source.truth):
-            frame[channel.column] = channel.values
+            columns[channel.column] = channel.values
+        frame = pd.DataFrame(columns, copy=False)  # the source's arrays, not a copy
         median = median_interval(source.signals[0].time)
         marks = np.zeros(len(frame), dtype=np.int8)
         return PreparedLog(source, frame, marks, (), missing, False, median, intervals)

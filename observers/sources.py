@@ -225,7 +225,8 @@ def _table_channel(
         )
     values = np.where(np.isfinite(values), values, np.nan)  # ±inf: as missing as an empty cell
     column = cols.TRUE_PREFIX + spec.column if truth else spec.column
-    return SourceChannel(column, spec.channel, time, values * spec.factor)
+    factor = spec.factor
+    return SourceChannel(column, spec.channel, time, values if factor == 1.0 else values * factor)
 
 
 # ------------------------------------------------------------------------------ MDF4
@@ -294,4 +295,5 @@ def _mdf_channel(mdf, spec: ChannelSpec, path: Path, truth: bool = False) -> Sou
     _require_increasing(time, f"{spec.channel} (master time)", path, None)
     values = np.where(np.isfinite(values), values, np.nan)
     column = cols.TRUE_PREFIX + spec.column if truth else spec.column
-    return SourceChannel(column, spec.channel, time, values * spec.factor)
+    factor = spec.factor
+    return SourceChannel(column, spec.channel, time, values if factor == 1.0 else values * factor)

@@ -28,7 +28,8 @@ SUITE = {
 
 def test_the_api_is_small_and_lazy():
     assert truthsim.__all__ == [
-        "load_suite", "load_vehicle", "measure", "run_observer", "run_suite", "score", "simulate",
+        "check_log", "estimate", "load_suite", "load_vehicle", "measure", "run_observer",
+        "run_suite", "score", "simulate",
     ]  # fmt: skip
     assert dir(truthsim) == sorted(truthsim.__all__)
     with pytest.raises(AttributeError, match="no attribute 'simulat'"):

@@ -175,7 +175,12 @@ def cmd_estimate(args: argparse.Namespace) -> int:
     with Progress("estimate", 4, quiet=args.quiet) as progress:
         with output_folder(out, force=args.force) as staging:
             result = estimate_log(
-                args.log, observer, args.channels, strict=args.strict, progress=progress.step
+                args.log,
+                observer,
+                args.channels,
+                strict=args.strict,
+                progress=progress.step,
+                keep_run=False,  # an hour-long run's covariances are hundreds of MB
             )
             progress.step(f"writing {args.out}")
             write_estimate(result, staging, figures=not args.no_figures)
@@ -184,14 +189,14 @@ def cmd_estimate(args: argparse.Namespace) -> int:
             _warn(f"{finding.column}: {finding.message}")
     if result.scored_samples:
         scored = ", ".join(
-            f"{name} ({used} of {result.run.time.size} samples)"
+            f"{name} ({used} of {len(result.prepared.frame)} samples)"
             for name, (_, used) in result.scored_samples.items()
         )
     else:
         scored = "none (NIS and cost only)"
     lines = metric_lines(result)
     c = result.consistency
-    print(f"{result.run.time.size} samples -> {out / f'{args.observer}.csv'}")
+    print(f"{len(result.prepared.frame)} samples -> {out / f'{args.observer}.csv'}")
     print(f"truth columns scored: {scored}")
     print("\n".join(lines))
     print(

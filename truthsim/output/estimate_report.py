@@ -30,6 +30,8 @@ from truthsim.pipeline.metrics import OBSERVER_METRICS
 
 #: segments listed in the consistency report (the rest are counted)
 LISTED_SEGMENTS = 20
+#: samples drawn per line of the NIS figure at most (a longer log is drawn every k-th sample)
+MAX_POINTS = 20_000
 
 
 def metric_lines(result: EstimateResult) -> list[str]:
@@ -44,10 +46,8 @@ def metric_lines(result: EstimateResult) -> list[str]:
 def write_estimate(result: EstimateResult, folder: Path, *, figures: bool = True) -> list[Path]:
     """Write the files of the module docstring into ``folder``; returns their paths."""
     name = result.observer
-    columns = result.run.columns()
-    columns[GAP] = result.prepared.gap_marks.astype(int)
     written = [inside(folder, f"{name}.csv")]
-    write_frame(columns, written[-1])
+    write_frame(result.estimates, written[-1])
     written.append(inside(folder, f"{name}_metrics.txt"))
     write_text("\n".join(metric_lines(result)) + "\n", written[-1])
     written.append(inside(folder, "checks.md"))
@@ -64,14 +64,14 @@ def write_estimate(result: EstimateResult, folder: Path, *, figures: bool = True
 def consistency_markdown(result: EstimateResult, figure: Path | None) -> str:
     """The no-truth report (observers.consistency) as markdown."""
     c = result.consistency
-    run = result.run
-    duration = float(run.time[-1] - run.time[0]) if run.time.size > 1 else 0.0
+    time, updated = c.time, result.estimates[cols.UPDATED]
+    duration = float(time[-1] - time[0]) if time.size > 1 else 0.0
     inconsistent = sum(s.duration for s in c.segments)
     lines = [
         f"# {result.observer} on {result.prepared.source.path}: consistency without truth",
         "",
-        f"{run.time.size} samples over {duration:.1f} s; the filter updated in "
-        f"{100 * float(np.mean(run.updated)):.1f} % of them.",
+        f"{time.size} samples over {duration:.1f} s; the filter updated in "
+        f"{100 * float(np.mean(updated)):.1f} % of them.",
         "",
         "## NIS against its χ² band",
         "",
@@ -145,11 +145,14 @@ def save_nis_figure(c: Consistency, observer: str, path: Path) -> Path:
 
     from truthsim.output.figures import save_figure
 
+    every = max(1, c.time.size // MAX_POINTS)  # every k-th sample: a figure, not the data
+    shown = slice(None, None, every)
     figure = Figure(figsize=(10, 6.5))
     FigureCanvasAgg(figure)
     top, bottom = figure.subplots(2, 1, sharex=True)
-    top.plot(c.time, c.nis, lw=0.4, color="0.7", label="NIS")
-    top.plot(c.time, c.nis_window_mean, lw=1.2, color="C0", label=f"{WINDOW:g}-s mean NIS")
+    top.plot(c.time[shown], c.nis[shown], lw=0.4, color="0.7", label="NIS")
+    top.plot(c.time[shown], c.nis_window_mean[shown], lw=1.2, color="C0",
+             label=f"{WINDOW:g}-s mean NIS")  # fmt: skip
     top.axhspan(*c.window_band, color="C2", alpha=0.3, label=f"95 % band of the {WINDOW:g}-s mean")
     top.axhline(c.single_band[1], color="C2", ls="--", lw=0.8, label="95 % bound of one NIS")
     for i, segment in enumerate(c.segments):
@@ -164,8 +167,10 @@ def save_nis_figure(c: Consistency, observer: str, path: Path) -> Path:
     top.set_ylabel("NIS [-]")
     top.set_title(f"{observer}: normalised innovation squared against χ²({c.measurements})")
     top.legend(loc="upper right", fontsize=8)
-    bottom.plot(c.time, np.degrees(c.slip_front), lw=0.6, label="front slip angle α_F")
-    bottom.plot(c.time, np.degrees(c.slip_rear), lw=0.6, label="rear slip angle α_R")
+    bottom.plot(c.time[shown], np.degrees(c.slip_front[shown]), lw=0.6,
+                label="front slip angle α_F")  # fmt: skip
+    bottom.plot(c.time[shown], np.degrees(c.slip_rear[shown]), lw=0.6,
+                label="rear slip angle α_R")  # fmt: skip
     threshold = math.degrees(EXCITATION_SLIP)
     bottom.axhspan(-threshold, threshold, color="0.85", label="not excited (|α| < 0.5 deg)")
     bottom.set_ylabel("slip angle [deg]")

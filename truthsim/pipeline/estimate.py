@@ -28,7 +28,7 @@ from observers.plausibility import (
     check_truth,
     raise_on_errors,
 )
-from observers.resample import GapSettings, PreparedLog, prepare_log, run_with_gaps
+from observers.resample import GAP, GapSettings, PreparedLog, prepare_log, run_with_gaps
 from observers.sources import read_source
 from truthsim.pipeline.metrics import MetricSettings, RunContext, score
 
@@ -38,12 +38,15 @@ DEFAULT_METRICS = MetricSettings()
 
 @dataclass(frozen=True)
 class EstimateResult:
-    """One observer on one log: the run, the log as the observer got it, the plausibility
-    findings, the metrics (NaN without truth), the no-truth consistency summary, and for each
-    truth column the (valid, scored) sample counts."""
+    """One observer on one log: the run (None when not kept: its covariances are the bulk of
+    an hour-long run's memory), the estimates as written (ObserverRun.columns, then
+    ``gap [-]``), the log as the observer got it, the plausibility findings, the metrics (NaN
+    without truth), the no-truth consistency summary, and for each truth column the (valid,
+    scored) sample counts."""
 
     observer: str
-    run: ObserverRun
+    run: ObserverRun | None
+    estimates: dict[str, np.ndarray]
     prepared: PreparedLog
     findings: tuple[Finding, ...]
     metrics: dict[str, float]
@@ -84,8 +87,11 @@ def estimate_log(
     gaps: GapSettings = DEFAULT_GAPS,
     metric_settings: MetricSettings = DEFAULT_METRICS,
     progress: Callable[[str], None] | None = None,
+    keep_run: bool = True,
 ) -> EstimateResult:
-    """Check, run and score ``observer`` on the log at ``path`` (module docstring)."""
+    """Check, run and score ``observer`` on the log at ``path`` (module docstring);
+    ``keep_run=False`` lets the run (and its covariances) go once the estimates, metrics and
+    consistency summary are made."""
     say = progress or (lambda message: None)
     say(f"reading and checking {path}")
     prepared, findings = check_log(path, observer, channels, strict=strict, gaps=gaps)
@@ -102,4 +108,11 @@ def estimate_log(
         for name, values in truth.items()
     }
     summary = consistency(run, prepared.signals(), observer.vehicle)
-    return EstimateResult(observer.name, run, prepared, tuple(findings), metrics, summary, counts)
+    estimates = run.columns()
+    estimates[GAP] = prepared.gap_marks.astype(int)
+    if not keep_run:
+        del context
+        run = None
+    return EstimateResult(
+        observer.name, run, estimates, prepared, tuple(findings), metrics, summary, counts
+    )
