@@ -153,7 +153,8 @@ def save_nis_figure(c: Consistency, observer: str, path: Path) -> Path:
     top.plot(c.time[shown], c.nis[shown], lw=0.4, color="0.7", label="NIS")
     top.plot(c.time[shown], c.nis_window_mean[shown], lw=1.2, color="C0",
              label=f"{WINDOW:g}-s mean NIS")  # fmt: skip
-    top.axhspan(*c.window_band, color="C2", alpha=0.3, label=f"95 % band of the {WINDOW:g}-s mean")
+    top.axhspan(*c.window_band, color="C2", alpha=0.5, zorder=3,
+                label=f"95 % band of the {WINDOW:g}-s mean")  # fmt: skip
     top.axhline(c.single_band[1], color="C2", ls="--", lw=0.8, label="95 % bound of one NIS")
     for i, segment in enumerate(c.segments):
         top.axvspan(
