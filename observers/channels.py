@@ -15,7 +15,10 @@ map file (YAML) looks like this::
       sideslip: {channel: beta_true, unit: rad}
 
 ``sign: -1`` flips a channel (a log in another sign convention: ISO 8855 and this project use
-+ left for δ, r and a_y; SAE J670 has the lateral axis to the right). ``steering_ratio``
++ left for δ, r and a_y; SAE J670 has the lateral axis to the right and z down, so an SAE log
+needs ``sign: -1`` on all three — the plausibility checks catch one or two flipped signs, not
+all three, which only mirror the drive). For an MDF4 file the ``time`` entry is not needed:
+each channel comes with its own master time in seconds. ``steering_ratio``
 marks a steering-wheel angle: it is divided by the ratio to give the road-wheel angle. The
 value in SI units is ``sign * factor * raw / steering_ratio``; the factors are in
 :data:`UNITS` (exact: 1 deg = π/180 rad, 1 km/h = 1/3.6 m/s, 1 g = 9.80665 m/s², ISO 80000).

@@ -39,6 +39,7 @@ import pandas as pd
 from checks import positive
 from observers import log as cols
 from observers.base import Observer, ObserverRun
+from observers.log import LogError
 from observers.sources import SourceChannel, SourceLog
 
 #: the column of the estimates that marks samples after a gap (module docstring)
@@ -178,14 +179,19 @@ def _resample(
     valid = [(c, ~np.isnan(c.values)) for c in source.signals]
     for channel, ok in valid:
         if ok.sum() < 2:
-            from observers.log import LogError
-
             raise LogError(
                 f"{source.path}: channel {channel.channel!r} ({channel.column}) has "
                 f"{int(ok.sum())} valid sample(s); at least two are needed"
             )
     start = max(float(c.time[ok][0]) for c, ok in valid)
     end = min(float(c.time[ok][-1]) for c, ok in valid)
+    if end - start < time_step:
+        spans = ", ".join(f"{c.channel} {c.time[ok][0]:.6g}-{c.time[ok][-1]:.6g} s"
+                          for c, ok in valid)  # fmt: skip
+        raise LogError(
+            f"{source.path}: the measured channels do not overlap in time ({spans}); expected "
+            "one common stretch of at least one observer step"
+        )
     count = int(np.floor((end - start) / time_step + 1e-9)) + 1
     grid = start + time_step * np.arange(count)
     raw_gaps: list[tuple[float, float, str]] = []

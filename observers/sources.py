@@ -162,6 +162,8 @@ def _time_seconds(
             stamps = raw if is_datetime else pd.to_datetime(raw, format="mixed")
         except (ValueError, TypeError) as exc:
             raise LogError(f"{path}: column {name!r}: not date-times ({exc})") from None
+        if getattr(getattr(stamps, "dt", None), "tz", None) is not None:  # with a time zone
+            stamps = stamps.dt.tz_convert("UTC").dt.tz_localize(None)
         if pd.api.types.is_timedelta64_dtype(stamps):
             nanoseconds = stamps.to_numpy().astype("timedelta64[ns]").astype(np.int64)
         else:

@@ -438,3 +438,22 @@ def test_the_script_on_the_real_log_with_the_shipped_map(tmp_path):
     assert "truth columns scored: sideslip [rad] (24901 of 25001 samples)" in done.stdout
     rmse = float(done.stdout.split("beta_rmse_deg = ")[1].split()[0])
     assert rmse == pytest.approx(0.837, abs=0.005)  # SPEC §7b: 0.84 deg
+
+
+def test_mdf4_channels_that_do_not_overlap_in_time_are_one_line(tmp_path, clean_log):
+    log = pd.read_csv(clean_log)
+    path = tmp_path / "apart.mf4"
+    early, late = log.iloc[:400], log.iloc[500:].reset_index(drop=True)
+    _write_mdf(path, early, {
+        cols.STEER_ANGLE: ("steer_angle", "rad", 1.0, 1),
+        cols.SPEED: ("speed", "m/s", 1.0, 1),
+        cols.YAW_RATE: ("yaw_rate", "rad/s", 1.0, 1),
+    })  # fmt: skip
+    asammdf = pytest.importorskip("asammdf")
+    with asammdf.MDF(path) as mdf:
+        mdf.append([asammdf.Signal(late[cols.LATERAL_ACCELERATION].to_numpy(),
+                                   late[cols.TIME].to_numpy(), name="lateral_acceleration",
+                                   unit="m/s^2")])  # fmt: skip
+        mdf.save(path, overwrite=True)
+    with pytest.raises(LogError, match="do not overlap in time"):
+        truthsim.check_log(path)
