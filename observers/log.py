@@ -154,25 +154,21 @@ def _required_columns(log: pd.DataFrame) -> np.ndarray | None:
 
 
 def read_log(path: str | Path, state_names: tuple[str, ...] | None = None) -> pd.DataFrame:
-    """Read a CSV (also ``.csv.gz``) or Parquet log and validate it; returns its columns, the
-    checked ones as float — all of them, or with ``state_names`` only the required ones and the
-    truth columns of those states (:func:`truth_columns`; an hour-long log with every truth
-    column then needs a fraction of the memory). Errors name the real cause: a file separated
-    by ``;`` or tabs (a comma-decimal CSV), a comment line before the header, Parquet without
-    pyarrow, time as date-times."""
+    """Read a CSV (also ``.csv.gz``) or Parquet log in this format and validate it strictly (a
+    NaN is an error here; ``truthsim estimate`` reads through :mod:`observers.sources`, where a
+    NaN is a gap); returns its columns, the checked ones as float — all of them, or with
+    ``state_names`` only the required ones and the truth columns of those states
+    (:func:`truth_columns`; an hour-long log with every truth column then needs a fraction of
+    the memory). Errors name the real cause: a file separated by ``;`` or tabs (a comma-decimal
+    CSV), a comment line before the header, Parquet without pyarrow, time as date-times."""
     path = Path(path)
     if not path.is_file():
         raise LogError(f"{path}: no such file")
     parquet = path.suffix == ".parquet"
     if parquet:
-        try:
-            import pyarrow  # noqa: F401 - pandas' Parquet engine
-        except ImportError:
-            raise LogError(
-                f"{path}: reading Parquet needs pyarrow: pip install 'truthsim[parquet]'"
-            ) from None
+        require_parquet_engine(path)
     else:
-        _check_csv_header(path)
+        check_csv_header(path)
     try:
         wanted = None
         if state_names is not None:
@@ -202,7 +198,17 @@ def read_log(path: str | Path, state_names: tuple[str, ...] | None = None) -> pd
     return frame
 
 
-def _check_csv_header(path: Path) -> None:
+def require_parquet_engine(path: Path) -> None:
+    """LogError naming the extra when pyarrow (pandas' Parquet engine) is missing."""
+    try:
+        import pyarrow  # noqa: F401 - pandas' Parquet engine
+    except ImportError:
+        raise LogError(
+            f"{path}: reading Parquet needs pyarrow: pip install 'truthsim[parquet]'"
+        ) from None
+
+
+def check_csv_header(path: Path) -> None:
     """The first line of a CSV log must be its comma-separated header (LogError otherwise)."""
     import gzip
 

@@ -88,14 +88,9 @@ def read_source(
 def _read_table(path: Path, channel_map: ChannelMap | None, state_names: tuple[str, ...]):
     parquet = path.suffix.lower() == ".parquet"
     if parquet:
-        try:
-            import pyarrow  # noqa: F401 - pandas' Parquet engine
-        except ImportError:
-            raise LogError(
-                f"{path}: reading Parquet needs pyarrow: pip install 'truthsim[parquet]'"
-            ) from None
+        cols.require_parquet_engine(path)
     else:
-        cols._check_csv_header(path)
+        cols.check_csv_header(path)
     try:
         if parquet:
             header = list(pd.read_parquet(path).columns)
