@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -392,8 +393,11 @@ def test_the_real_log_report_without_truth(tmp_path):
 
 
 def _truthsim(*args: str, cwd: Path) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "truthsim.cli", *args], cwd=cwd,
-                          capture_output=True, text=True)  # fmt: skip
+    """Run the installed console script (the module when it is not on PATH), as test_cli."""
+    script = shutil.which("truthsim")
+    command = [script] if script else [sys.executable, "-m", "truthsim.cli"]
+    return subprocess.run(command + list(args), cwd=cwd, capture_output=True, text=True,
+                          timeout=600)  # fmt: skip
 
 
 def test_the_script_refuses_a_wrong_log_in_one_line_and_writes_nothing(tmp_path, clean_log):
