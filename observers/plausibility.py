@@ -82,6 +82,10 @@ def check_source(source: SourceLog, observer_time_step: float) -> list[Finding]:
     """Time base and missing samples of the channels as read (module docstring)."""
     findings = []
     time_column = source.time_description
+    if source.shared_time:  # one time column: one finding for it
+        time = source.signals[0].time
+        findings.append(_interval_finding(cols.TIME, time_column, median_interval(time),
+                                          observer_time_step, time_column))  # fmt: skip
     for channel in source.signals:
         valid = ~np.isnan(channel.values)
         if valid.sum() < 2:
@@ -94,9 +98,10 @@ def check_source(source: SourceLog, observer_time_step: float) -> list[Finding]:
                 )
             )
             continue  # fmt: skip
-        interval = median_interval(channel.time[valid])
-        findings.append(_interval_finding(channel.column, channel.channel, interval,
-                                          observer_time_step, time_column))  # fmt: skip
+        if not source.shared_time:
+            interval = median_interval(channel.time[valid])
+            findings.append(_interval_finding(channel.column, channel.channel, interval,
+                                              observer_time_step, time_column))  # fmt: skip
         runs = missing_runs(channel)
         if runs:
             longest = max(runs, key=lambda r: r.samples)
@@ -132,20 +137,25 @@ def _interval_finding(
             break
     if interval > MAX_INTERVAL:
         return Finding(ERROR, check, column,
-                       f"channel {channel!r}: median sample interval {interval:.6g} s in "
-                       f"{time_column}; expected about the observer's {observer_time_step:g} s "
-                       f"(at most {MAX_INTERVAL:g} s){hint}")  # fmt: skip
+                       f"{_named(channel, time_column)}median sample interval {interval:.6g} s; "
+                       f"expected about the observer's {observer_time_step:g} s (at most "
+                       f"{MAX_INTERVAL:g} s){hint}")  # fmt: skip
     if interval > COARSE_INTERVAL_FACTOR * observer_time_step:
         return Finding(WARNING, check, column,
-                       f"channel {channel!r}: median sample interval {interval:.4g} s, far "
-                       f"coarser than the observer's {observer_time_step:g} s; it is "
+                       f"{_named(channel, time_column)}median sample interval {interval:.4g} s, "
+                       f"far coarser than the observer's {observer_time_step:g} s; it is "
                        "interpolated linearly onto the observer's grid")  # fmt: skip
     if interval < FINE_INTERVAL_FACTOR * observer_time_step:
         return Finding(WARNING, check, column,
-                       f"channel {channel!r}: median sample interval {interval:.3g} s, far "
-                       f"finer than the observer's {observer_time_step:g} s: is the time unit "
+                       f"{_named(channel, time_column)}median sample interval {interval:.3g} s, "
+                       f"far finer than the observer's {observer_time_step:g} s: is the time unit "
                        "right?")  # fmt: skip
     return Finding(OK, check, column, f"median sample interval {interval:.4g} s")
+
+
+def _named(channel: str, time_column: str) -> str:
+    """``"channel 'x': "`` for one channel's own time, ``"column 't': "`` for a table's."""
+    return f"column {channel!r}: " if channel == time_column else f"channel {channel!r}: "
 
 
 def check_signals(

@@ -134,7 +134,8 @@ def _read_table(path: Path, channel_map: ChannelMap | None, state_names: tuple[s
         _table_channel(frame, spec, time, path, header_lines, truth=True)
         for spec in channel_map.truth
     )
-    description = f"{channel_map.time_channel} [{channel_map.time_unit}]"
+    name = channel_map.time_channel
+    description = name if name.endswith("]") else f"{name} [{channel_map.time_unit}]"
     return SourceLog(str(path), channel_map, signals, truth, True, description)
 
 
