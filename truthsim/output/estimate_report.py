@@ -24,14 +24,15 @@ from observers import log as cols
 from observers.consistency import EXCITATION_SLIP, MIN_SEGMENT, WINDOW, Consistency
 from observers.plausibility import findings_markdown
 from observers.resample import GAP
-from truthsim.output.files import inside, write_frame, write_text
+from truthsim.output.files import atomic_write, inside, write_frame, write_text
 from truthsim.pipeline.estimate import EstimateResult
 from truthsim.pipeline.metrics import OBSERVER_METRICS
 
 #: segments listed in the consistency report (the rest are counted)
 LISTED_SEGMENTS = 20
 #: samples drawn per line of the NIS figure at most (a longer log is drawn every k-th sample)
-MAX_POINTS = 20_000
+MAX_POINTS = 4_000  # about four a pixel across the 1100-pixel-wide figure
+FIGURE_DPI = 110  # as truthsim.output.figures
 
 
 def metric_lines(result: EstimateResult) -> list[str]:
@@ -143,8 +144,6 @@ def save_nis_figure(c: Consistency, observer: str, path: Path) -> Path:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    from truthsim.output.figures import save_figure
-
     every = max(1, c.time.size // MAX_POINTS)  # every k-th sample: a figure, not the data
     shown = slice(None, None, every)
     figure = Figure(figsize=(10, 6.5))
@@ -156,18 +155,17 @@ def save_nis_figure(c: Consistency, observer: str, path: Path) -> Path:
     top.axhspan(*c.window_band, color="C2", alpha=0.5, zorder=3,
                 label=f"95 % band of the {WINDOW:g}-s mean")  # fmt: skip
     top.axhline(c.single_band[1], color="C2", ls="--", lw=0.8, label="95 % bound of one NIS")
-    for i, segment in enumerate(c.segments):
-        top.axvspan(
-            segment.start,
-            segment.end,
-            color="C3",
-            alpha=0.12,
-            label="inconsistent (> 1 s above the band)" if i == 0 else None,
-        )
+    if c.segments:  # one shaded artist for all segments (an hour-long log has hundreds)
+        inside_segment = np.zeros(c.time.size, dtype=bool)
+        for segment in c.segments:
+            inside_segment |= (c.time >= segment.start) & (c.time <= segment.end)
+        top.fill_between(c.time[shown], 0, 1, where=inside_segment[shown], color="C3",
+                         alpha=0.12, transform=top.get_xaxis_transform(), linewidth=0,
+                         label="inconsistent (> 1 s above the band)")  # fmt: skip
     top.set_yscale("log")
     top.set_ylabel("NIS [-]")
     top.set_title(f"{observer}: normalised innovation squared against χ²({c.measurements})")
-    top.legend(loc="upper right", fontsize=8)
+    top.legend(loc="lower left", ncol=3, fontsize=8)
     bottom.plot(c.time[shown], np.degrees(c.slip_front[shown]), lw=0.6,
                 label="front slip angle α_F")  # fmt: skip
     bottom.plot(c.time[shown], np.degrees(c.slip_rear[shown]), lw=0.6,
@@ -177,5 +175,8 @@ def save_nis_figure(c: Consistency, observer: str, path: Path) -> Path:
     bottom.set_ylabel("slip angle [deg]")
     bottom.set_xlabel("t [s]")
     bottom.legend(loc="upper right", fontsize=8)
-    figure.tight_layout()
-    return save_figure(figure, path)
+    figure.subplots_adjust(left=0.08, right=0.98, bottom=0.08, top=0.95, hspace=0.1)
+    atomic_write(path, lambda tmp: figure.savefig(tmp, format="png", dpi=FIGURE_DPI,
+                                                   metadata={"Software": None}))  # fmt: skip
+    figure.clear()
+    return path
