@@ -176,6 +176,8 @@ WRONG_LOGS = {
     "below the minimum speed mostly": (cols.SPEED, lambda v: np.where(np.arange(v.size) < 700,
                                        2.0, v), "minimum speed", WARNING, "69.9 %"),
     "time in ms": (cols.TIME, lambda v: 1000 * v, "sample interval", ERROR, "looks like ms"),
+    "time in µs": (cols.TIME, lambda v: 1e6 * v, "sample interval", ERROR, "looks like us"),
+    "time in ns": (cols.TIME, lambda v: 1e9 * v, "sample interval", ERROR, "looks like ns"),
     "100 s sample interval": (cols.TIME, lambda v: 10000 * v, "sample interval", ERROR,
                               "median sample interval 100 s"),
     "NaN run": (cols.YAW_RATE, lambda v: _nan_run(v, 300, 40), "missing samples", WARNING,
