@@ -23,7 +23,9 @@ from checks import near_miss
 from observers import log as cols
 from observers.channels import (
     DATETIME,
+    SIGNALS,
     TIME_UNITS,
+    TRUTH,
     ChannelMap,
     ChannelMapError,
     ChannelSpec,
@@ -251,7 +253,7 @@ def _read_mdf(path: Path, channel_map: ChannelMap | None, state_names: tuple[str
             if channel_map is None:
                 raise LogError(
                     f"{path}: no channel map given and the file's channels do not carry our "
-                    f"names ({', '.join(_SHORT_SIGNALS)} with their units); give one with "
+                    f"names ({', '.join(SIGNALS)} with their units); give one with "
                     "--channels MAP.yaml"
                 )
         absent = [c for c in channel_map.channels() if c != channel_map.time_channel and c not in
@@ -272,11 +274,8 @@ def _read_mdf(path: Path, channel_map: ChannelMap | None, state_names: tuple[str
     )
 
 
-_SHORT_SIGNALS = ("steer_angle", "speed", "yaw_rate", "lateral_acceleration")
-_OUR_NAMES = set(_SHORT_SIGNALS) | {
-    cols.TRUE_PREFIX + c.partition(" ")[0] for c in cols.CORE_TRUTH_COLUMNS + (
-        cols.FRICTION_COEFFICIENT,)
-} | {c.partition(" ")[0] for c in cols.CORE_TRUTH_COLUMNS}  # fmt: skip
+#: channel names an MDF4 file without a map may use (with their units stored beside them)
+_OUR_NAMES = set(SIGNALS) | set(TRUTH) | {cols.TRUE_PREFIX + name for name in TRUTH}
 
 
 def _mdf_channel(mdf, spec: ChannelSpec, path: Path, truth: bool = False) -> SourceChannel:
