@@ -205,8 +205,8 @@ def _resample(
     gaps = _merged(raw_gaps, settings)
     keep = np.ones(count, dtype=bool)
     marks = np.zeros(count, dtype=np.int8)
-    for gap in gaps:
-        keep &= ~((grid > gap.start) & (grid < gap.end))
+    for gap in gaps:  # grid points strictly inside (start, end); searchsorted: many gaps
+        keep[np.searchsorted(grid, gap.start, "right") : np.searchsorted(grid, gap.end)] = False
         after = np.searchsorted(grid, gap.end)
         if after < count:
             mark = PREDICTED if gap.kind == "predicted" else REINITIALISED
