@@ -8,8 +8,9 @@ built-in EKFs, causal and smoothed, for scale.
 
 ``--select`` runs the 48 candidate settings the defaults were chosen from and ranks them by
 the worse of the two priors on the first half (the choice), and, for cross-validation, on the
-second half. The log's columns are renamed to ours here (the channel map of
-``truthsim estimate`` does the same for foreign logs). One core.
+second half. The log is read through its shipped channel map
+(``examples/real-log/stanford-track.channels.yaml``), as ``truthsim estimate --channels``
+reads it. One core.
 """
 
 from __future__ import annotations
@@ -24,22 +25,19 @@ import pandas as pd
 from observers import log as cols
 from observers.adaptive_ekf import AdaptiveEKF, AdaptiveEKFSettings
 from observers.adaptive_ekf_zoh import AdaptiveEKFZOH
+from observers.channels import load_channel_map
 from observers.dugoff_ekf import DugoffEKF
 from observers.fixed_ekf import FixedStiffnessEKF
 from observers.model import SingleTrackParameters
+from observers.resample import prepare_log
 from observers.rts import SmoothingError, smooth
+from observers.sources import read_source
 from observers.track_ekf import TrackEKF, TrackEKFSettings
 
 DEFAULT_LOG = (
     Path(__file__).resolve().parents[2] / "shared/data/real/stanford_track_20140222_part1.csv"
 )
-SOURCE_COLUMNS = {
-    "t": cols.TIME,
-    "delta": cols.STEER_ANGLE,
-    "vx": cols.SPEED,
-    "yawRate": cols.YAW_RATE,
-    "ayCG": cols.LATERAL_ACCELERATION,
-}
+CHANNEL_MAP = Path(__file__).resolve().parents[1] / "examples/real-log/stanford-track.channels.yaml"
 CAR = SingleTrackParameters(982.0, 1606.0, 1.33, 1.07, 70000.0, 120000.0)
 HALF_SPLIT = 275.0
 ABLATION = {
@@ -127,9 +125,10 @@ def select(log: pd.DataFrame, time: np.ndarray, truth: np.ndarray) -> None:
 def main(arguments: list[str]) -> None:
     selecting = "--select" in arguments
     paths = [a for a in arguments if a != "--select"]
-    source = pd.read_csv(Path(paths[0]) if paths else DEFAULT_LOG)
-    log = source[list(SOURCE_COLUMNS)].rename(columns=SOURCE_COLUMNS)
-    time, truth = source["t"].to_numpy(), source["beta_true"].to_numpy()
+    source = read_source(Path(paths[0]) if paths else DEFAULT_LOG, load_channel_map(CHANNEL_MAP))
+    frame = prepare_log(source, time_step=0.01).frame
+    log = frame[list(cols.LOG_COLUMNS)]
+    time, truth = frame[cols.TIME].to_numpy(), frame["true_sideslip [rad]"].to_numpy()
     (select if selecting else ablation)(log, time, truth)
 
 

@@ -1,7 +1,6 @@
-"""The real track log of ``shared/data/real/`` (SPEC §7b) in our log format, for tests.
-
-The source's columns are renamed to ours here; the channel map of the log-reading pipeline
-replaces this at merge time. Tests that need the log skip with the reason when it is absent.
+"""The real track log of ``shared/data/real/`` (SPEC §7b) in our log format, for tests:
+read through the channel map shipped in ``examples/real-log/`` (as ``truthsim estimate
+--channels`` reads it). Tests that need the log skip with the reason when it is absent.
 """
 
 from __future__ import annotations
@@ -12,22 +11,19 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from observers import log as cols
+from observers.channels import load_channel_map
 from observers.model import SingleTrackParameters
+from observers.resample import prepare_log
+from observers.sources import read_source
 
 REAL_LOG = (
     Path(__file__).resolve().parents[2]
     / "shared" / "data" / "real" / "stanford_track_20140222_part1.csv"
 )  # fmt: skip
-#: the source's column -> ours
-SOURCE_COLUMNS = {
-    "t": cols.TIME,
-    "delta": cols.STEER_ANGLE,
-    "vx": cols.SPEED,
-    "yawRate": cols.YAW_RATE,
-    "ayCG": cols.LATERAL_ACCELERATION,
-    "beta_true": "true_sideslip [rad]",
-}
+#: the shipped channel map of the log
+CHANNEL_MAP = Path(__file__).resolve().parents[1] / "examples" / "real-log" / (
+    "stanford-track.channels.yaml"
+)
 #: the car's published single-track data (truthsim/vehicles/stanford-track-car.yaml)
 STANFORD_TRACK_CAR = SingleTrackParameters(
     mass=982.0,
@@ -42,11 +38,12 @@ HALF_SPLIT = 275.0
 
 
 def read_real_log() -> pd.DataFrame:
-    """The real log with our column names; skips the calling test if the file is absent."""
+    """The real log in our format (the observers' 100 Hz grid, truth columns ``true_``); skips
+    the calling test if the file is absent."""
     if not REAL_LOG.is_file():
         pytest.skip(f"real track log not found at {REAL_LOG} (shared/data/real, SPEC §7b)")
-    source = pd.read_csv(REAL_LOG)
-    return source[list(SOURCE_COLUMNS)].rename(columns=SOURCE_COLUMNS)
+    source = read_source(REAL_LOG, load_channel_map(CHANNEL_MAP))
+    return prepare_log(source, time_step=0.01).frame
 
 
 def sideslip_rmse_deg(

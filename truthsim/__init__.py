@@ -13,6 +13,8 @@ The Python API (:mod:`truthsim.api`)::
     metrics = truthsim.score(run, truth)
     result = truthsim.run_suite("paper-linear", out="truthsim-results/paper-linear")
     study = truthsim.run_study("regimes", out="truthsim-studies/regimes")
+    real = truthsim.estimate("drive.csv", "adaptive-ekf", "stanford-track-car",
+                             channels="drive.channels.yaml", out="estimates")
 
 The names are imported on first use, so ``import truthsim`` (and the CLI) stays fast.
 """
@@ -22,6 +24,8 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 __all__ = [
+    "check_log",
+    "estimate",
     "load_suite",
     "load_vehicle",
     "measure",
@@ -35,6 +39,8 @@ __all__ = [
 
 if TYPE_CHECKING:
     from truthsim.api import (
+        check_log,
+        estimate,
         load_suite,
         load_vehicle,
         measure,
