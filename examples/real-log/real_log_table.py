@@ -23,7 +23,16 @@ from observers.fixed_ekf import FixedEKFSettings
 
 HERE = Path(__file__).resolve().parent
 LOG = HERE.parents[1].parent / "shared" / "data" / "real" / "stanford_track_20140222_part1.csv"
-OBSERVERS = ("adaptive-ekf", "fixed-ekf", "dugoff-ekf", "adaptive-ekf-zoh")
+#: (observer, RTS-smoothed): the built-in filters with their default settings, causal, and
+#: track-ekf (the observer for real driving) causal and smoothed
+OBSERVERS = (
+    ("adaptive-ekf", False),
+    ("fixed-ekf", False),
+    ("dugoff-ekf", False),
+    ("adaptive-ekf-zoh", False),
+    ("track-ekf", False),
+    ("track-ekf", True),
+)
 
 
 def main(argv: list[str]) -> int:
@@ -32,9 +41,10 @@ def main(argv: list[str]) -> int:
     print("| observer | β RMSE [deg] | r RMSE [deg/s] | final CF [N/rad] | final CR [N/rad] "
           "| NIS > cut | NIS in band | inconsistent |")  # fmt: skip
     print("|---|---:|---:|---:|---:|---:|---:|---:|")
-    for name in OBSERVERS:
-        result = truthsim.estimate(log, name, "stanford-track-car",
+    for name, smooth in OBSERVERS:
+        result = truthsim.estimate(log, name, "stanford-track-car", smooth=smooth,
                                    channels=HERE / "stanford-track.channels.yaml")  # fmt: skip
+        label = f"{name} (smoothed)" if smooth else name
         results.append(result)
         m, c, e = result.metrics, result.consistency, result.estimates
         car = truthsim.load_vehicle("stanford-track-car").single_track()
@@ -48,10 +58,11 @@ def main(argv: list[str]) -> int:
                          f"{kept * nominal:,.0f} (fixed)")  # fmt: skip
         duration = c.time[-1] - c.time[0]
         inconsistent = sum(s.duration for s in c.segments) / duration
-        print(f"| {name} | {m['beta_rmse_deg']:.3f} | {m['yaw_rate_rmse_deg_s']:.3f} | "
+        print(f"| {label} | {m['beta_rmse_deg']:.3f} | {m['yaw_rate_rmse_deg_s']:.3f} | "
               f"{final[0]} | {final[1]} | {m['nis_outlier_share']:.3f} | "
               f"{100 * c.share_in_band:.1f} % | {100 * inconsistent:.1f} % |")  # fmt: skip
-    draw(results, HERE / "real-log-estimates.png")
+    draw([r for r, (_, smooth) in zip(results, OBSERVERS, strict=True) if not smooth],
+         HERE / "real-log-estimates.png")  # fmt: skip
     return 0
 
 
@@ -68,7 +79,7 @@ def draw(results: list, path: Path) -> None:
     time = frame[cols.TIME].to_numpy()
     sideslip.plot(time, np.degrees(frame["true_" + cols.SIDESLIP]), color="k", lw=1.4,
                   label="INS sideslip (truth)")  # fmt: skip
-    styles = ("-", "--", "-.", ":")
+    styles = ("-", "--", "-.", ":", "-")
     for result, style in zip(results, styles, strict=True):
         e = result.estimates
         sideslip.plot(
