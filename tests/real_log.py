@@ -21,9 +21,7 @@ REAL_LOG = (
     / "shared" / "data" / "real" / "stanford_track_20140222_part1.csv"
 )  # fmt: skip
 #: the shipped channel map of the log
-CHANNEL_MAP = Path(__file__).resolve().parents[1] / "examples" / "real-log" / (
-    "stanford-track.channels.yaml"
-)
+CHANNEL_MAP = Path(__file__).resolve().parents[1] / "examples/real-log/stanford-track.channels.yaml"
 #: the car's published single-track data (truthsim/vehicles/stanford-track-car.yaml)
 STANFORD_TRACK_CAR = SingleTrackParameters(
     mass=982.0,

@@ -92,7 +92,9 @@ def _fmt(value: float, decimals: int = 2) -> str:
 def _breakdown_cell(row: pd.Series) -> str:
     if not math.isfinite(row["breakdown"]):
         share = row["reached_share"]
-        resampled = f"; in {share:.0%} of resamples" if math.isfinite(share) and share else ""
+        resampled = (
+            f"; in {100 * share:.0f} % of resamples" if math.isfinite(share) and share else ""
+        )
         return f"not reached (≤ {_fmt(row['max_tested'])} tested{resampled})"
     interval = (
         f" [{_fmt(row['lower'])}, {_fmt(row['upper'])}]" if math.isfinite(row["lower"]) else ""
