@@ -103,7 +103,7 @@ _OBSERVER_KEYS = {"name", "label", "settings"}
 
 def builtin_suites() -> list[str]:
     """Names of the suites shipped with truthsim."""
-    return sorted({p.stem for d in _suite_dirs() for p in d.glob("*.yaml")})
+    return builtin_names(_suite_dirs())
 
 
 def _suite_dirs() -> list[Path]:
@@ -111,17 +111,28 @@ def _suite_dirs() -> list[Path]:
 
 
 def find_suite(name_or_path: str | Path) -> Path:
+    return find_builtin(name_or_path, _suite_dirs(), "suite", "suites")
+
+
+def builtin_names(directories: list[Path]) -> list[str]:
+    """The stems of the YAML files in ``directories`` (the built-in suites or studies)."""
+    return sorted({p.stem for d in directories for p in d.glob("*.yaml")})
+
+
+def find_builtin(name_or_path: str | Path, directories: list[Path], kind: str, kinds: str) -> Path:
+    """The file of a built-in ``kind`` (a suite, a study) named ``name_or_path`` in
+    ``directories``, else that path; else an error listing the built-in names."""
     text = str(name_or_path)
-    for directory in _suite_dirs():
+    for directory in directories:
         candidate = directory / f"{text}.yaml"
         if candidate.is_file():
             return candidate
     path = Path(text)
     if path.is_file():
         return path
-    names = builtin_suites()
+    names = builtin_names(directories)
     raise ConfigError(
-        f"suite {text!r}: no built-in suite of that name and no such file; built-in suites: "
+        f"{kind} {text!r}: no built-in {kind} of that name and no such file; built-in {kinds}: "
         f"{', '.join(names)}{near_miss(text, names)}"
     )
 

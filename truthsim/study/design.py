@@ -58,7 +58,9 @@ from truthsim.errors import ConfigError
 from truthsim.pipeline.metrics import METRICS_BY_NAME
 from truthsim.pipeline.suite import (
     ObserverEntry,
+    builtin_names,
     check_keys,
+    find_builtin,
     number_field,
     parse_observers,
     parse_seeds,
@@ -246,7 +248,7 @@ _MISMATCH_KEYS = {"rows", "columns", "metric"}
 
 def builtin_studies() -> list[str]:
     """Names of the studies shipped with truthsim."""
-    return sorted({p.stem for d in _study_dirs() for p in d.glob("*.yaml")})
+    return builtin_names(_study_dirs())
 
 
 def _study_dirs() -> list[Path]:
@@ -254,19 +256,7 @@ def _study_dirs() -> list[Path]:
 
 
 def find_study(name_or_path: str | Path) -> Path:
-    text = str(name_or_path)
-    for directory in _study_dirs():
-        candidate = directory / f"{text}.yaml"
-        if candidate.is_file():
-            return candidate
-    path = Path(text)
-    if path.is_file():
-        return path
-    names = builtin_studies()
-    raise ConfigError(
-        f"study {text!r}: no built-in study of that name and no such file; built-in studies: "
-        f"{', '.join(names)}{near_miss(text, names)}"
-    )
+    return find_builtin(name_or_path, _study_dirs(), "study", "studies")
 
 
 def load_study(name_or_path: str | Path) -> Study:
