@@ -102,23 +102,56 @@ def test_a_point_is_the_same_alone_as_in_its_study(tiny_result):
 
 
 def test_a_failing_run_is_recorded_with_its_reason(monkeypatch):
+    """The seeds of a point run as one batch; when it fails, each seed runs alone and only the
+    one that fails is a failed row."""
     import truthsim.study.run as study_run
 
     real = study_run.simulate_with_outcome
+
+    def failing_batch(truth_model, runs, steering_ratio):
+        raise SimulationError("step size too small in the batch")
 
     def failing(truth_model, maneuver, steering_ratio, settings):
         if settings.seed[0] == 2:
             raise SimulationError("step size too small at t = 1.23 s")
         return real(truth_model, maneuver, steering_ratio, settings)
 
+    monkeypatch.setattr(study_run, "simulate_many_with_outcome", failing_batch)
     monkeypatch.setattr(study_run, "simulate_with_outcome", failing)
     small = dict(TINY, factors={"speed_kph": [80], "target_lateral_acceleration_mu_g": [0.5]})
     results = run_study(study_from_mapping(small), workers=1).results
     failed = results[results["seed"] == 2]
     assert list(failed["status"]) == ["failed", "failed"]
-    assert failed["reason"].str.contains("SimulationError: step size too small").all()
+    assert failed["reason"].str.contains("SimulationError: step size too small at t").all()
     assert failed["beta_rmse_deg"].isna().all()
-    assert list(results[results["seed"] == 1]["status"]) == ["ok", "ok"]
+    passed = results[results["seed"] == 1]
+    assert list(passed["status"]) == ["ok", "ok"]
+    assert passed["beta_rmse_deg"].notna().all()
+
+
+def test_the_seeds_of_a_point_run_as_one_batch(tiny_result):
+    """Batched truths agree with their single runs within the integration tolerance."""
+    from truthsim.study import run as study_run
+
+    study = study_from_mapping(TINY)
+    point = study.points()[5]
+    vehicle = study_run.point_vehicle(study, point)
+    truth_model = study_run.point_truth_model(study, point, vehicle)
+    spec = study_run.point_maneuver_spec(study, point, truth_model, vehicle)
+    batched, failed = study_run._simulate_seeds(study, point, truth_model, spec, vehicle)
+    assert not failed and [seed for seed, _ in batched] == [1, 2]
+    for seed, result in batched:
+        settings = study_run.SimulationSettings(seed=study_run.point_seeds(seed, point)[0])
+        alone = study_run.simulate_with_outcome(
+            truth_model, study_run.build_maneuver(spec, vehicle, None), vehicle.steering_ratio,
+            settings,
+        )  # fmt: skip
+        np.testing.assert_allclose(
+            result.truth["yaw_rate [rad/s]"], alone.truth["yaw_rate [rad/s]"], atol=2e-5
+        )
+        np.testing.assert_allclose(
+            result.truth["sideslip [rad]"], alone.truth["sideslip [rad]"], atol=2e-6
+        )
 
 
 def test_a_bad_level_is_found_before_any_run(tmp_path: Path):

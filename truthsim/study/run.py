@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from maneuvers import Maneuver
 from observers.base import Observer, ObserverRun
 from observers.batch import run_many
 from observers.model import SingleTrackParameters
@@ -32,6 +33,7 @@ from observers.registry import get_observer
 from truthsim.errors import ConfigError
 from truthsim.models.base import TruthModel
 from truthsim.models.registry import make_truth_model
+from truthsim.pipeline.batch import Run, can_batch, simulate_many_with_outcome
 from truthsim.pipeline.metrics import METRICS, MetricSettings, RunContext
 from truthsim.pipeline.runner import build_maneuver, case_values
 from truthsim.pipeline.sensors import SensorSettings, measure, sensor_settings_from_mapping
@@ -219,27 +221,13 @@ def run_point(study: Study, point: Point) -> PointResult:
     vehicle = point_vehicle(study, point)
     truth_model = point_truth_model(study, point, vehicle)
     spec = point_maneuver_spec(study, point, truth_model, vehicle)
-    maneuver = build_maneuver(spec, vehicle, study.base_dir, where="maneuver")
+    maneuver = build_maneuver(spec, vehicle, study.base_dir, where="maneuver")  # for cone hits
     sensors = point_sensors(study, point)
     parameters = point_observer_parameters(truth_model.observer_parameters(), point)
     road_friction = point.value("road_friction", 1.0)
     factor_values = {name: value for name, value in point.values}
 
-    simulated: list[tuple[int, SimulationResult]] = []
-    failed: dict[int, str] = {}
-    for seed in study.seeds:
-        truth_seed, sensor_seed = point_seeds(seed, point)
-        settings = SimulationSettings(
-            sample_rate=study.sample_rate, steer_noise_std=study.steer_noise_std, seed=truth_seed
-        )
-        try:
-            simulation = simulate_with_outcome(
-                truth_model, maneuver, vehicle.steering_ratio, settings
-            )
-        except Exception as exc:  # noqa: BLE001 - a failed run is a row, not the end (docstring)
-            failed[seed] = f"truth: {type(exc).__name__}: {exc}"
-            continue
-        simulated.append((seed, simulation))
+    simulated, failed = _simulate_seeds(study, point, truth_model, spec, vehicle)
     logs = [measure(s.truth, sensors, seed=point_seeds(seed, point)[1]) for seed, s in simulated]
     truths = [{c: s.truth[c].to_numpy() for c in s.truth.columns} for _, s in simulated]
     metric_settings = MetricSettings(adaptation_window=study.adaptation_window)
@@ -291,6 +279,53 @@ def run_point(study: Study, point: Point) -> PointResult:
     return PointResult(
         point.index, point.key, rows, consistency, series, clock.perf_counter() - started
     )
+
+
+def _simulate_seeds(
+    study: Study,
+    point: Point,
+    truth_model: TruthModel,
+    spec: dict[str, Any],
+    vehicle: VehicleParameters,
+) -> tuple[list[tuple[int, SimulationResult]], dict[int, str]]:
+    """The truth of every seed of ``point``: ([(seed, result)], {seed: why it failed}).
+
+    The seeds run as one batch (:func:`~truthsim.pipeline.batch.simulate_many_with_outcome`,
+    2.1-2.4 times faster than one by one for the 5 seeds of ``regimes``) when the truth model
+    can be batched; the batch is the point's own, so its numbers do not depend on the other
+    points or the executor. If the batch fails, each seed runs alone, so that a failure is the
+    row of the seed that failed."""
+    settings = [
+        SimulationSettings(
+            sample_rate=study.sample_rate,
+            steer_noise_std=study.steer_noise_std,
+            seed=point_seeds(seed, point)[0],
+        )
+        for seed in study.seeds
+    ]
+
+    def maneuver() -> Maneuver:  # one per run: a closed-loop driver has state
+        return build_maneuver(spec, vehicle, study.base_dir, where="maneuver")
+
+    if can_batch(truth_model) and len(settings) > 1:
+        try:
+            runs = [Run(maneuver(), s) for s in settings]
+            results = simulate_many_with_outcome(truth_model, runs, vehicle.steering_ratio)
+        except Exception:  # noqa: BLE001 - every seed is tried alone below
+            pass
+        else:
+            return list(zip(study.seeds, results, strict=True)), {}
+    simulated, failed = [], {}
+    for seed, run_settings in zip(study.seeds, settings, strict=True):
+        try:
+            result = simulate_with_outcome(
+                truth_model, maneuver(), vehicle.steering_ratio, run_settings
+            )
+        except Exception as exc:  # noqa: BLE001 - a failed run is a row (module docstring)
+            failed[seed] = f"truth: {type(exc).__name__}: {exc}"
+            continue
+        simulated.append((seed, result))
+    return simulated, failed
 
 
 def _observer_order(study: Study, label: str) -> int:
