@@ -180,14 +180,29 @@ class Observer(ABC):
         self._previous_time = sample.time
         return self._step(sample, time_step)
 
-    def run(self, log: pd.DataFrame, *, reference: bool = False) -> ObserverRun:
+    def run(
+        self,
+        log: pd.DataFrame,
+        *,
+        reference: bool = False,
+        measured: np.ndarray | None = None,
+    ) -> ObserverRun:
         """Reset, then step through every row of a validated log (see :mod:`observers.log`).
 
         The built-in EKFs run the whole log in a compiled loop with the same results
         (:mod:`observers.compiled`, through :meth:`_run_compiled`); ``reference=True`` forces the
         Python loop below, the tested reference, which every other observer takes anyway.
+
+        measured: (n,) bools, False at samples that carry no measurement (the grid points of a
+        short gap, :mod:`observers.resample`): there the steer angle and speed are still the
+        inputs, the yaw-rate and lateral-acceleration values are ignored (they may be NaN),
+        and the observer only predicts — ``updated`` is False. A subclass sees such a sample
+        with NaN measurements.
         """
-        signals = cols.log_signals(log)
+        if measured is None:
+            signals = cols.log_signals(log)
+        else:
+            signals = _without_measurements(log, measured)
         self.reset()
         if not reference:
             compiled = self._run_compiled(signals)
@@ -201,7 +216,7 @@ class Observer(ABC):
         updated = np.empty(n, dtype=bool)
         rows = signals.tolist()
         start = wall_clock.perf_counter()
-        for k, row in enumerate(rows):  # log_signals checked every value is finite
+        for k, row in enumerate(rows):  # finite, but for the measurements of unmeasured samples
             estimate = self._checked_step(Sample(*row))
             states[k] = estimate.state
             covariances[k] = estimate.covariance
@@ -229,6 +244,25 @@ class Observer(ABC):
         (:meth:`observers.ekf.ExtendedKalmanFilter._run_compiled`).
         """
         return None
+
+
+def _without_measurements(log: pd.DataFrame | np.ndarray, measured: np.ndarray) -> np.ndarray:
+    """The log's checked signals with NaN measurements where ``measured`` is False (the values
+    there are not checked: they are not used)."""
+    if isinstance(log, pd.DataFrame):
+        log = log[list(cols.LOG_COLUMNS)].to_numpy(dtype=float)
+    signals = np.array(log, dtype=float)
+    measured = np.asarray(measured)
+    if measured.dtype != bool or measured.shape != (len(signals),):
+        raise ValueError(
+            f"measured: expected {len(signals)} bools (one per sample), got {measured.dtype} "
+            f"of shape {measured.shape}"
+        )
+    columns = [cols.LOG_COLUMNS.index(c) for c in (cols.YAW_RATE, cols.LATERAL_ACCELERATION)]
+    signals[np.ix_(~measured, columns)] = 0.0  # placeholders, so the checks pass
+    signals = cols.log_signals(signals)
+    signals[np.ix_(~measured, columns)] = np.nan
+    return signals
 
 
 def settings_from_mapping(settings_type: type, data: Mapping[str, Any], owner: str) -> Any:

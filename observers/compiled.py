@@ -12,7 +12,10 @@ Each kernel runs the cycle of :mod:`observers.ekf` (``ExtendedKalmanFilter._step
 * the first sample is an update of the prior only (no prediction);
 * the time step is the difference of successive time stamps (``nominal_time_step`` for the
   first sample), counted over every sample, held ones included;
-* the prediction to sample k uses the input (δ, u) of the last sample that was updated;
+* the prediction to sample k uses the input (δ, u) of the last sample at or above
+  ``min_speed`` (updated, or predicted to without a measurement);
+* a sample without measurements (NaN yaw rate or lateral acceleration: a short gap,
+  :meth:`observers.base.Observer.run` with ``measured``) is predicted to, not updated;
 * below ``min_speed`` the estimate and covariance are held, ``updated`` is False and the
   innovation and its covariance are NaN;
 * the update is the Joseph form, then symmetrised (:func:`_update`).
@@ -279,6 +282,9 @@ def _ekf_log(
                 x[i] = x_next[i]
             _predict_covariance(P, F, Qd, FP)
         have_input, last_steer, last_speed = True, steer_angle, speed
+        if np.isnan(signals[k, YAW_RATE]) or np.isnan(signals[k, LATERAL_ACCELERATION]):
+            _store(k, x, P, innovation, S, False, outputs)  # no measurement: predicted only
+            continue
         measurement(x, steer_angle, speed, parameters, h, H)
         innovation[0] = signals[k, YAW_RATE] - h[0]
         innovation[1] = signals[k, LATERAL_ACCELERATION] - h[1]

@@ -18,6 +18,10 @@ filter neither predicts nor updates: the estimate and its covariance are held un
 output is flagged ``updated = False``, and the next prediction starts from the last input
 that was above the limit. Stiffness is unobservable at such speeds anyway.
 
+No measurement: a sample without one (the grid points of a short gap in a real log,
+:meth:`Observer.run` with ``measured``) is predicted to with the last input and not updated:
+``updated = False``, its inputs are the next prediction's.
+
 Compiled fast path: :meth:`Observer.run` runs the built-in filters (adaptive-ekf, fixed-ekf,
 adaptive-ekf-zoh, dugoff-ekf) in a numba kernel with this same cycle (:mod:`observers.compiled`),
 unless a subclass overrides the model; ``run(log, reference=True)`` runs this Python code.
@@ -25,6 +29,7 @@ unless a subclass overrides the model; ``run(log, reference=True)`` runs this Py
 
 from __future__ import annotations
 
+import math
 from abc import abstractmethod
 
 import numpy as np
@@ -110,6 +115,9 @@ class ExtendedKalmanFilter(Observer):
         else:
             self._record_prediction(self._identity, self.x, self.P)
         self._last_input = (sample.steer_angle, sample.speed)
+        if not (math.isfinite(sample.yaw_rate) and math.isfinite(sample.lateral_acceleration)):
+            # no measurement (a short gap, Observer.run(measured=...)): the prediction only
+            return Estimate(self.x, self.P, self._nan_innovation, self._nan_innovation_cov, False)
 
         z = np.array((sample.yaw_rate, sample.lateral_acceleration))
         z_predicted, H = self.measurement(self.x, sample.steer_angle, sample.speed)

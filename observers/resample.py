@@ -17,16 +17,18 @@ Sampling (:func:`prepare_log`):
 Gaps: in each measured channel, an interval between two valid samples longer than
 ``interval_factor`` (2.5) times that channel's median interval is a gap, and so is any
 stretch of missing samples (empty or NaN cells), however short. Gaps of all channels are
-merged; grid points inside a gap are not given to the observer — nothing is interpolated
-across it. Then:
+merged; no measurement is interpolated across a gap. Then:
 
-* a gap up to ``max_predicted_gap`` (0.1 s, ten steps of 0.01 s) is predicted through: the
-  observer's next step spans the gap (the EKFs predict over Δt = the gap length and update at
-  the first sample after it); that sample is marked 1 in the ``gap [-]`` column. 0.1 s keeps
-  the explicit Euler prediction of the EKFs stable, |1 + λΔt| < 1 for the single-track
-  eigenvalues λ ≈ −(CF + CR)/(m u) down to about 10 m/s for the cars here;
-* a longer gap re-initialises the observer: it starts again from its prior at the first
-  sample after the gap, marked 2 (:func:`run_with_gaps` runs it segment by segment).
+* a gap up to ``max_predicted_gap`` (0.1 s) is predicted through: the observer steps through
+  the gap's grid points without a measurement (:meth:`observers.base.Observer.run` with
+  ``measured``: the EKFs predict at every step and update again at the first sample after
+  the gap), with the steer angle and speed interpolated linearly across the gap as their
+  inputs; those grid points are marked 1 in the ``gap [-]`` column. (The frame holds the
+  interpolated measurements there too, for the plausibility checks; the observer is not
+  given them.)
+* a longer gap re-initialises the observer: grid points inside it are left out, and it starts
+  again from its prior at the first sample after the gap, marked 2 (:func:`run_with_gaps`
+  runs it segment by segment).
 """
 
 from __future__ import annotations
@@ -95,9 +97,9 @@ class PreparedLog:
     """A log on the observer's grid (module docstring).
 
     frame: :data:`observers.log.LOG_COLUMNS` then the truth columns (``true_`` prefix), one
-    row per sample the observer gets; gap_marks (n,): 0, 1 (predicted through the gap before
-    this sample) or 2 (re-initialised here); gaps, missing: what was found; resampled: whether
-    the values were interpolated; time_step: h [s] (the log's median interval when not
+    row per sample the observer gets; gap_marks (n,): 0, 1 (inside a short gap: predicted,
+    no measurement) or 2 (re-initialised here, after a long gap); gaps, missing: what was
+    found; resampled: whether the values were interpolated; time_step: h [s] (the log's median interval when not
     resampled); intervals: each measured channel's median sample interval [s].
     """
 
@@ -109,6 +111,11 @@ class PreparedLog:
     resampled: bool
     time_step: float
     intervals: dict[str, float]
+
+    @property
+    def measured(self) -> np.ndarray:
+        """(n,) bools: False inside a short gap, where the observer gets no measurement."""
+        return self.gap_marks != PREDICTED
 
     def signals(self) -> np.ndarray:
         """The (n, 5) array of :data:`observers.log.LOG_COLUMNS`."""
@@ -206,11 +213,14 @@ def _resample(
     keep = np.ones(count, dtype=bool)
     marks = np.zeros(count, dtype=np.int8)
     for gap in gaps:  # grid points strictly inside (start, end); searchsorted: many gaps
-        keep[np.searchsorted(grid, gap.start, "right") : np.searchsorted(grid, gap.end)] = False
+        inside = slice(np.searchsorted(grid, gap.start, "right"), np.searchsorted(grid, gap.end))
+        if gap.kind == "predicted":
+            marks[inside] = PREDICTED
+            continue
+        keep[inside] = False
         after = np.searchsorted(grid, gap.end)
         if after < count:
-            mark = PREDICTED if gap.kind == "predicted" else REINITIALISED
-            marks[after] = max(marks[after], mark)
+            marks[after] = REINITIALISED
     frame = {cols.TIME: grid}
     for channel, ok in valid:
         frame[channel.column] = np.interp(grid, channel.time[ok], channel.values[ok])
@@ -269,9 +279,14 @@ def run_with_gaps(
     smooth: each stretch through the RTS smoother (:func:`observers.rts.smooth`) instead."""
     from observers.rts import smooth as smoothed
 
-    signals = prepared.signals()
-    run = smoothed if smooth else lambda o, part: o.run(part)
-    parts = [run(observer, signals[part]) for part in segments(prepared.gap_marks)]
+    signals, measured = prepared.signals(), prepared.measured
+
+    def run(part: slice) -> ObserverRun:
+        if smooth:
+            return smoothed(observer, signals[part], measured[part])
+        return observer.run(signals[part], measured=measured[part])
+
+    parts = [run(part) for part in segments(prepared.gap_marks)]
     if len(parts) == 1:
         return parts[0]
     total = sum(part.time.size for part in parts)

@@ -38,16 +38,20 @@ class SmoothingError(ValueError):
     """The observer cannot be smoothed, or its recorded predictions cannot be inverted."""
 
 
-def smooth(observer: Observer, log: pd.DataFrame | np.ndarray) -> ObserverRun:
+def smooth(
+    observer: Observer, log: pd.DataFrame | np.ndarray, measured: np.ndarray | None = None
+) -> ObserverRun:
     """Run ``observer`` over a whole log (:mod:`observers.log` format, or the checked signal
     array of :func:`observers.log.log_signals`) and return the RTS-smoothed run (module
-    docstring). The observer is reset first, as by :meth:`Observer.run`.
+    docstring). The observer is reset first, as by :meth:`Observer.run`; ``measured`` as
+    there (samples without a measurement are predictions, which the backward pass smooths
+    like any other).
     """
     check_smoothable(observer)
     observer.record_predictions = True
     observer.prediction_capacity = max(len(log), 1)
     try:
-        filtered = observer.run(log, reference=True)  # resets, then records every sample
+        filtered = observer.run(log, reference=True, measured=measured)  # records every sample
         record = observer.prediction_record
     finally:
         del observer.record_predictions, observer.prediction_capacity  # back to the class's

@@ -451,6 +451,9 @@ class TrackEKF(ExtendedKalmanFilter):
         else:
             self._record_prediction(self._identity, self.x, self.P)
         self._last_input = (sample.steer_angle, sample.speed)
+        if not (math.isfinite(sample.yaw_rate) and math.isfinite(sample.lateral_acceleration)):
+            # no measurement (observers.ekf): the prediction only; the gating keeps the last a_y
+            return Estimate(self.x, self.P, self._nan_innovation, self._nan_innovation_cov, False)
         self._last_lateral_acceleration = sample.lateral_acceleration
 
         z = np.array((sample.yaw_rate, sample.lateral_acceleration))

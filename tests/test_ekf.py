@@ -288,3 +288,32 @@ def test_step_by_step_equals_run_and_rejects_bad_samples():
         observer.step(Sample(99.0, math.nan, 20.0, 0.0, 0.0))
     with pytest.raises(ValueError, match="does not follow"):
         observer.step(Sample(1.0, 0.0, 20.0, 0.0, 0.0))
+
+
+@pytest.mark.parametrize("observer_class", [AdaptiveEKF, FixedStiffnessEKF])
+@pytest.mark.parametrize("reference", [False, True])
+def test_samples_without_a_measurement_are_predicted_to(observer_class, reference):
+    """Observer.run(measured=...): at an unmeasured sample the filter predicts with the last
+    input and does not update; its estimate there is f(x⁺) of the previous sample."""
+    truth = simulate(
+        LinearSingleTrack(PAPER_VEHICLE), SineSteer(), 20.0, SimulationSettings(seed=2)
+    )
+    log = measure(truth, SensorSettings(), seed=3)
+    measured = np.ones(len(log), dtype=bool)
+    measured[200:205] = False
+    gapped = log.copy()
+    gapped.loc[200:204, [cols.YAW_RATE, cols.LATERAL_ACCELERATION]] = np.nan
+    observer = observer_class(PAPER_VEHICLE)
+    run = observer.run(gapped, measured=measured, reference=reference)
+    assert not run.updated[200:205].any() and run.updated[205]
+    assert np.isnan(run.innovations[200:205]).all()
+    full = observer.run(log, reference=reference)
+    np.testing.assert_array_equal(run.states[:200], full.states[:200])
+    signals = log[list(cols.LOG_COLUMNS)].to_numpy()
+    x = run.states[199]
+    for k in range(200, 205):  # pure predictions, with the previous sample's input
+        x, _, _ = observer.transition(x, signals[k - 1, 1], signals[k - 1, 2], 0.01)
+        np.testing.assert_allclose(run.states[k], x, rtol=1e-12, atol=1e-15)
+    assert not np.allclose(run.states[205], full.states[205])  # the gap changed something
+    with pytest.raises(cols.LogError, match="not a finite number"):
+        observer.run(gapped)  # NaN without the mask is still an error

@@ -17,11 +17,13 @@ import pytest
 
 import truthsim
 from observers import log as cols
+from observers.adaptive_ekf import AdaptiveEKF
 from observers.channels import ChannelMapError, channel_map_from_mapping
 from observers.consistency import nis_band, window_mean
 from observers.log import LogError
 from observers.plausibility import ERROR, OK, WARNING, PlausibilityError
 from observers.resample import GAP, PREDICTED, REINITIALISED
+from truthsim.vehicle import load_vehicle
 
 ROOT = Path(__file__).resolve().parents[1]
 REAL_LOG = ROOT.parent / "shared" / "data" / "real" / "stanford_track_20140222_part1.csv"
@@ -252,9 +254,26 @@ def test_short_gaps_are_predicted_through_and_long_ones_re_initialise(tmp_path, 
     marks, time = result.prepared.gap_marks, result.run.time
     assert result.prepared.resampled
     assert [g.kind for g in result.prepared.gaps] == ["predicted", "re-initialised"]
-    assert time[marks == PREDICTED] == pytest.approx([3.05])
+    # the short gap's grid points are predicted to, one 0.01 s step at a time, not updated
+    assert time[marks == PREDICTED] == pytest.approx([3.00, 3.01, 3.02, 3.03, 3.04])
+    assert not result.run.updated[marks == PREDICTED].any()
+    assert result.run.updated[np.flatnonzero(time > 3.045)[0]]
     assert time[marks == REINITIALISED] == pytest.approx([6.50])
-    assert not np.any((time > 2.995) & (time < 3.045))  # nothing made up inside the gaps
+    assert not np.any((time > 5.995) & (time < 6.495))  # nothing inside the long gap
+    # the Python reference loop and the compiled kernel predict through it alike
+    observer = AdaptiveEKF(load_vehicle("paper-sedan").single_track())
+    part = slice(0, int(np.flatnonzero(marks == REINITIALISED)[0]))
+    signals, measured = result.prepared.signals()[part], result.prepared.measured[part]
+    compiled = observer.run(signals, measured=measured)
+    reference = observer.run(signals, measured=measured, reference=True)
+    np.testing.assert_allclose(compiled.states, reference.states, rtol=1e-10, atol=1e-13)
+    # a 0.05 s gap costs little: after it, β is within 0.01 deg of the run without the gap
+    full = truthsim.estimate(clean_log, "adaptive-ekf", "paper-sedan")
+    after = (time > 3.045) & (time < 3.5)
+    without = np.isin(np.round(full.run.time, 6), np.round(time[after], 6))
+    beta = list(result.run.state_names).index(cols.SIDESLIP)
+    difference = result.run.states[after, beta] - full.run.states[without, beta]
+    assert np.degrees(np.max(np.abs(difference))) < 0.01
     # after the long gap the observer starts again from its prior
     first = int(np.flatnonzero(marks == REINITIALISED)[0])
     again = truthsim.run_observer("adaptive-ekf", result.prepared.frame.iloc[first:],
@@ -426,7 +445,8 @@ def test_the_script_with_a_map_strict_and_a_nan_run(tmp_path, clean_log):
     assert done.returncode == 0, done.stderr
     assert "warning: yaw_rate [rad/s]: 3 missing" in done.stderr
     estimates = pd.read_csv(tmp_path / "est" / "fixed-ekf.csv")
-    assert estimates[GAP].tolist().count(PREDICTED) == 1
+    # the 3 missing samples are predicted to (marked 1), none is dropped
+    assert estimates[GAP].tolist().count(PREDICTED) == 3 and len(estimates) == len(log)
     assert sorted(p.name for p in (tmp_path / "est").iterdir()) == [
         ".truthsim-output", "checks.md", "fixed-ekf.csv", "fixed-ekf_consistency.md",
         "fixed-ekf_metrics.txt",
