@@ -18,7 +18,7 @@ import pytest
 import yaml
 
 import truthsim
-from truthsim.errors import SimulationError
+from truthsim.errors import ConfigError, SimulationError
 from truthsim.study import load_study, run_study, study_from_mapping
 from truthsim.study.design import FACTORS
 from truthsim.study.store import STORE_NAME
@@ -208,6 +208,26 @@ def test_identical_results_for_1_and_2_workers_and_a_dask_local_cluster(
     pd.testing.assert_frame_equal(comparable(dask.results), reference)
     pd.testing.assert_frame_equal(two.consistency, tiny_result.consistency)
     pd.testing.assert_frame_equal(dask.consistency, tiny_result.consistency)
+
+
+@pytest.mark.slow
+def test_a_running_dask_scheduler_by_its_address(tiny_result, tmp_path: Path):
+    """--dask tcp://HOST:PORT: the workers of a scheduler that runs on its own."""
+    distributed = pytest.importorskip("distributed")
+    cluster = distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    )
+    try:
+        assert cluster.scheduler_address.startswith("tcp://")
+        joined = run_study(
+            study_from_mapping(TINY), tmp_path / "joined", dask=cluster.scheduler_address
+        )
+    finally:
+        cluster.close()
+    assert joined.executor == f"Dask scheduler {cluster.scheduler_address}"
+    pd.testing.assert_frame_equal(comparable(joined.results), comparable(tiny_result.results))
+    with pytest.raises(ConfigError, match="cannot reach the scheduler"):
+        run_study(study_from_mapping(TINY), dask="tcp://127.0.0.1:9")
 
 
 @pytest.mark.slow
