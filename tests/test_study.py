@@ -68,6 +68,16 @@ def test_latin_hypercube_uses_each_stratum_once_and_is_reproducible():
     assert [p.key for p in other] != [p.key for p in points]
 
 
+def test_a_point_drawn_twice_is_run_once():
+    data = mapping(
+        factors={"speed_kph": [40, 80], "steering_wheel_angle_deg": [10, 30]},
+        design={"type": "latin-hypercube", "points": 8, "seed": 1},
+    )
+    points = study_from_mapping(data).points()
+    assert len({p.key for p in points}) == len(points) <= 4
+    assert [p.index for p in points] == list(range(len(points)))
+
+
 def test_random_design_is_reproducible_for_its_seed():
     data = mapping(
         factors={"speed_kph": {"min": 40, "max": 120}, "steering_wheel_angle_deg": [10, 30]},

@@ -129,6 +129,22 @@ def test_a_failing_run_is_recorded_with_its_reason(monkeypatch):
     assert passed["beta_rmse_deg"].notna().all()
 
 
+def test_a_study_where_every_run_fails_still_reports_why(monkeypatch, tmp_path: Path):
+    import truthsim.study.run as study_run
+
+    def failing(*args):
+        raise SimulationError("step size too small")
+
+    monkeypatch.setattr(study_run, "simulate_many_with_outcome", failing)
+    monkeypatch.setattr(study_run, "simulate_with_outcome", failing)
+    small = dict(TINY, factors={"speed_kph": [80], "target_lateral_acceleration_mu_g": [0.5]})
+    result = truthsim.run_study(small, out=tmp_path / "failed", workers=1)
+    assert set(result.results["status"]) == {"failed"} and len(result.results) == 4
+    text = (tmp_path / "failed" / "study.md").read_text()
+    assert "**No run finished**" in text
+    assert "4 × truth: SimulationError: step size too small" in text
+
+
 def test_the_seeds_of_a_point_run_as_one_batch(tiny_result):
     """Batched truths agree with their single runs within the integration tolerance."""
     from truthsim.study import run as study_run

@@ -24,7 +24,7 @@ A study file (``benchmarks/studies/regimes.yaml`` is a complete one)::
                                        # or {type: latin-hypercube, points: N, seed: S}
     report:                            # optional
       breakdown_beta_rmse_deg: 0.5     # β RMSE threshold(s) of the breakdown point [deg]
-      mismatch: {rows: road_friction, columns: speed_kph, metric: beta_rmse_deg}
+      mismatch: {rows: road_friction, columns: speed_kph, metric: beta_rmse_deg}  # or observer
       bootstrap_samples: 1000
 
 The factors a study may vary are the table :data:`FACTORS` (each with its unit and where it
@@ -37,7 +37,9 @@ Designs: ``grid`` is the full factorial of the listed levels, in the order of th
 (the last factor varies fastest). ``random`` draws N points, each factor independently and
 uniformly (from a range, or among the listed levels); ``latin-hypercube`` draws N points so
 that each factor's range (or list of levels) is cut into N equal strata, each used once
-(McKay, Beckman & Conover 1979). Both are reproducible for their ``seed``.
+(McKay, Beckman & Conover 1979). Both are reproducible for their ``seed``. A point drawn
+twice (possible when the factors are lists of levels) is run once, so a sampled design may
+have fewer than N points; ``study.md`` gives the number.
 """
 
 from __future__ import annotations
@@ -454,11 +456,13 @@ def _report(data: Any, factors: dict) -> ReportSettings:
     mismatch = None
     if "mismatch" in data:
         entry = check_keys(data["mismatch"], _MISMATCH_KEYS, "report.mismatch", {"rows", "columns"})
+        axes = [*factors, "observer"]
         for key in ("rows", "columns"):
-            if entry[key] not in factors:
+            if entry[key] not in axes:
                 raise ConfigError(
                     f"report.mismatch.{key} = {entry[key]!r}: not a factor of the study"
-                    f"{near_miss(str(entry[key]), factors)}; factors: {', '.join(factors)}"
+                    f"{near_miss(str(entry[key]), axes)}; factors: {', '.join(factors)}, "
+                    "or observer"
                 )
         metric = entry.get("metric", "beta_rmse_deg")
         if metric not in METRICS_BY_NAME:
@@ -490,6 +494,10 @@ def design_points(factors: dict[str, tuple[Any, ...] | Range], design: Design) -
         else:
             values = [levels[min(int(u * len(levels)), len(levels) - 1)] for u in unit]
         columns.append(values)
-    return [
-        Point(i, tuple((name, columns[j][i]) for j, name in enumerate(names))) for i in range(n)
-    ]
+    points, seen = [], set()
+    for i in range(n):  # a point drawn twice (all factors lists of levels) runs once
+        point = Point(len(points), tuple((name, columns[j][i]) for j, name in enumerate(names)))
+        if point.key not in seen:
+            seen.add(point.key)
+            points.append(point)
+    return points

@@ -113,13 +113,17 @@ def study_markdown(result: StudyResult, breakdown: pd.DataFrame, bands: RegimeBa
         else 0
     )
     runs = len(results) // max(1, len(study.observers))
+    points = study.points()
+    drawn = ""
+    if study.design.kind != "grid" and len(points) < study.design.points:
+        drawn = f" ({study.design.points} drawn, {len(points)} distinct)"
     lines = [
         f"# Study {study.name}",
         "",
         study.description,
         "",
-        f"Truth `{study.truth}`, vehicle `{study.vehicle}`, design {study.design.kind}: "
-        f"{len(study.points())} points × {len(study.seeds)} seeds = {runs} truth runs, each "
+        f"Truth `{study.truth}`, vehicle `{study.vehicle}`, design {study.design.kind}{drawn}: "
+        f"{len(points)} points × {len(study.seeds)} seeds = {runs} truth runs, each "
         f"observed by {', '.join(f'`{o.label}`' for o in study.observers)}.",
         f"Run rows: {', '.join(f'{n} {s}' for s, n in sorted(status.items()))}; rows of runs "
         f"that lost control: {lost} (scored up to the loss).",
@@ -157,10 +161,20 @@ def study_markdown(result: StudyResult, breakdown: pd.DataFrame, bands: RegimeBa
             f"transitional to {bands.nonlinear_limit:.2f} (20 % short), nonlinear beyond.",
             "",
         ]
-    lines += _regime_table(results, bands)
-    lines += _consistency_section(result, bands)
-    lines += _mismatch_section(result)
-    lines += _effects_section(result)
+    if (results["status"] == "ok").any():
+        lines += _regime_table(results, bands)
+        lines += _consistency_section(result, bands)
+        lines += _mismatch_section(result)
+        lines += _effects_section(result)
+    else:
+        reasons = results["reason"].value_counts().head(3)
+        lines += [
+            "**No run finished**, so there is nothing to score. Most common reasons "
+            "(the `reason` column of results.csv):",
+            "",
+            *(f"- {count} × {reason}" for reason, count in reasons.items()),
+            "",
+        ]
     lines += [
         "## Files",
         "",
