@@ -99,8 +99,9 @@ class PreparedLog:
     frame: :data:`observers.log.LOG_COLUMNS` then the truth columns (``true_`` prefix), one
     row per sample the observer gets; gap_marks (n,): 0, 1 (inside a short gap: predicted,
     no measurement) or 2 (re-initialised here, after a long gap); gaps, missing: what was
-    found; resampled: whether the values were interpolated; time_step: h [s] (the log's median interval when not
-    resampled); intervals: each measured channel's median sample interval [s].
+    found; resampled: whether the values were interpolated; time_step: h [s] (the log's
+    median interval when not resampled); intervals: each measured channel's median sample
+    interval [s].
     """
 
     source: SourceLog
