@@ -177,12 +177,9 @@ def read_log(path: str | Path, state_names: tuple[str, ...] | None = None) -> pd
             )
             names = set(LOG_COLUMNS) | set(state_names) | {TRUE_PREFIX + n for n in state_names}
             wanted = [c for c in header if c in names]
-        if parquet:
-            frame = pd.read_parquet(path, columns=wanted)
-        else:
-            frame = pd.read_csv(path, usecols=wanted)
     except (ValueError, pd.errors.ParserError, OSError, EOFError) as exc:
         raise LogError(f"{path}: cannot be read as a table: {exc}") from exc
+    frame = read_table(path, wanted)
     if TIME in frame.columns and (
         pd.api.types.is_datetime64_any_dtype(frame[TIME])
         or pd.api.types.is_timedelta64_dtype(frame[TIME])
@@ -230,6 +227,17 @@ def check_csv_header(path: Path) -> None:
                     f"{path}: the fields are separated by {name} (a comma-decimal CSV?); a log "
                     "is comma-separated with '.' as the decimal point"
                 )
+
+
+def read_table(path: Path, columns: list[str] | None = None) -> pd.DataFrame:
+    """``columns`` (None: all) of a CSV (also .csv.gz) or Parquet file; a file that cannot be
+    read as a table is a :class:`LogError` with the reader's words."""
+    try:
+        if path.suffix == ".parquet":
+            return pd.read_parquet(path, columns=columns)
+        return pd.read_csv(path, usecols=columns)
+    except (ValueError, pd.errors.ParserError, OSError, EOFError) as exc:
+        raise LogError(f"{path}: cannot be read as a table: {exc}") from exc
 
 
 def with_truth(log: pd.DataFrame, truth: pd.DataFrame) -> pd.DataFrame:

@@ -31,7 +31,7 @@ from observers.channels import (
     ChannelSpec,
     map_from_units,
 )
-from observers.log import LogError
+from observers.log import LogError, read_table
 
 MDF_SUFFIXES = (".mf4", ".mdf")
 
@@ -119,13 +119,7 @@ def _read_table(path: Path, channel_map: ChannelMap | None, state_names: tuple[s
             f"{channel_map.source}); the file has {', '.join(header[:12])}"
             + (" ..." if len(header) > 12 else "")
         )
-    try:
-        if parquet:
-            frame = pd.read_parquet(path, columns=wanted)
-        else:
-            frame = pd.read_csv(path, usecols=wanted)
-    except (ValueError, pd.errors.ParserError, OSError, EOFError) as exc:
-        raise LogError(f"{path}: cannot be read as a table: {exc}") from exc
+    frame = read_table(path, wanted)
     header_lines = None if parquet else 1
     time = _time_seconds(frame[channel_map.time_channel], channel_map, path, header_lines)
     _require_increasing(time, channel_map.time_channel, path, header_lines)
