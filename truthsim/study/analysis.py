@@ -40,6 +40,8 @@ BIN_WIDTH = 0.1
 MIN_BIN_RUNS = 3
 #: the regime map's x column
 REGIME_X = "peak_lateral_acceleration_per_friction"
+#: a factor with more levels than this is binned in the main-effects table and plot
+MAX_EFFECT_LEVELS = 12
 
 
 @dataclass(frozen=True)
@@ -217,14 +219,16 @@ def mismatch_matrix(
 
 def main_effects(results: pd.DataFrame, factors: list[str], metric: str) -> pd.DataFrame:
     """Median of ``metric`` per observer and per level of each factor (a numeric factor with
-    more than 8 distinct values is cut into 5 quantile bins, labelled by their median)."""
+    more than :data:`MAX_EFFECT_LEVELS` distinct values — a sampled range — is cut into 5
+    quantile bins, labelled by their median to 3 significant digits)."""
     ok = results[results["status"] == "ok"]
     rows = []
     for factor in factors:
         values = ok[factor]
-        if pd.api.types.is_numeric_dtype(values) and values.nunique() > 8:
+        if pd.api.types.is_numeric_dtype(values) and values.nunique() > MAX_EFFECT_LEVELS:
             bins = pd.qcut(values, 5, duplicates="drop")
-            levels = values.groupby(bins, observed=True).transform("median")
+            medians = values.groupby(bins, observed=True).transform("median")
+            levels = medians.map(lambda v: float(f"{v:.3g}"))
         else:
             levels = values
         table = ok.groupby(["observer", levels.rename("level")])[metric].median()

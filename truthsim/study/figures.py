@@ -128,19 +128,24 @@ def _mismatch(result: StudyResult, rows: str, columns: str, metric: str, folder:
     )
     figure, axes = plt.subplots(1, len(observers), figsize=(4.0 * len(observers), 3.6),
                                 squeeze=False)  # fmt: skip
-    for ax, observer in zip(axes[0], observers, strict=True):
-        matrix = mismatch_matrix(result.results, rows, columns, metric, observer)
-        image = ax.imshow(matrix.to_numpy(float), cmap="viridis", aspect="auto")
+    matrices = [mismatch_matrix(result.results, rows, columns, metric, o) for o in observers]
+    values = np.concatenate([m.to_numpy(float).ravel() for m in matrices])
+    low, high = np.nanmin(values), np.nanmax(values)  # one colour scale for every observer
+    for ax, observer, matrix in zip(axes[0], observers, matrices, strict=True):
+        image = ax.imshow(
+            matrix.to_numpy(float), cmap="viridis", aspect="auto", vmin=low, vmax=high
+        )
         ax.set_xticks(range(len(matrix.columns)), [str(c) for c in matrix.columns], fontsize=7)
         ax.set_yticks(range(len(matrix.index)), [str(i) for i in matrix.index], fontsize=7)
         ax.set_xlabel(columns)
         ax.set_ylabel(rows)
         for (r, c), value in np.ndenumerate(matrix.to_numpy(float)):
             if np.isfinite(value):
-                ax.text(c, r, f"{value:.2g}", ha="center", va="center", fontsize=6, color="w")
+                colour = "k" if value > 0.5 * (low + high) else "w"
+                ax.text(c, r, f"{value:.2g}", ha="center", va="center", fontsize=6, color=colour)
         ax.set_title(observer or metric, fontsize=9)
         figure.colorbar(image, ax=ax, shrink=0.8)
-    figure.suptitle(f"Mismatch matrix: median {metric}", fontsize=9)
+    figure.suptitle(f"Mismatch matrix: median {metric} (one colour scale)", fontsize=9)
     return _save(figure, folder, "mismatch.png")
 
 
@@ -152,7 +157,7 @@ def _main_effects(result: StudyResult, folder: Path) -> str:
     for ax, factor in zip(axes[0], factors, strict=True):
         part = effects[effects["factor"] == factor]
         for observer, lines in part.groupby("observer", sort=False):
-            labels = [str(v) for v in lines["level"]]
+            labels = [f"{v:g}" if isinstance(v, (int, float)) else str(v) for v in lines["level"]]
             ax.plot(labels, lines["beta_rmse_deg"], "-o", ms=3, label=observer)
         ax.set_xlabel(factor, fontsize=8)
         ax.tick_params(labelsize=7)
