@@ -41,9 +41,15 @@ class EntryPointRegistry(Generic[Plugin]):
 
     def __init__(self, group: str, base: type[Plugin], kind: str, error: type[Exception]) -> None:
         self.group, self.base, self.kind, self.error = group, base, kind, error
+        self._found: dict[str, EntryPoint] | None = None
 
     def _entry_points(self) -> dict[str, EntryPoint]:
-        return {ep.name: ep for ep in entry_points(group=self.group)}
+        """The group's entry points, read from the installed packages' metadata once per
+        process (about 4 ms a read; a study asks for its observers at every point). A package
+        installed while the process runs is seen by the next process."""
+        if self._found is None:
+            self._found = {ep.name: ep for ep in entry_points(group=self.group)}
+        return self._found
 
     def names(self) -> list[str]:
         """Names of all registered entries, sorted."""

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from maneuvers import Maneuver
-from observers.base import Observer, ObserverRun
+from observers.base import ObserverRun
 from observers.batch import run_many
 from observers.model import SingleTrackParameters
 from observers.registry import get_observer
@@ -90,8 +90,9 @@ def point_truth_model(study: Study, point: Point, vehicle: VehicleParameters) ->
 
 
 # A study builds the same few vehicles and truth models (one per tyre set and road) for
-# hundreds of points; each process builds each once. Both are immutable in use: a truth model
-# keeps no state between runs (its state is the integrated vector).
+# hundreds of points; each process builds each once (the registries cache their entry
+# points). Both are immutable in use: a truth model keeps no state between runs (its state is
+# the integrated vector).
 @functools.lru_cache(maxsize=64)
 def _vehicle(reference: str, base_dir: str, tyres: str | None) -> VehicleParameters:
     if reference not in builtin_vehicles():
@@ -115,11 +116,6 @@ def _truth_model(
     return make_truth_model(
         truth, _vehicle(reference, base_dir, tyres), road_friction=road_friction
     )
-
-
-@functools.cache
-def _observer_class(name: str) -> type[Observer]:
-    return get_observer(name)
 
 
 def point_maneuver_spec(
@@ -212,7 +208,7 @@ def check_point(study: Study, point: Point) -> None:
     point_sensors(study, point)
     parameters = point_observer_parameters(truth_model.observer_parameters(), point)
     for entry in study.observers:
-        _observer_class(entry.name).from_settings(parameters, entry.settings)
+        get_observer(entry.name).from_settings(parameters, entry.settings)
 
 
 def run_point(study: Study, point: Point) -> PointResult:
@@ -237,7 +233,7 @@ def run_point(study: Study, point: Point) -> PointResult:
     series: dict[str, np.ndarray] = {}
     base = {"study": study.name, "point": point.label}
     for entry in study.observers:
-        observer_class = _observer_class(entry.name)
+        observer_class = get_observer(entry.name)
         runs: list[ObserverRun | None] = [None] * len(simulated)
         errors: list[str] = [""] * len(simulated)
         if simulated:
