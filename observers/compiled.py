@@ -612,7 +612,10 @@ def dugoff_ekf_log(
 # --- many logs at once (observers.batch) ------------------------------------------------------
 # One prange loop per filter, over logs: log i is rows starts[i]:starts[i + 1] of the stacked
 # signals and outputs, with its own prior, R and parameter row. Each log runs the same compiled
-# kernel as alone, so the results are bitwise those of the single-log kernel.
+# kernel as alone, so the results are bitwise those of the single-log kernel. (One generic
+# loop given the kernel as an argument was tried: numba then does not cache the compiled loop,
+# and every process spends about 1 s per filter compiling it again — 5.3 s against 0.2 s for
+# the four filters' first batch in a fresh process — so the four loops stay written out.)
 
 
 @njit(cache=True, inline="always")
