@@ -614,8 +614,9 @@ def dugoff_ekf_log(
 # signals and outputs, with its own prior, R and parameter row. Each log runs the same compiled
 # kernel as alone, so the results are bitwise those of the single-log kernel. (One generic
 # loop given the kernel as an argument was tried: numba then does not cache the compiled loop,
-# and every process spends about 1 s per filter compiling it again — 5.3 s against 0.2 s for
-# the four filters' first batch in a fresh process — so the four loops stay written out.)
+# and every process spends about 1 s per filter compiling it again — 4.6 s against 0.2 s for
+# the four filters' first batches in a process with a warm cache — so the four loops stay
+# written out.)
 
 
 @njit(cache=True, inline="always")
