@@ -815,6 +815,7 @@ MODEL_ATTRIBUTES = (
     "initial_covariance",
     "measurement_covariance",
     "_step",
+    "_update",
     "_checked_step",
     "_reset_estimate",
     "reset",

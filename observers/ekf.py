@@ -118,13 +118,20 @@ class ExtendedKalmanFilter(Observer):
         if not (math.isfinite(sample.yaw_rate) and math.isfinite(sample.lateral_acceleration)):
             # no measurement (a short gap, Observer.run(measured=...)): the prediction only
             return Estimate(self.x, self.P, self._nan_innovation, self._nan_innovation_cov, False)
+        return self._update(sample)
 
+    def _update(self, sample: Sample, held: list[int] | None = None) -> Estimate:
+        """The measurement update of the predicted ``self.x``, ``self.P`` at ``sample``
+        (module docstring). held: states that get no gain, keeping their estimate and their
+        variance (a Schmidt update; the Joseph form stays valid for any gain)."""
         z = np.array((sample.yaw_rate, sample.lateral_acceleration))
         z_predicted, H = self.measurement(self.x, sample.steer_angle, sample.speed)
         innovation = z - z_predicted
         PHt = self.P @ H.T
         S = H @ PHt + self._R
         K = PHt @ _inverse(S)
+        if held:
+            K[held] = 0.0
         self.x = self.x + K @ innovation
         I_KH = self._identity - K @ H
         P = I_KH @ self.P @ I_KH.T + K @ self._R @ K.T

@@ -455,22 +455,12 @@ class TrackEKF(ExtendedKalmanFilter):
             # no measurement (observers.ekf): the prediction only; the gating keeps the last a_y
             return Estimate(self.x, self.P, self._nan_innovation, self._nan_innovation_cov, False)
         self._last_lateral_acceleration = sample.lateral_acceleration
-
-        z = np.array((sample.yaw_rate, sample.lateral_acceleration))
-        z_predicted, H = self.measurement(self.x, sample.steer_angle, sample.speed)
-        innovation = z - z_predicted
-        PHt = self.P @ H.T
-        S = H @ PHt + self._R
-        K = PHt @ np.linalg.inv(S)
+        held = []  # Schmidt: held with their σ while not excited
         if not self.stiffness_excited(sample.lateral_acceleration):
-            K[STIFFNESS_FRONT:STIFFNESS_REAR + 1] = 0.0  # Schmidt: held with their σ  # fmt: skip
+            held += [STIFFNESS_FRONT, STIFFNESS_REAR]
         if not self.friction_excited(sample.lateral_acceleration, self.x[FRICTION]):
-            K[FRICTION] = 0.0
-        self.x = self.x + K @ innovation
-        I_KH = self._identity - K @ H
-        P = I_KH @ self.P @ I_KH.T + K @ self._R @ K.T  # Joseph form: valid for any gain
-        self.P = 0.5 * (P + P.T)
-        return Estimate(self.x, self.P, innovation, S, True)
+            held.append(FRICTION)
+        return self._update(sample, held)
 
     def _run_compiled(self, signals: np.ndarray) -> None:
         """No compiled kernel: the Python loop (about 1 s per 25 000 samples)."""
