@@ -145,29 +145,29 @@ def test_a_study_where_every_run_fails_still_reports_why(monkeypatch, tmp_path: 
     assert "4 × truth: SimulationError: step size too small" in text
 
 
-def test_the_seeds_of_a_point_run_as_one_batch(tiny_result):
-    """Batched truths agree with their single runs within the integration tolerance."""
+def test_the_seeds_of_a_point_run_as_one_batch():
+    """Batched truths agree with their single runs within the 7-DOF truth's accuracy targets
+    (issue #6: |Δr| ≤ 2e-4 deg/s, |Δβ| ≤ 5e-5 deg against the reference; measured here at
+    most 7.7e-7 rad/s and 8.3e-9 rad), at every point of the tiny study."""
     from truthsim.study import run as study_run
 
     study = study_from_mapping(TINY)
-    point = study.points()[5]
-    vehicle = study_run.point_vehicle(study, point)
-    truth_model = study_run.point_truth_model(study, point, vehicle)
-    spec = study_run.point_maneuver_spec(study, point, truth_model, vehicle)
-    batched, failed = study_run._simulate_seeds(study, point, truth_model, spec, vehicle)
-    assert not failed and [seed for seed, _ in batched] == [1, 2]
-    for seed, result in batched:
-        settings = study_run.SimulationSettings(seed=study_run.point_seeds(seed, point)[0])
-        alone = study_run.simulate_with_outcome(
-            truth_model, study_run.build_maneuver(spec, vehicle, None), vehicle.steering_ratio,
-            settings,
-        )  # fmt: skip
-        np.testing.assert_allclose(
-            result.truth["yaw_rate [rad/s]"], alone.truth["yaw_rate [rad/s]"], atol=2e-5
-        )
-        np.testing.assert_allclose(
-            result.truth["sideslip [rad]"], alone.truth["sideslip [rad]"], atol=2e-6
-        )
+    for point in study.points():
+        vehicle = study_run.point_vehicle(study, point)
+        truth_model = study_run.point_truth_model(study, point, vehicle)
+        spec = study_run.point_maneuver_spec(study, point, truth_model, vehicle)
+        batched, failed = study_run._simulate_seeds(study, point, truth_model, spec, vehicle)
+        assert not failed and [seed for seed, _ in batched] == [1, 2]
+        for seed, result in batched:
+            settings = study_run.SimulationSettings(seed=study_run.point_seeds(seed, point)[0])
+            alone = study_run.simulate_with_outcome(
+                truth_model, study_run.build_maneuver(spec, vehicle, None),
+                vehicle.steering_ratio, settings,
+            )  # fmt: skip
+            assert str(result.outcome) == str(alone.outcome)
+            for column, limit_deg in (("yaw_rate [rad/s]", 2e-4), ("sideslip [rad]", 5e-5)):
+                difference = result.truth[column] - alone.truth[column]
+                assert np.degrees(np.max(np.abs(difference))) <= limit_deg, (point.label, column)
 
 
 def test_a_bad_level_is_found_before_any_run(tmp_path: Path):
