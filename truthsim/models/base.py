@@ -33,6 +33,7 @@ from truthsim.errors import ConfigError
 
 if TYPE_CHECKING:
     from truthsim.vehicle import VehicleParameters
+    from tyres.base import TyreModel
 
 #: earth-frame position and heading columns every truth model writes (for drivers and plots)
 POSITION_X = "position_x [m]"
@@ -216,6 +217,12 @@ class TruthModel(ABC):
     def advance(self, state: np.ndarray, control: ControlInput, step: float) -> np.ndarray:
         """State one control interval later (discrete models)."""
         raise NotImplementedError(f"truth model {self.name!r} is continuous: use derivatives()")
+
+    def axle_tyres(self) -> tuple[TyreModel, TyreModel] | None:
+        """The tyre models of one front and one rear wheel, for what reads the tyres' own
+        curves (a study's steering amplitude and regime bands, :mod:`truthsim.study`), or None
+        for a model without tyre models (the default: the linear truths)."""
+        return None
 
     def loss_of_control(self, time: float, state: np.ndarray, control: ControlInput) -> str | None:
         """Why the vehicle at ``state`` (time [s], the control held from it) has lost control

@@ -445,6 +445,10 @@ class TwoTrackModel(TruthModel):
         a road of relative friction ``road_friction`` (1: the tyre files' grip)."""
         return cls(vehicle, road_friction=road_friction)
 
+    def axle_tyres(self) -> tuple[TyreModel, TyreModel]:
+        """The front and rear tyre (as the left-hand wheel), with the road friction."""
+        return self.tyre_front, self.tyre_rear
+
     def observer_parameters(self) -> SingleTrackParameters:
         """The vehicle's single-track data with the "actual" axle stiffness (SPEC §3b)."""
         front, rear = self.static_cornering_stiffness()

@@ -30,9 +30,9 @@ import pandas as pd
 
 from truthsim.models.base import TruthModel
 from truthsim.study.design import Study
+from truthsim.study.steering import magic_formula_tyres
 from truthsim.vehicle import GRAVITY
 from tyres.linear_range import linear_range_limits
-from tyres.magic_formula import MagicFormulaTyre
 
 #: width of the regime-map bins in a_y / (μ g)
 BIN_WIDTH = 0.1
@@ -62,9 +62,10 @@ class RegimeBands:
 def regime_bands(truth_model: TruthModel) -> RegimeBands | None:
     """The bands of the truth's tyres at static load (module docstring); None for a truth
     without Magic Formula tyres (a linear truth has no nonlinear regime)."""
-    front, rear = getattr(truth_model, "tyre_front", None), getattr(truth_model, "tyre_rear", None)
-    if not (isinstance(front, MagicFormulaTyre) and isinstance(rear, MagicFormulaTyre)):
+    tyres = magic_formula_tyres(truth_model)
+    if tyres is None:
         return None
+    front, rear = tyres
     vehicle = truth_model.observer_parameters()
     weight = vehicle.mass * GRAVITY
     loads = {

@@ -50,10 +50,10 @@ def steering_for_lateral_acceleration(
     truth_model: TruthModel, steering_ratio: float, speed: float, lateral_acceleration: float
 ) -> SteeringAmplitude:
     """The amplitude whose steady-state turn at ``speed`` [m/s] has ``lateral_acceleration``
-    [m/s²] on ``truth_model`` (module docstring). Tyres come from the model's ``tyre_front``
-    and ``tyre_rear`` when they are Magic Formula tyres (one wheel each, as the 7-DOF truth
-    has them, with its road friction); any other model is taken as linear with its observer
-    parameters' axle stiffness.
+    [m/s²] on ``truth_model`` (module docstring). Tyres come from the model's
+    :meth:`~truthsim.models.base.TruthModel.axle_tyres` when they are Magic Formula tyres (the
+    7-DOF truth's, with its road friction); any other model is taken as linear with its
+    observer parameters' axle stiffness.
 
     The angle is the largest steady-state δ up to that a_y: when the rear axle saturates
     first (an oversteering car at the limit) the steady-state δ falls again near the limit,
@@ -63,9 +63,7 @@ def steering_for_lateral_acceleration(
     ``reachable`` is False."""
     vehicle = truth_model.observer_parameters()
     a, b, length = vehicle.cg_to_front_axle, vehicle.cg_to_rear_axle, vehicle.wheelbase
-    tyre_front = getattr(truth_model, "tyre_front", None)
-    tyre_rear = getattr(truth_model, "tyre_rear", None)
-    if not (isinstance(tyre_front, MagicFormulaTyre) and isinstance(tyre_rear, MagicFormulaTyre)):
+    if magic_formula_tyres(truth_model) is None:
         slip_front = vehicle.mass * lateral_acceleration * b / length
         slip_front /= vehicle.cornering_stiffness_front
         slip_rear = vehicle.mass * lateral_acceleration * a / length
@@ -108,8 +106,9 @@ def _steady_state_curves(truth_model: TruthModel) -> _SteadyStateCurves:
     load_rear = vehicle.mass * GRAVITY * a / length / 2.0
     force_per_front = vehicle.mass * b / length / 2.0
     force_per_rear = vehicle.mass * a / length / 2.0
-    slip_front, force_front = _rising_branch(truth_model.tyre_front, load_front)
-    slip_rear, force_rear = _rising_branch(truth_model.tyre_rear, load_rear)
+    tyre_front, tyre_rear = magic_formula_tyres(truth_model)
+    slip_front, force_front = _rising_branch(tyre_front, load_front)
+    slip_rear, force_rear = _rising_branch(tyre_rear, load_rear)
     limit = min(force_front[-1] / force_per_front, force_rear[-1] / force_per_rear)
     return _SteadyStateCurves(
         force_per_front, force_per_rear, slip_front, force_front, slip_rear, force_rear, limit
@@ -123,3 +122,13 @@ def _rising_branch(tyre: MagicFormulaTyre, vertical_load: float) -> tuple[np.nda
     angles = np.linspace(0.0, peak.slip_angle, STEADY_STATE_SAMPLES)
     forces = np.abs(centred_lateral_force(tyre, vertical_load, angles))
     return angles, np.maximum.accumulate(forces)
+
+
+def magic_formula_tyres(
+    truth_model: TruthModel,
+) -> tuple[MagicFormulaTyre, MagicFormulaTyre] | None:
+    """The truth model's front and rear tyre when both are Magic Formula tyres, else None."""
+    tyres = truth_model.axle_tyres()
+    if tyres is None or not all(isinstance(tyre, MagicFormulaTyre) for tyre in tyres):
+        return None
+    return tyres
