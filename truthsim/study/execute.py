@@ -87,8 +87,7 @@ def run_study(
     store = None
     if out is not None:
         out = prepare_output_folder(Path(out), force=force)
-        store = RunStore.open(Path(out) / STORE_NAME, study.name, study.fingerprint(),
-                              restart=restart)  # fmt: skip
+        store = RunStore.open(out / STORE_NAME, study.name, study.fingerprint(), restart=restart)
     started = clock.perf_counter()
     try:
         stored = store.results() if store is not None else {}
@@ -106,9 +105,8 @@ def run_study(
             results[result.key] = result
             done += 1
             if progress:
-                progress(done, len(points), f"{points_by_key[result.key].label}")
+                progress(done, len(points), points[result.index].label)
 
-        points_by_key = {p.key: p for p in points}
         if todo:
             if dask is not None:
                 _run_dask(study, todo, workers, dask, keep)
