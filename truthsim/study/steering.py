@@ -32,7 +32,9 @@ from truthsim.vehicle import GRAVITY
 from tyres.linear_range import centred_lateral_force, peak_lateral_force
 from tyres.magic_formula import MagicFormulaTyre
 
-#: samples of the steady-state curves (slip angle up to the peak, a_y up to the target)
+#: samples of the steady-state curves (slip angle up to the peak, a_y up to the target): the
+#: amplitudes differ from those with 20 000 samples by at most 6e-6 relative (paper sedan,
+#: 80 km/h, 0.1-1.0 μg on μ = 1 and 0.35)
 STEADY_STATE_SAMPLES = 400
 
 
