@@ -15,6 +15,26 @@ Many logs at once (:func:`observers.batch.run_many`): one ``prange`` loop per fi
 logs: log i is rows starts[i]:starts[i + 1] of the stacked signals and outputs, with its own
 prior, R and parameter row. Each log runs the same compiled single-log kernel as alone, so the
 results are bitwise those of the single-log kernel.
+
+The compiled model functions, a public contract for any other compiled cycle that runs the
+built-in filters' models (the UKF's, :mod:`observers.kernels.unscented`):
+:func:`compiled_model_function` and the module attributes ``adaptive_ekf_transition``,
+``fixed_ekf_transition``, ``zoh_transition``, ``dugoff_ekf_transition``,
+``track_ekf_transition``, ``rate_state_measurement``, ``zoh_measurement``,
+``track_ekf_measurement``, ``nothing_held`` and ``track_ekf_held``. Each is the function of
+the same name in :mod:`observers.kernels.single_track`, :mod:`~observers.kernels.dugoff` or
+:mod:`~observers.kernels.track`, compiled, with that function's calling convention::
+
+    transition(x, steer_angle, speed, time_step, previous_lateral_acceleration,
+               parameters, x_next, F, Qd) -> None
+    measurement(x, steer_angle, speed, parameters, h, H) -> None
+    held(x, lateral_acceleration, parameters, held_mask) -> bool
+
+F, Qd and H must be zeros on entry. A caller may rely on these names and signatures, on the
+parameter record of the filter's ``kernel_parameters()``, and on what ``x_next``, ``h`` and
+``held_mask`` hold; F and H are the EKF's Jacobians and Qd its discrete process noise (an
+additive-noise UKF may use Qd as its Q). Importing this module registers the model functions
+with numba (``register_jitable``), so that compiled code may also call them directly.
 """
 
 from __future__ import annotations
@@ -55,21 +75,22 @@ for _function in (
     register_jitable(_function)
 
 
-def _hook(function):  # noqa: ANN001, ANN202 - a model function in, its compiled form out
-    """A model function as a compiled value the cycle can be given (inlined into the kernel)."""
+def compiled_model_function(function):  # noqa: ANN001, ANN202 - a function in, compiled out
+    """A model function as a compiled value a compiled cycle can be given as an argument
+    (numba inlines it into the kernel that calls it)."""
     return njit(cache=True, inline="always")(function)
 
 
-_adaptive_ekf_transition = _hook(single_track.adaptive_ekf_transition)
-_fixed_ekf_transition = _hook(single_track.fixed_ekf_transition)
-_zoh_transition = _hook(single_track.zoh_transition)
-_dugoff_ekf_transition = _hook(dugoff.dugoff_ekf_transition)
-_track_ekf_transition = _hook(track.track_ekf_transition)
-_rate_state_measurement = _hook(single_track.rate_state_measurement)
-_zoh_measurement = _hook(single_track.zoh_measurement)
-_track_ekf_measurement = _hook(track.track_ekf_measurement)
-_nothing_held = _hook(single_track.nothing_held)
-_track_ekf_held = _hook(track.track_ekf_held)
+adaptive_ekf_transition = compiled_model_function(single_track.adaptive_ekf_transition)
+fixed_ekf_transition = compiled_model_function(single_track.fixed_ekf_transition)
+zoh_transition = compiled_model_function(single_track.zoh_transition)
+dugoff_ekf_transition = compiled_model_function(dugoff.dugoff_ekf_transition)
+track_ekf_transition = compiled_model_function(track.track_ekf_transition)
+rate_state_measurement = compiled_model_function(single_track.rate_state_measurement)
+zoh_measurement = compiled_model_function(single_track.zoh_measurement)
+track_ekf_measurement = compiled_model_function(track.track_ekf_measurement)
+nothing_held = compiled_model_function(single_track.nothing_held)
+track_ekf_held = compiled_model_function(track.track_ekf_held)
 
 
 # --- one log ---------------------------------------------------------------------------------
@@ -86,9 +107,9 @@ def adaptive_ekf_log(
 ) -> None:
     """``adaptive-ekf`` over one log: signals (n, 5) in, the output arrays (n, …) filled."""
     ekf_log(
-        _adaptive_ekf_transition,
-        _rate_state_measurement,
-        _nothing_held,
+        adaptive_ekf_transition,
+        rate_state_measurement,
+        nothing_held,
         6,
         signals,
         initial_state,
@@ -114,9 +135,9 @@ def fixed_ekf_log(
 ) -> None:
     """``fixed-ekf`` over one log (as :func:`adaptive_ekf_log`)."""
     ekf_log(
-        _fixed_ekf_transition,
-        _rate_state_measurement,
-        _nothing_held,
+        fixed_ekf_transition,
+        rate_state_measurement,
+        nothing_held,
         4,
         signals,
         initial_state,
@@ -142,9 +163,9 @@ def adaptive_ekf_zoh_log(
 ) -> None:
     """``adaptive-ekf-zoh`` over one log (as :func:`adaptive_ekf_log`)."""
     ekf_log(
-        _zoh_transition,
-        _zoh_measurement,
-        _nothing_held,
+        zoh_transition,
+        zoh_measurement,
+        nothing_held,
         4,
         signals,
         initial_state,
@@ -170,9 +191,9 @@ def dugoff_ekf_log(
 ) -> None:
     """``dugoff-ekf`` over one log (as :func:`adaptive_ekf_log`)."""
     ekf_log(
-        _dugoff_ekf_transition,
-        _rate_state_measurement,
-        _nothing_held,
+        dugoff_ekf_transition,
+        rate_state_measurement,
+        nothing_held,
         7,
         signals,
         initial_state,
@@ -198,9 +219,9 @@ def track_ekf_log(
 ) -> None:
     """``track-ekf`` over one log (as :func:`adaptive_ekf_log`)."""
     ekf_log(
-        _track_ekf_transition,
-        _track_ekf_measurement,
-        _track_ekf_held,
+        track_ekf_transition,
+        track_ekf_measurement,
+        track_ekf_held,
         7,
         signals,
         initial_state,

@@ -263,13 +263,11 @@ def ukf_log(
 
 # --- the models: the EKFs' model functions as observers.kernels.compiled compiles them, and
 # what the UKFs add (observers.kernels.unscented_models) --------------------------------------
-def _hook(function):  # noqa: ANN001, ANN202 - as observers.kernels.compiled._hook
-    return njit(cache=True, inline="always")(function)
-
-
-_unprojected = _hook(unscented_models.unprojected)
-_track_ekf_project = _hook(track.track_ekf_project)
-_track_ukf_transition = _hook(unscented_models.track_ukf_transition)
+_unprojected = ekf_kernels.compiled_model_function(unscented_models.unprojected)
+_track_ekf_project = ekf_kernels.compiled_model_function(track.track_ekf_project)
+_track_ukf_transition = ekf_kernels.compiled_model_function(
+    unscented_models.track_ukf_transition
+)
 
 
 @njit(cache=True)
@@ -289,9 +287,9 @@ def adaptive_ukf_log(
     """``ukf`` over one log: signals (n, 5) in, the output arrays (n, …) filled."""
     ukf_log(
         _unprojected,
-        ekf_kernels._adaptive_ekf_transition,
-        ekf_kernels._rate_state_measurement,
-        ekf_kernels._nothing_held,
+        ekf_kernels.adaptive_ekf_transition,
+        ekf_kernels.rate_state_measurement,
+        ekf_kernels.nothing_held,
         6,
         signals,
         initial_state,
@@ -325,8 +323,8 @@ def track_ukf_log(
     ukf_log(
         _track_ekf_project,
         _track_ukf_transition,
-        ekf_kernels._track_ekf_measurement,
-        ekf_kernels._track_ekf_held,
+        ekf_kernels.track_ekf_measurement,
+        ekf_kernels.track_ekf_held,
         7,
         signals,
         initial_state,
