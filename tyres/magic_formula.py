@@ -47,11 +47,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
+from types import SimpleNamespace
 from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from . import magic_formula_equations as equations
 from .base import TyreModel
 from .tir import MissingCoefficientError, TirFile, TirValueError, read_tir
 
@@ -65,8 +67,6 @@ __all__ = [
     "SCALING_FACTORS",
 ]
 
-#: Small force [N] added to Cx Dx and Cy Dy (Pacejka's epsilon) so that Fz = 0 gives B = 0.
-_EPSILON_FORCE = 1e-9
 
 #: PROPERTY_FILE_FORMAT values whose equations are the MF 5.2 / PAC2002 set used here.
 SUPPORTED_FILE_FORMATS = frozenset({"PAC2002", "PAC96", "MF_05", "MF_52"})
@@ -377,16 +377,36 @@ def _common_shape(first: np.ndarray, second: np.ndarray) -> tuple[np.ndarray, np
     return np.broadcast_to(first, shape).copy(), np.broadcast_to(second, shape).copy()
 
 
-def _magic_sine(B, C, D, E, x):
-    """D sin(C atan(B x - E (B x - atan(B x)))): the Magic Formula itself (Pacejka §4.3.1)."""
-    Bx = B * x
-    return D * np.sin(C * np.arctan(Bx - E * (Bx - np.arctan(Bx))))
+#: the numeric fields of MagicFormulaCoefficients, in declaration order
+FILE_COEFFICIENTS = tuple(
+    item.name
+    for item in fields(MagicFormulaCoefficients)
+    if item.name not in ("combined", "source", "defaulted")
+)
+#: the names of a tyre's parameter record (:attr:`MagicFormulaTyre.parameters`), in order
+PARAMETER_FIELDS = (
+    "reference_load", "combined_slip", "mirrored", *FILE_COEFFICIENTS,
+    *COMBINED_SLIP_COEFFICIENTS,
+)  # fmt: skip
 
 
-def _magic_cosine(B, C, E, x):
-    """cos(C atan(B x - E (B x - atan(B x)))), the weighting function of combined slip."""
-    Bx = B * x
-    return np.cos(C * np.arctan(Bx - E * (Bx - np.arctan(Bx))))
+def parameter_values(
+    coefficients: MagicFormulaCoefficients, combined_slip: bool, mirrored: bool
+) -> dict[str, float]:
+    """The parameter record of a tyre as {name: float}, names :data:`PARAMETER_FIELDS`:
+    reference load LFZO FNOMIN [N], the flags as 1.0 / 0.0, the file's coefficients and
+    the combined-slip ones (0.0 for pure-slip data, then unused)."""
+    values = {
+        "reference_load": float(coefficients.reference_load),
+        "combined_slip": 1.0 if combined_slip else 0.0,
+        "mirrored": 1.0 if mirrored else 0.0,
+    }
+    for name in FILE_COEFFICIENTS:
+        values[name] = float(getattr(coefficients, name))
+    for name in COMBINED_SLIP_COEFFICIENTS:
+        combined = coefficients.combined
+        values[name] = 0.0 if combined is None else float(getattr(combined, name))
+    return values
 
 
 class MagicFormulaTyre(TyreModel):
@@ -426,6 +446,13 @@ class MagicFormulaTyre(TyreModel):
         self.combined_slip = bool(combined_slip)
         self.mirrored = bool(mirrored)
         self.nominal_load = coefficients.nominal_load
+        #: the flat parameter record the equations read (:mod:`tyres.magic_formula_equations`):
+        #: every coefficient by its file name, ``reference_load``, ``combined_slip`` and
+        #: ``mirrored`` (1.0 / 0.0); :func:`tyres.magic_formula_kernel.coefficient_record`
+        #: copies it for compiled code
+        self.parameters = SimpleNamespace(
+            **parameter_values(coefficients, self.combined_slip, self.mirrored)
+        )
         self.reference_load = coefficients.reference_load
         self.unloaded_radius = coefficients.unloaded_radius
 
@@ -485,18 +512,15 @@ class MagicFormulaTyre(TyreModel):
         slip_ratio [-], camber [rad]. Combined: Fx = Gxa Fx0 (4.E50),
         Fy = Gyk Fy0 + SVyk (4.E58).
         """
-        Fz, alpha, kappa, gamma = self._inputs(vertical_load, slip_angle, slip_ratio, camber)
-        c = self.coefficients
-        dfz = (Fz - self.reference_load) / self.reference_load  # (4.E2a)
-        Fx0 = self._pure_longitudinal(Fz, dfz, kappa, gamma * c.LGAX)
-        Fy0, mu_y = self._pure_lateral(Fz, dfz, alpha, gamma * c.LGAY)
-        if not self.combined_slip:
-            Fx, Fy = _common_shape(Fx0, Fy0)
-        else:
-            G_xa, G_yk = self._combined_weights(dfz, alpha, kappa)
-            S_Vyk = self._kappa_induced_side_force(Fz, dfz, mu_y, alpha, kappa, gamma * c.LGAY)
-            Fx, Fy = G_xa * Fx0, G_yk * Fy0 + S_Vyk
-        return (Fx, -Fy) if self.mirrored else (Fx, Fy)
+        camber = float(camber) if np.ndim(camber) == 0 else np.asarray(camber, dtype=float)
+        Fx, Fy = equations.forces(
+            self.parameters,
+            np.asarray(vertical_load, dtype=float),
+            np.asarray(slip_angle, dtype=float),
+            np.asarray(slip_ratio, dtype=float),
+            camber,
+        )
+        return (Fx, Fy) if self.combined_slip else _common_shape(Fx, Fy)
 
     def pure_slip_forces(
         self,
@@ -507,10 +531,10 @@ class MagicFormulaTyre(TyreModel):
     ) -> tuple[np.ndarray, np.ndarray]:
         """Pure-slip forces ``(Fx0(kappa), Fy0(alpha))`` [N], eqs (4.E9) and (4.E19)."""
         Fz, alpha, kappa, gamma = self._inputs(vertical_load, slip_angle, slip_ratio, camber)
-        c = self.coefficients
-        dfz = (Fz - self.reference_load) / self.reference_load
-        Fx0 = self._pure_longitudinal(Fz, dfz, kappa, gamma * c.LGAX)
-        Fy0, _ = self._pure_lateral(Fz, dfz, alpha, gamma * c.LGAY)
+        c = self.parameters
+        dfz = equations.normalised_load_increment(c, Fz)
+        Fx0 = equations.pure_longitudinal_force(c, Fz, dfz, kappa, gamma * c.LGAX)
+        Fy0, _ = equations.pure_lateral_force(c, Fz, dfz, alpha, gamma * c.LGAY)
         Fx0, Fy0 = _common_shape(Fx0, Fy0)
         return (Fx0, -Fy0) if self.mirrored else (Fx0, Fy0)
 
@@ -526,8 +550,8 @@ class MagicFormulaTyre(TyreModel):
                 f"{self.coefficients.source}: no combined-slip coefficients in this tyre"
             )
         Fz, alpha, kappa, _ = self._inputs(vertical_load, slip_angle, slip_ratio, 0.0)
-        dfz = (Fz - self.reference_load) / self.reference_load
-        return self._combined_weights(dfz, alpha, kappa)
+        dfz = equations.normalised_load_increment(self.parameters, Fz)
+        return equations.combined_slip_weights(self.parameters, dfz, alpha, kappa)
 
     def cornering_stiffness(self, vertical_load: ArrayLike, camber: ArrayLike = 0.0) -> np.ndarray:
         """Cornering stiffness magnitude ``|Kya|`` [N/rad] (PAC2002 form of eq. 4.E25).
@@ -548,11 +572,10 @@ class MagicFormulaTyre(TyreModel):
         ``ay = alpha + SHy`` and ``By = Kya / (Cy Dy)``; for a mirrored tyre SHy and SVy
         are those of the mirrored curve.
         """
-        c = self.coefficients
+        c = self.parameters
         Fz, _, _, gamma = self._inputs(vertical_load, 0.0, 0.0, camber)
-        dfz = (Fz - self.reference_load) / self.reference_load
-        gamma_y = gamma * c.LGAY
-        K_ya, C_y, D_y, S_Hy, S_Vy, _ = self._lateral_terms(Fz, dfz, gamma_y)
+        dfz = equations.normalised_load_increment(c, Fz)
+        K_ya, C_y, D_y, S_Hy, S_Vy, _ = equations.lateral_terms(c, Fz, dfz, gamma * c.LGAY)
         if self.mirrored:
             S_Hy, S_Vy = -S_Hy, -S_Vy
         return LateralFactors(K_ya, np.broadcast_to(C_y, np.shape(K_ya)), D_y, S_Hy, S_Vy)
@@ -561,16 +584,17 @@ class MagicFormulaTyre(TyreModel):
         self, vertical_load: ArrayLike, camber: ArrayLike = 0.0
     ) -> LongitudinalFactors:
         """Kxk, Cx, Dx, SHx, SVx of the pure longitudinal curve at a load [N], camber [rad]."""
-        c = self.coefficients
+        c = self.parameters
         Fz, _, _, gamma = self._inputs(vertical_load, 0.0, 0.0, camber)
-        dfz = (Fz - self.reference_load) / self.reference_load
-        K_xk, C_x, D_x, S_Hx, S_Vx = self._longitudinal_terms(Fz, dfz, gamma * c.LGAX)
+        dfz = equations.normalised_load_increment(c, Fz)
+        K_xk, C_x, D_x, S_Hx, S_Vx = equations.longitudinal_terms(c, Fz, dfz, gamma * c.LGAX)
         return LongitudinalFactors(K_xk, np.broadcast_to(C_x, np.shape(D_x)), D_x, S_Hx, S_Vx)
 
     # ---------------------------------------------------------------- the equations
 
     def _inputs(self, vertical_load, slip_angle, slip_ratio, camber):
-        """Float arrays (they broadcast in the equations); negative loads become 0.
+        """Float arrays (they broadcast in the equations), the file's characteristic: for a
+        mirrored tyre the slip angle and camber negated; negative loads become 0.
 
         A scalar camber stays a Python float, so the usual camber = 0 costs no array work.
         """
@@ -581,89 +605,3 @@ class MagicFormulaTyre(TyreModel):
         if self.mirrored:  # evaluate the file's characteristic at (-alpha, -gamma)
             alpha, gamma = -alpha, -gamma
         return Fz, alpha, kappa, gamma
-
-    def _longitudinal_terms(self, Fz, dfz, gamma_x):
-        """Kxk, Cx, Dx, SHx, SVx: Pacejka eqs (4.E11)-(4.E18) (Ex depends on the slip)."""
-        c = self.coefficients
-        C_x = c.PCX1 * c.LCX  # (4.E11)
-        mu_x = (c.PDX1 + c.PDX2 * dfz) * (1.0 - c.PDX3 * gamma_x**2) * c.LMUX  # (4.E13)
-        D_x = mu_x * Fz  # (4.E12)
-        K_xk = Fz * (c.PKX1 + c.PKX2 * dfz) * np.exp(c.PKX3 * dfz) * c.LKX  # (4.E15)
-        S_Hx = (c.PHX1 + c.PHX2 * dfz) * c.LHX  # (4.E17)
-        S_Vx = Fz * (c.PVX1 + c.PVX2 * dfz) * c.LVX * c.LMUX  # (4.E18)
-        return K_xk, C_x, D_x, S_Hx, S_Vx
-
-    def _pure_longitudinal(self, Fz, dfz, kappa, gamma_x):
-        """Fx0 [N], Pacejka eq. (4.E9): Dx sin(Cx atan(Bx kx - Ex(Bx kx - atan Bx kx))) + SVx."""
-        c = self.coefficients
-        K_xk, C_x, D_x, S_Hx, S_Vx = self._longitudinal_terms(Fz, dfz, gamma_x)
-        kappa_x = kappa + S_Hx  # (4.E10)
-        E_x = (c.PEX1 + c.PEX2 * dfz + c.PEX3 * dfz**2) * (1.0 - c.PEX4 * np.sign(kappa_x))
-        E_x = np.minimum(E_x * c.LEX, 1.0)  # (4.E14), Ex <= 1
-        B_x = K_xk / (C_x * D_x + _EPSILON_FORCE)  # (4.E16)
-        return _magic_sine(B_x, C_x, D_x, E_x, kappa_x) + S_Vx  # (4.E9), SVx outside the sine
-
-    def _lateral_terms(self, Fz, dfz, gamma_y):
-        """Kya, Cy, Dy, SHy, SVy, mu_y: Pacejka eqs (4.E21)-(4.E30), PAC2002 Kya."""
-        c = self.coefficients
-        Fz0 = self.reference_load  # Fz0' = LFZO FNOMIN, (4.E1)
-        K_ya = (  # (4.E25), MF 5.2 form; negative (ISO) because PKY1 < 0
-            c.PKY1
-            * Fz0
-            * np.sin(2.0 * np.arctan(Fz / (c.PKY2 * Fz0)))
-            * (1.0 - c.PKY3 * abs(gamma_y))
-            * c.LKY
-        )
-        C_y = c.PCY1 * c.LCY  # (4.E21)
-        mu_y = (c.PDY1 + c.PDY2 * dfz) * (1.0 - c.PDY3 * gamma_y**2) * c.LMUY  # (4.E23)
-        D_y = mu_y * Fz  # (4.E22)
-        S_Hy = (c.PHY1 + c.PHY2 * dfz) * c.LHY + c.PHY3 * gamma_y  # (4.E27)
-        S_Vy = Fz * ((c.PVY1 + c.PVY2 * dfz) * c.LVY + (c.PVY3 + c.PVY4 * dfz) * gamma_y) * c.LMUY
-        return K_ya, C_y, D_y, S_Hy, S_Vy, mu_y  # S_Vy: (4.E29)
-
-    def _pure_lateral(self, Fz, dfz, alpha, gamma_y):
-        """(Fy0 [N], mu_y [-]), Pacejka eq. (4.E19) with alpha_y = alpha + SHy (4.E20)."""
-        c = self.coefficients
-        K_ya, C_y, D_y, S_Hy, S_Vy, mu_y = self._lateral_terms(Fz, dfz, gamma_y)
-        alpha_y = alpha + S_Hy  # (4.E20)
-        E_y = (c.PEY1 + c.PEY2 * dfz) * (1.0 - (c.PEY3 + c.PEY4 * gamma_y) * np.sign(alpha_y))
-        E_y = np.minimum(E_y * c.LEY, 1.0)  # (4.E24), Ey <= 1
-        B_y = K_ya / (C_y * D_y + _EPSILON_FORCE)  # (4.E26)
-        Fy0 = _magic_sine(B_y, C_y, D_y, E_y, alpha_y) + S_Vy  # (4.E19), SVy outside the sine
-        return Fy0, mu_y
-
-    def _combined_weights(self, dfz, alpha, kappa):
-        """(Gxa, Gyk): Pacejka eqs (4.E51)-(4.E57) and (4.E59)-(4.E65)."""
-        c = self.coefficients
-        r = c.combined
-        # Fx reduction by slip angle
-        B_xa = r.RBX1 * np.cos(np.arctan(r.RBX2 * kappa)) * c.LXAL  # (4.E54)
-        C_xa = r.RCX1  # (4.E55)
-        E_xa = np.minimum(r.REX1 + r.REX2 * dfz, 1.0)  # (4.E56)
-        S_Hxa = r.RHX1  # (4.E57)
-        alpha_s = alpha + S_Hxa  # (4.E53)
-        G_xa = (  # (4.E51) / (4.E52)
-            _magic_cosine(B_xa, C_xa, E_xa, alpha_s) / _magic_cosine(B_xa, C_xa, E_xa, S_Hxa)
-        )
-        # Fy reduction by slip ratio
-        B_yk = r.RBY1 * np.cos(np.arctan(r.RBY2 * (alpha - r.RBY3))) * c.LYKA  # (4.E62)
-        C_yk = r.RCY1  # (4.E63)
-        E_yk = np.minimum(r.REY1 + r.REY2 * dfz, 1.0)  # (4.E64)
-        S_Hyk = r.RHY1 + r.RHY2 * dfz  # (4.E65)
-        kappa_s = kappa + S_Hyk  # (4.E61)
-        G_yk = (  # (4.E59) / (4.E60)
-            _magic_cosine(B_yk, C_yk, E_yk, kappa_s) / _magic_cosine(B_yk, C_yk, E_yk, S_Hyk)
-        )
-        return G_xa, G_yk
-
-    def _kappa_induced_side_force(self, Fz, dfz, mu_y, alpha, kappa, gamma_y):
-        """SVyk [N], the side force induced by longitudinal slip, eqs (4.E66)-(4.E67)."""
-        c = self.coefficients
-        r = c.combined
-        D_Vyk = (  # (4.E67)
-            mu_y
-            * Fz
-            * (r.RVY1 + r.RVY2 * dfz + r.RVY3 * gamma_y)
-            * np.cos(np.arctan(r.RVY4 * alpha))
-        )
-        return D_Vyk * np.sin(r.RVY5 * np.arctan(r.RVY6 * kappa)) * c.LVYKA  # (4.E66)
