@@ -149,6 +149,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from types import SimpleNamespace
 
 import numpy as np
 import pandas as pd
@@ -159,6 +160,7 @@ from maneuvers.base import VehiclePose
 from observers import log as cols
 from observers.model import SingleTrackParameters
 from truthsim.errors import ConfigError
+from truthsim.models import two_track_equations as equations
 from truthsim.models.base import (
     POSITION_X,
     POSITION_Y,
@@ -172,7 +174,14 @@ from truthsim.models.base import (
     TruthModel,
     TruthSignals,
 )
-from truthsim.models.two_track_kernel import VEHICLE_DTYPE, TwoTrackKernel
+from truthsim.models.two_track_kernel import VEHICLE_DTYPE, TwoTrackKernel, axle_slip_angles
+from truthsim.models.two_track_parameters import (
+    DEFAULT_SOLVER,
+    DEFAULT_SPEED_HOLD,
+    PARAMETER_FIELDS,
+    SpeedHoldGains,
+    parameter_values,
+)
 from truthsim.vehicle import GRAVITY, VehicleParameters
 from tyres.base import TyreModel
 from tyres.linear_range import peak_lateral_force
@@ -281,24 +290,6 @@ SECANT_SLIP_ANGLE_GUARD = 1e-3
 #: slip-angle step [rad] of the central difference that gives the tangent stiffness
 TANGENT_SLIP_ANGLE_STEP = 1e-5
 
-# Solver, chosen with benchmarks/solver_choice.py (issue #6): the loop of truthsim.pipeline.simulate
-# (one scipy solver per run, re-targeted at each 10 ms sample, truthsim.pipeline.held_control) on
-# the sine manoeuvre of docs/guide/simulate.md (80 km/h, 60 deg, 10 s, 0.73 g), the ISO 3888-1 lane
-# change (40
-# km/h) and the overtaking (100 km/h), errors against Radau rtol 1e-10. Targets: r within 2e-4
-# deg/s, β within 5e-5 deg, v_x within 1e-4 m/s. DOP853 at rtol 1e-3, atol 1e-5 was the fastest
-# setting within them on all three: max error r 2.9e-5 deg/s, β 5.8e-8 deg (sine, 16 277
-# right-hand-side evaluations); r 7.6e-5, β 2.6e-7 (lane change, 28 465); r 3.9e-7, β 3.7e-10
-# (overtaking, 13 129). The wheel-spin modes (eigenvalues to about −450 1/s at 80 km/h, ∝ 1/speed)
-# bound an explicit step by stability, not by the tolerance; DOP853's larger stability region covers
-# a 10 ms interval in one or two steps, where RK23 needs three or more. RK23 misses r at rtol 1e-3
-# (2.6e-4 sine, 4.8e-4 lane change) and 3e-4 (2.1e-4 lane change) and took 1.4-1.5x the time at
-# 1e-4; RK45 rtol 1e-3 passes at 1.1-1.5x the time.
-# The implicit methods (one solve_ivp call per sample) pay more per step than they save
-# (Radau rtol 1e-3: about 6x the time on the sine) or miss the targets (BDF and LSODA down to
-# rtol 1e-5). The former setting, RK23 rtol 1e-3 with one solve_ivp call per sample, gave
-# r 2.3e-4 deg/s on the sine.
-DEFAULT_SOLVER = SolverSettings(method="DOP853", rtol=1e-3, atol=1e-5)
 
 # Loss of control (TwoTrackModel.loss_of_control): a run stops at the first sample where one of
 # these holds. On the built-in suites (paper-7dof, tyre-regimes up to 0.95 g) the largest values
@@ -317,26 +308,6 @@ AXLE_SLIDE_LIMIT = 2.0
 #: |slip ratio κ| [-] of a wheel (ω R_e − v_x) / max(|v_x|, v_low), body speed as the
 #: reference: a wheel locking or spinning up (the tyres' peak Fx is at |κ| ≈ 0.1)
 WHEEL_SLIP_LIMIT = 0.5
-
-
-@dataclass(frozen=True)
-class SpeedHoldGains:
-    """Gains of the speed-hold PI controller (module docstring for the law).
-
-    proportional [1/s] (k_p), integral [1/s^2] (k_i): with the tyres' slip dynamics much
-    faster, the speed loop is s² + k_p s + k_i = 0; the defaults k_p = 4 /s, k_i = 4 /s²
-    put both poles at −2 rad/s (critically damped, 2 rad/s bandwidth), which keeps the
-    speed within a few hundredths of a m/s of the target in the docs/guide/simulate.md manoeuvres.
-    max_acceleration [m/s^2] (a_max): soft limit of the commanded acceleration, ±0.3 g.
-    """
-
-    proportional: float = 4.0
-    integral: float = 4.0
-    max_acceleration: float = 3.0
-
-    def __post_init__(self) -> None:
-        for name in ("proportional", "integral", "max_acceleration"):
-            positive(f"SpeedHoldGains.{name}", getattr(self, name), error=ConfigError)
 
 
 @dataclass(frozen=True)
@@ -384,6 +355,9 @@ class TwoTrackModel(TruthModel):
     has_road_bank = True
     #: DOP853, rtol 1e-3, atol 1e-5: see the benchmark numbers at DEFAULT_SOLVER
     solver = DEFAULT_SOLVER
+    #: the compiled right-hand side this model declares: built with ``compiled_rates.of(model)``
+    #: from :meth:`kernel_parameters` and the tyres' records (Magic Formula tyres only)
+    compiled_rates = TwoTrackKernel
 
     def __init__(
         self,
@@ -391,7 +365,7 @@ class TwoTrackModel(TruthModel):
         *,
         tyre_front: TyreModel | None = None,
         tyre_rear: TyreModel | None = None,
-        speed_hold: SpeedHoldGains = SpeedHoldGains(),
+        speed_hold: SpeedHoldGains = DEFAULT_SPEED_HOLD,
         rolling_resistance_coefficient: float = 0.0,
         drag_area: float = 0.0,
         air_density: float = 1.2,
@@ -463,29 +437,20 @@ class TwoTrackModel(TruthModel):
         if extra:  # the frame's columns: the class's, then roll and bank (module docstring)
             self.signals = dataclasses.replace(TRUTH_SIGNALS, columns=TRUTH_SIGNALS.columns + extra)
 
-        a, b = vehicle.cg_to_front_axle, vehicle.cg_to_rear_axle
-        self._wheel_x = np.array([a, a, -b, -b])
-        self._wheel_y = 0.5 * np.array(
-            [data.track_front, -data.track_front, data.track_rear, -data.track_rear]
+        #: the parameter record the right-hand side reads, Python and compiled
+        #: (:mod:`truthsim.models.two_track_equations`; fields :data:`PARAMETER_FIELDS`)
+        self.parameters = SimpleNamespace(**parameter_values(self))
+        p = self.parameters
+        #: per-wheel geometry, FL, FR, RL, RR: the numpy right-hand side's (n, 4) arrays
+        self._wheel_x = np.array(
+            [p.cg_to_front_axle, p.cg_to_front_axle, -p.cg_to_rear_axle, -p.cg_to_rear_axle]
         )
-        self._wheel_x_list = [float(x) for x in self._wheel_x]
-        self._wheel_y_list = [float(y) for y in self._wheel_y]
-        self._wheel_inertia = np.array(
-            [data.wheel_inertia_front] * 2 + [data.wheel_inertia_rear] * 2
-        )
-        self._wheel_radius = data.wheel_radius
-        self._weight = vehicle.mass * GRAVITY
-        front_axle_load, _ = vehicle.static_axle_loads()
-        self._static_front_axle_load = front_axle_load
-        # load transfer per unit acceleration [N per m/s^2] (module docstring)
-        self._pitch_transfer_gain = vehicle.mass * data.cg_height / vehicle.wheelbase
-        self._roll_moment_gain = vehicle.mass * data.cg_height
-        self._front_roll_share = data.roll_stiffness_front_share
-        self._track_front = data.track_front
-        self._track_rear = data.track_rear
+        self._wheel_y = 0.5 * np.array([p.track_front, -p.track_front, p.track_rear, -p.track_rear])
+        self._wheel_inertia = np.array([p.wheel_inertia_front] * 2 + [p.wheel_inertia_rear] * 2)
         #: the compiled right-hand side (truthsim.models.two_track_kernel) for Magic Formula tyres;
         #: None for other tyre models, which use the numpy one
-        self.kernel = TwoTrackKernel.of(self) if self.has_compiled_rates() else None
+        self.kernel = self.compiled_rates.of(self) if self.has_compiled_rates() else None
+        self._vehicle_record = self.kernel_parameters()
         #: slip angle [rad] of the front and rear tyres' peak lateral force at the static wheel
         #: load (loss_of_control); None for tyre models other than the Magic Formula
         self._peak_slip_angles = None
@@ -505,43 +470,13 @@ class TwoTrackModel(TruthModel):
             type(self.tyre_front) is MagicFormulaTyre and type(self.tyre_rear) is MagicFormulaTyre
         )
 
-    def kernel_record(self) -> np.ndarray:
-        """The model's numbers as a one-element record array of
-        :data:`~truthsim.models.two_track_kernel.VEHICLE_DTYPE`, the parameter record the
-        compiled right-hand side reads."""
-
-        vehicle = self.vehicle
-        data = vehicle.require_two_track()
-        values = {
-            "mass": vehicle.mass,
-            "yaw_inertia": vehicle.yaw_inertia,
-            "wheelbase": vehicle.wheelbase,
-            "cg_to_front_axle": self._wheel_x[0],
-            "cg_to_rear_axle": -self._wheel_x[2],
-            "track_front": self._track_front,
-            "track_rear": self._track_rear,
-            "wheel_radius": self._wheel_radius,
-            "wheel_inertia_front": data.wheel_inertia_front,
-            "wheel_inertia_rear": data.wheel_inertia_rear,
-            "weight": self._weight,
-            "static_front_axle_load": self._static_front_axle_load,
-            "pitch_transfer_gain": self._pitch_transfer_gain,
-            "roll_moment_gain": self._roll_moment_gain,
-            "front_roll_share": self._front_roll_share,
-            "low_speed_limit": self.low_speed_limit,
-            "load_transfer_time_constant": self.load_transfer_time_constant,
-            "speed_hold_proportional": self.speed_hold.proportional,
-            "speed_hold_integral": self.speed_hold.integral,
-            "speed_hold_max_acceleration": self.speed_hold.max_acceleration,
-            "rolling_resistance_coefficient": self.rolling_resistance_coefficient,
-            "drag_area": self.drag_area,
-            "air_density": self.air_density,
-            "ackermann_fraction": self.ackermann_fraction,
-            "brake_by_load": 1.0 if self.brake_by_load else 0.0,
-        }
+    def kernel_parameters(self) -> np.ndarray:
+        """The model's parameter record (:attr:`parameters`) as a one-element record array of
+        :data:`~truthsim.models.two_track_kernel.VEHICLE_DTYPE`, what the compiled
+        right-hand side reads."""
         record = np.zeros(1, dtype=VEHICLE_DTYPE)
-        for name, value in values.items():
-            record[name] = value
+        for name in PARAMETER_FIELDS:
+            record[name] = getattr(self.parameters, name)
         return record
 
     # ---------------------------------------------------------------- TruthModel interface
@@ -577,13 +512,15 @@ class TwoTrackModel(TruthModel):
         state = np.zeros(N_STATES)
         state[LONGITUDINAL_VELOCITY] = speed
         loads = self.vertical_loads(0.0, 0.0)
-        radius = self._wheel_radius
-        reference_speed = float(_regularised_speed(np.array(speed), self.low_speed_limit))
+        radius = self.parameters.wheel_radius
+        reference_speed = float(
+            equations.regularised_speed(np.array(speed), self.low_speed_limit)
+        )
         rolling = (
             self.rolling_resistance_coefficient * loads * math.tanh(speed / self.low_speed_limit)
         )
         drive = np.zeros(4)
-        drive[2:] = 0.5 * (float(np.sum(rolling)) + self._drag_force(speed))
+        drive[2:] = 0.5 * (float(np.sum(rolling)) + equations.drag_force(self.parameters, speed))
         required_force = drive - rolling  # F_x,wheel = (T − M_roll) / R_e at ω̇ = 0
         for i in range(4):
             tyre = self.tyre_front if i < 2 else self.tyre_rear
@@ -797,10 +734,12 @@ class TwoTrackModel(TruthModel):
         if abs(yaw_rate) > YAW_RATE_LIMIT:
             return f"|yaw rate| > {YAW_RATE_LIMIT:g} rad/s ({yaw_rate:.2f} rad/s)"
         if self._peak_slip_angles is not None:
-            slip = self._wheel_slip_angles(vx, vy, yaw_rate, control.steer_angle)
+            front_slip, rear_slip = axle_slip_angles(
+                vx, vy, yaw_rate, float(control.steer_angle), self._vehicle_record
+            )
             for axle, axle_slip, peak in (
-                ("front", 0.5 * (slip[0] + slip[1]), self._peak_slip_angles[0]),
-                ("rear", 0.5 * (slip[2] + slip[3]), self._peak_slip_angles[1]),
+                ("front", front_slip, self._peak_slip_angles[0]),
+                ("rear", rear_slip, self._peak_slip_angles[1]),
             ):
                 if abs(axle_slip) > AXLE_SLIDE_LIMIT * peak:
                     return (
@@ -810,7 +749,7 @@ class TwoTrackModel(TruthModel):
                     )
         reference = max(abs(vx), self.low_speed_limit)
         for i in range(4):
-            wheel_slip = (float(state[3 + i]) * self._wheel_radius - vx) / reference
+            wheel_slip = (float(state[3 + i]) * self.parameters.wheel_radius - vx) / reference
             if abs(wheel_slip) > WHEEL_SLIP_LIMIT:
                 kind = "spinning up" if wheel_slip > 0 else "locking"
                 return (
@@ -818,29 +757,6 @@ class TwoTrackModel(TruthModel):
                     f"({wheel_slip:.2f})"
                 )
         return None
-
-    def _wheel_slip_angles(
-        self, vx: float, vy: float, yaw_rate: float, steer_angle: float
-    ) -> list[float]:
-        """The four ISO slip angles [rad], FL, FR, RL, RR, at body velocities v_x, v_y [m/s]
-        and yaw rate r [rad/s] with ``steer_angle`` held: the equations of :meth:`_rates`
-        in plain floats (the loop asks at every sample)."""
-        if self.ackermann_fraction == 0.0:
-            steers = (steer_angle, steer_angle, 0.0, 0.0)
-        else:
-            steers = tuple(float(angle) for angle in self.wheel_steer_angles(steer_angle))
-        slip = []
-        for i in range(4):
-            centre_vx = vx - yaw_rate * self._wheel_y_list[i]
-            centre_vy = vy + yaw_rate * self._wheel_x_list[i]
-            cos_steer, sin_steer = math.cos(steers[i]), math.sin(steers[i])
-            wheel_vx = cos_steer * centre_vx + sin_steer * centre_vy
-            wheel_vy = -sin_steer * centre_vx + cos_steer * centre_vy
-            speed = abs(wheel_vx)
-            v_low = self.low_speed_limit
-            reference = speed if speed >= v_low else 0.5 * v_low + 0.5 * speed * speed / v_low
-            slip.append(math.atan(wheel_vy / reference))
-        return slip
 
     # ---------------------------------------------------------------- model pieces
 
@@ -859,52 +775,23 @@ class TwoTrackModel(TruthModel):
         lateral_acceleration: float | np.ndarray,
     ) -> np.ndarray:
         """Wheel loads F_z [N], last axis FL, FR, RL, RR, from quasi-static load transfer at
-        the body accelerations a_x, a_y [m/s^2] (module docstring, with the wheel-lift caps).
-        Σ F_z = M g for any accelerations."""
+        the body accelerations a_x, a_y [m/s^2] (module docstring, with the wheel-lift caps;
+        :func:`~truthsim.models.two_track_equations.wheel_loads`). Σ F_z = M g for any
+        accelerations."""
         ax = np.asarray(longitudinal_acceleration, dtype=float)
         ay = np.asarray(lateral_acceleration, dtype=float)
-        weight = self._weight
-        # longitudinal: ΔF_z,long = M a_x h / L leaves the front axle (capped to [0, M g])
-        front_axle = np.minimum(
-            np.maximum(self._static_front_axle_load - self._pitch_transfer_gain * ax, 0.0),
-            weight,
-        )
-        front_wheel = 0.5 * front_axle
-        rear_wheel = 0.5 * (weight - front_axle)
-        # lateral: per wheel, the right (outer in a left turn) wheel gains
-        roll_moment = self._roll_moment_gain * ay
-        track_f, track_r = self._track_front, self._track_rear
-        front_transfer = roll_moment * self._front_roll_share / track_f
-        rear_transfer = roll_moment * (1.0 - self._front_roll_share) / track_r
-        # wheel lift: an axle passes the roll moment it cannot carry to the other axle
-        front_capped = np.minimum(np.maximum(front_transfer, -front_wheel), front_wheel)
-        rear_transfer = rear_transfer + (front_transfer - front_capped) * track_f / track_r
-        rear_capped = np.minimum(np.maximum(rear_transfer, -rear_wheel), rear_wheel)
-        front_transfer = front_capped + (rear_transfer - rear_capped) * track_r / track_f
-        front_transfer = np.minimum(np.maximum(front_transfer, -front_wheel), front_wheel)
-        return np.stack(
-            [
-                front_wheel - front_transfer,
-                front_wheel + front_transfer,
-                rear_wheel - rear_capped,
-                rear_wheel + rear_capped,
-            ],
-            axis=-1,
-        )
+        return np.stack(equations.wheel_loads(self.parameters, ax, ay), axis=-1)
 
     def wheel_steer_angles(self, steer_angle: float | np.ndarray) -> np.ndarray:
         """Road-wheel angles [rad], last axis FL, FR, RL, RR (rears 0), for the control's
         steer angle δ. Parallel steer: both fronts at δ. With Ackermann fraction p the inner
-        wheel turns more: tan δ_in,out = L tan δ / (L ∓ p (t_f/2) tan δ) (Gillespie §6)."""
+        wheel turns more: tan δ_in,out = L tan δ / (L ∓ p (t_f/2) tan δ) (Gillespie §6;
+        :func:`~truthsim.models.two_track_equations.road_wheel_angles`)."""
         delta = np.asarray(steer_angle, dtype=float)
         if self.ackermann_fraction == 0.0:
             return delta[..., None] * _FRONT_WHEELS
+        left, right = equations.road_wheel_angles(self.parameters, delta)
         zero = np.zeros_like(delta)
-        length = self.vehicle.wheelbase
-        offset = self.ackermann_fraction * 0.5 * self._track_front * np.tan(delta)
-        tan_delta = np.tan(delta)
-        left = np.arctan2(length * tan_delta, length - offset)
-        right = np.arctan2(length * tan_delta, length + offset)
         return np.stack([left, right, zero, zero], axis=-1)
 
     def tyre_forces(
@@ -923,10 +810,6 @@ class TwoTrackModel(TruthModel):
         fy = side * np.concatenate([fy_front, fy_rear], axis=-1)
         return fx, fy
 
-    def _drag_force(self, speed: float | np.ndarray) -> float | np.ndarray:
-        """Aerodynamic drag ½ ρ C_d A v_x |v_x| [N] (positive against forward motion)."""
-        return 0.5 * self.air_density * self.drag_area * speed * np.abs(speed)
-
     def _rates(
         self,
         state: np.ndarray,
@@ -943,92 +826,53 @@ class TwoTrackModel(TruthModel):
         or (n,).
         Every per-wheel array has a last axis of 4 (FL, FR, RL, RR).
         """
-        vehicle = self.vehicle
-        mass = vehicle.mass
+        p = self.parameters
         vx = state[..., LONGITUDINAL_VELOCITY : LONGITUDINAL_VELOCITY + 1]
         vy = state[..., LATERAL_VELOCITY : LATERAL_VELOCITY + 1]
         yaw_rate = state[..., YAW_RATE : YAW_RATE + 1]
         wheel_speed = state[..., WHEEL_SPEEDS]
-        yaw_angle = state[..., YAW_ANGLE_INDEX : YAW_ANGLE_INDEX + 1]
-        speed_error_integral = state[..., SPEED_ERROR_INTEGRAL : SPEED_ERROR_INTEGRAL + 1]
         load_ax = state[..., LOAD_LONGITUDINAL_ACCELERATION : LOAD_LONGITUDINAL_ACCELERATION + 1]
         load_ay = state[..., LOAD_LATERAL_ACCELERATION : LOAD_LATERAL_ACCELERATION + 1]
 
-        # wheel loads from the lagged accelerations (the algebraic loop, module docstring)
+        # the equations of two_track_equations on (n, 4) per-wheel arrays; sums over the wheels
         vertical_load = self.vertical_loads(load_ax[..., 0], load_ay[..., 0])
-
-        # wheel-centre velocity in body axes, then in wheel axes (rotated by the steer angle)
         steer = self.wheel_steer_angles(steer_angle)
         if np.any(steer_angle_difference != 0.0):
             half = 0.5 * np.asarray(steer_angle_difference, dtype=float)[..., None]
             steer = steer + half * np.array([1.0, -1.0, 0.0, 0.0])
-        cos_steer, sin_steer = np.cos(steer), np.sin(steer)
-        centre_vx = vx - yaw_rate * self._wheel_y
-        centre_vy = vy + yaw_rate * self._wheel_x
-        wheel_vx = cos_steer * centre_vx + sin_steer * centre_vy
-        wheel_vy = -sin_steer * centre_vx + cos_steer * centre_vy
-
-        # ISO slips with the regularised reference speed (module docstring)
-        radius = self._wheel_radius
-        reference_speed = _regularised_speed(wheel_vx, self.low_speed_limit)
-        slip_angle = np.arctan(wheel_vy / reference_speed)
-        slip_ratio = (wheel_speed * radius - wheel_vx) / reference_speed
+        cos_steer, sin_steer, slip_angle, slip_ratio = equations.wheel_slips(
+            vx, vy, yaw_rate, wheel_speed, steer, self._wheel_x, self._wheel_y, p.wheel_radius,
+            p.low_speed_limit,
+        )  # fmt: skip
         fx_wheel, fy_wheel = self.tyre_forces(vertical_load, slip_angle, slip_ratio)
-        body_fx = cos_steer * fx_wheel - sin_steer * fy_wheel
-        body_fy = sin_steer * fx_wheel + cos_steer * fy_wheel
+        body_fx, body_fy = equations.body_forces(cos_steer, sin_steer, fx_wheel, fy_wheel)
 
-        # motion resistance (zero unless configured)
-        if self.drag_area > 0.0:
-            drag = self._drag_force(vx)
-        else:
-            drag = 0.0
-        if self.rolling_resistance_coefficient > 0.0:
-            rolling_moment = (
-                self.rolling_resistance_coefficient * vertical_load * radius
-                * np.tanh(wheel_speed * radius / self.low_speed_limit)
-            )  # fmt: skip
-            rolling_force = np.sum(rolling_moment, axis=-1, keepdims=True) / radius
+        drag = equations.drag_force(p, vx)
+        if p.rolling_resistance_coefficient > 0.0:
+            rolling_moment = equations.rolling_resistance_moment(p, vertical_load, wheel_speed)
+            rolling_force = np.sum(rolling_moment, axis=-1, keepdims=True) / p.wheel_radius
         else:
             rolling_moment = rolling_force = 0.0
-
-        # speed hold: PI with soft saturation and back-calculation anti-windup
-        gains = self.speed_hold
-        speed_error = np.asarray(target_speed, dtype=float)[..., None] - vx
-        command = gains.proportional * speed_error + gains.integral * speed_error_integral
-        acceleration = gains.max_acceleration * np.tanh(command / gains.max_acceleration)
-        integral_rate = speed_error + (acceleration - command) / gains.proportional
-        axle_torque = radius * (mass * acceleration + rolling_force + drag)
-        drive_torque = _REAR_DRIVE_SPLIT * axle_torque
-        if self.brake_by_load:  # braking torque on all wheels, by their loads
-            brake = axle_torque * vertical_load / self._weight
-            drive_torque = np.where(axle_torque < 0.0, brake, drive_torque)
-
-        # rigid body in body axes, wheels, position
-        longitudinal_acceleration = (np.sum(body_fx, axis=-1, keepdims=True) - drag) / mass
-        lateral_acceleration = np.sum(body_fy, axis=-1, keepdims=True) / mass
+        target = np.asarray(target_speed, dtype=float)[..., None]
+        acceleration, integral_rate = equations.speed_hold(
+            p, target, vx, state[..., SPEED_ERROR_INTEGRAL : SPEED_ERROR_INTEGRAL + 1]
+        )
+        axle_torque = equations.axle_torque(p, acceleration, rolling_force, drag)
+        drive_torque = equations.drive_torque(p, axle_torque, vertical_load, _REAR_DRIVE_SPLIT)
+        wheel_acceleration = equations.wheel_spin_acceleration(
+            p, drive_torque, fx_wheel, rolling_moment, self._wheel_inertia
+        )
         yaw_moment = np.sum(
-            self._wheel_x * body_fy - self._wheel_y * body_fx, axis=-1, keepdims=True
-        )
-        wheel_acceleration = (
-            drive_torque - radius * fx_wheel - rolling_moment
-        ) / self._wheel_inertia
-        cos_yaw, sin_yaw = np.cos(yaw_angle), np.sin(yaw_angle)
-        lag = self.load_transfer_time_constant
-        rates = np.concatenate(
-            [
-                longitudinal_acceleration + vy * yaw_rate,  # v̇_x
-                lateral_acceleration - bank_lateral_gravity - vx * yaw_rate,  # v̇_y
-                yaw_moment / vehicle.yaw_inertia,  # ṙ
-                wheel_acceleration,  # ω̇_FL..RR
-                vx * cos_yaw - vy * sin_yaw,  # Ẋ
-                vx * sin_yaw + vy * cos_yaw,  # Ẏ
-                yaw_rate,  # ψ̇
-                integral_rate,  # ż
-                (longitudinal_acceleration - load_ax) / lag,  # ȧ_x,load
-                (lateral_acceleration - load_ay) / lag,  # ȧ_y,load
-            ],
+            equations.yaw_moment(self._wheel_x, self._wheel_y, body_fx, body_fy),
             axis=-1,
+            keepdims=True,
         )
+        body = equations.body_rates(
+            p, np.sum(body_fx, axis=-1, keepdims=True), np.sum(body_fy, axis=-1, keepdims=True),
+            yaw_moment, drag, vx, vy, yaw_rate, state[..., YAW_ANGLE_INDEX : YAW_ANGLE_INDEX + 1],
+            integral_rate, load_ax, load_ay, bank_lateral_gravity,
+        )  # fmt: skip
+        rates = np.concatenate([*body[:3], wheel_acceleration, *body[3:9]], axis=-1)
         wheels = WheelStates(
             vertical_load=vertical_load,
             steer_angle=steer,
@@ -1071,14 +915,6 @@ class TwoTrackModel(TruthModel):
             "front": np.sum(slope[..., :2], axis=-1),
             "rear": np.sum(slope[..., 2:], axis=-1),
         }
-
-
-def _regularised_speed(longitudinal_speed: np.ndarray, low_speed_limit: float) -> np.ndarray:
-    """The slips' reference speed V_ref [m/s] (module docstring): |V_x| at and above v_low;
-    below, v_low/2 + V_x²/(2 v_low), which meets |V_x| with the same slope at v_low."""
-    speed = np.abs(longitudinal_speed)
-    blended = 0.5 * low_speed_limit + 0.5 * speed * speed / low_speed_limit
-    return np.where(speed >= low_speed_limit, speed, blended)
 
 
 def _peak_friction(tyre: TyreModel, vertical_load: np.ndarray) -> np.ndarray:

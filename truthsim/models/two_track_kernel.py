@@ -1,21 +1,19 @@
 """Compiled right-hand side of the 7-DOF two-track truth (docs/models/truth-models.md).
 
-The same equations as :meth:`truthsim.models.two_track.TwoTrackModel._rates` — which stays the
-reference, and the tests compare the two to 1e-12 — written for one state vector with
-plain floats so that numba compiles them (``@njit(cache=True)``, no fastmath): quasi-static
-loads from the lagged accelerations with the wheel-lift caps, parallel or Ackermann steer,
-regularised ISO slips, the four Magic Formula tyres (combined slip; right-hand tyres the
-mirrored left-hand one) from :mod:`tyres.magic_formula_kernel`, motion resistance when
-configured, the speed-hold PI controller, and the rigid-body, wheel-spin, position and
-filter equations. The equations, symbols and units are those of the
-:mod:`truthsim.models.two_track` module docstring (Gillespie, *Fundamentals of Vehicle Dynamics*,
-ch. 2, 6, 7; Pacejka, *Tyre and Vehicle Dynamics*, §1.3).
+The equations are written once, in :mod:`truthsim.models.two_track_equations` (and the tyre's
+in :mod:`tyres.magic_formula_equations`); :class:`~truthsim.models.two_track.TwoTrackModel`
+calls them on numpy arrays for its reference right-hand side and its truth frame. This module
+registers them with numba (``register_jitable``) and compiles them, one wheel at a time on
+plain floats (``@njit(cache=True)``, no fastmath), into the right-hand side for one state
+(:func:`two_track_rates`), many (:func:`two_track_rates_many`), the calibration's fixed-step
+integration (:func:`integrate_held_controls`) and the loss-of-control monitor's axle slip
+angles (:func:`axle_slip_angles`). The right-hand tyres are the mirrored left-hand one.
 
-The model's numbers come from the :class:`~truthsim.models.two_track.TwoTrackModel` itself
-(its ``kernel_record()``, the record it declares) and the tyre coefficients from its two
-:class:`~tyres.magic_formula.MagicFormulaTyre` objects (:func:`coefficient_record`), so
-each number has one home. The kernel needs Magic Formula tyres; for any other
-:class:`~tyres.base.TyreModel` the model keeps its numpy right-hand side.
+A model declares this kernel (``TwoTrackModel.compiled_rates = TwoTrackKernel``) and hands it
+its public parameter record, ``kernel_parameters()`` (:data:`VEHICLE_DTYPE`), and its two
+Magic Formula tyres' (:func:`~tyres.magic_formula_kernel.coefficient_record`). The kernel
+needs Magic Formula tyres; for any other :class:`~tyres.base.TyreModel` the model keeps its
+numpy right-hand side (the same equations, the tyre model's own forces).
 
 State layout: as :mod:`truthsim.models.two_track` (13 states).
 """
@@ -24,59 +22,65 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Protocol
 
 import numpy as np
 from numba import njit
+from numba.extending import overload, register_jitable
 
+from observers.kernels.cycle import drop_stale_cache
+from truthsim.models import two_track_equations as equations
+from truthsim.models.two_track_parameters import PARAMETER_FIELDS
+from tyres import magic_formula_equations as magic_formula
+from tyres import magic_formula_kernel
 from tyres.magic_formula import MagicFormulaTyre
-from tyres.magic_formula_kernel import coefficient_record, magic_formula_forces
+from tyres.magic_formula_kernel import coefficient_record
 
 N_STATES = 13
 
-#: every number of the model the right-hand side needs (SI units as in TwoTrackModel)
-VEHICLE_DTYPE = np.dtype(
-    [
-        (name, np.float64)
-        for name in (
-            "mass",  # M [kg]
-            "yaw_inertia",  # I_z [kg m^2]
-            "wheelbase",  # L [m]
-            "cg_to_front_axle",  # a [m]
-            "cg_to_rear_axle",  # b [m]
-            "track_front",  # t_f [m]
-            "track_rear",  # t_r [m]
-            "wheel_radius",  # R_e [m]
-            "wheel_inertia_front",  # I_w of one front wheel [kg m^2]
-            "wheel_inertia_rear",  # I_w of one rear wheel [kg m^2]
-            "weight",  # M g [N]
-            "static_front_axle_load",  # [N]
-            "pitch_transfer_gain",  # M h / L [N per m/s^2]
-            "roll_moment_gain",  # M h [N m per m/s^2]
-            "front_roll_share",  # s_f [-]
-            "low_speed_limit",  # v_low [m/s]
-            "load_transfer_time_constant",  # τ [s]
-            "speed_hold_proportional",  # k_p [1/s]
-            "speed_hold_integral",  # k_i [1/s^2]
-            "speed_hold_max_acceleration",  # a_max [m/s^2]
-            "rolling_resistance_coefficient",  # f_r [-]
-            "drag_area",  # C_d A [m^2]
-            "air_density",  # ρ [kg/m^3]
-            "ackermann_fraction",  # p [-]
-            "brake_by_load",  # 1: a braking (negative) torque split by the wheel loads, 0: rear
-        )
-    ]
-)
+#: the model's parameter record for compiled code: the fields of
+#: :data:`truthsim.models.two_track_parameters.PARAMETER_FIELDS`, every one a float64
+VEHICLE_DTYPE = np.dtype([(name, np.float64) for name in PARAMETER_FIELDS])
+
+for _function in (
+    equations.clip,
+    equations.wheel_loads,
+    equations.road_wheel_angles,
+    equations.regularised_speed,
+    equations.wheel_slips,
+    equations.body_forces,
+    equations.rolling_resistance_moment,
+    equations.drag_force,
+    equations.axle_torque,
+    equations.speed_hold,
+    equations.drive_torque,
+    equations.yaw_moment,
+    equations.wheel_spin_acceleration,
+    equations.body_rates,
+):
+    register_jitable(_function)
+
+
+@overload(equations.select)
+def _select(condition, if_true, if_false):  # noqa: ANN001, ANN202 - numba's overload protocol
+    """equations.select on floats: an if-else (numpy's where on arrays in Python)."""
+
+    def implementation(condition, if_true, if_false):  # noqa: ANN001, ANN202
+        return if_true if condition else if_false
+
+    return implementation
 
 
 class CompiledTruthModel(Protocol):
     """What the kernel reads of a truth model (:class:`truthsim.models.two_track.TwoTrackModel`
-    declares it): its numbers as a :data:`VEHICLE_DTYPE` record and its two tyres."""
+    declares it): its parameter record as a :data:`VEHICLE_DTYPE` record array
+    (``kernel_parameters()``) and its two tyres' parameter records."""
 
     tyre_front: MagicFormulaTyre
     tyre_rear: MagicFormulaTyre
 
-    def kernel_record(self) -> np.ndarray: ...
+    def kernel_parameters(self) -> np.ndarray: ...
 
     def has_compiled_rates(self) -> bool: ...
 
@@ -85,7 +89,7 @@ class CompiledTruthModel(Protocol):
 class TwoTrackKernel:
     """The compiled right-hand side bound to one model's numbers.
 
-    vehicle: the model's ``kernel_record()``; tyre_front, tyre_rear:
+    vehicle: the model's ``kernel_parameters()``; tyre_front, tyre_rear:
     :func:`~tyres.magic_formula_kernel.coefficient_record` of its two tyres.
     """
 
@@ -102,7 +106,7 @@ class TwoTrackKernel:
                 f"{model.tyre_front!r} and {model.tyre_rear!r}"
             )
         return cls(
-            model.kernel_record(),
+            model.kernel_parameters(),
             coefficient_record(model.tyre_front),
             coefficient_record(model.tyre_rear),
         )
@@ -140,154 +144,91 @@ class TwoTrackKernel:
 
 
 @njit(cache=True)
-def _clip(value, low, high):
-    """min(max(value, low), high), as numpy's minimum(maximum(…)) (a NaN stays NaN)."""
-    if value < low:
-        value = low
-    if value > high:
-        value = high
-    return value
-
-
-@njit(cache=True)
 def _rates_into(
     out, state, steer_angle, target_speed, p, tyre_front, tyre_rear, difference, bank_gravity
 ):
     """Write dx/dt of ``state`` into ``out`` (both (13,)); p: a VEHICLE_DTYPE record,
     tyre_front/tyre_rear: COEFFICIENT_DTYPE records; difference: δ_FL − δ_FR [rad] added
     to the steer geometry's (half to each front wheel); bank_gravity: g sin θ [m/s^2] of the
-    road's bank. Equations: truthsim.models.two_track."""
+    road's bank. The equations: :mod:`truthsim.models.two_track_equations`, wheel by wheel."""
     vx = state[0]
     vy = state[1]
     yaw_rate = state[2]
-    yaw_angle = state[9]
-    speed_error_integral = state[10]
-    load_ax = state[11]
-    load_ay = state[12]
-    radius = p.wheel_radius
-    mass = p.mass
-
-    # wheel loads from the lagged accelerations, with the wheel-lift caps
-    weight = p.weight
-    front_axle = _clip(p.static_front_axle_load - p.pitch_transfer_gain * load_ax, 0.0, weight)
-    front_wheel = 0.5 * front_axle
-    rear_wheel = 0.5 * (weight - front_axle)
-    roll_moment = p.roll_moment_gain * load_ay
-    track_f = p.track_front
-    track_r = p.track_rear
-    front_transfer = roll_moment * p.front_roll_share / track_f
-    rear_transfer = roll_moment * (1.0 - p.front_roll_share) / track_r
-    front_capped = _clip(front_transfer, -front_wheel, front_wheel)
-    rear_transfer = rear_transfer + (front_transfer - front_capped) * track_f / track_r
-    rear_capped = _clip(rear_transfer, -rear_wheel, rear_wheel)
-    front_transfer = front_capped + (rear_transfer - rear_capped) * track_r / track_f
-    front_transfer = _clip(front_transfer, -front_wheel, front_wheel)
-    loads = (
-        front_wheel - front_transfer,
-        front_wheel + front_transfer,
-        rear_wheel - rear_capped,
-        rear_wheel + rear_capped,
-    )
-
-    # road-wheel angles: parallel steer, or Ackermann (Gillespie §6)
-    if p.ackermann_fraction == 0.0:
-        steer_left = steer_angle
-        steer_right = steer_angle
-    else:
-        length = p.wheelbase
-        offset = p.ackermann_fraction * 0.5 * track_f * math.tan(steer_angle)
-        tan_delta = math.tan(steer_angle)
-        steer_left = math.atan2(length * tan_delta, length - offset)
-        steer_right = math.atan2(length * tan_delta, length + offset)
+    loads = equations.wheel_loads(p, state[11], state[12])
+    steer_left, steer_right = equations.road_wheel_angles(p, steer_angle)
     if difference != 0.0:
         steer_left += 0.5 * difference
         steer_right -= 0.5 * difference
     steers = (steer_left, steer_right, 0.0, 0.0)
     wheel_x = (p.cg_to_front_axle, p.cg_to_front_axle, -p.cg_to_rear_axle, -p.cg_to_rear_axle)
-    wheel_y = (0.5 * track_f, -0.5 * track_f, 0.5 * track_r, -0.5 * track_r)
+    wheel_y = (0.5 * p.track_front, -0.5 * p.track_front, 0.5 * p.track_rear, -0.5 * p.track_rear)
     inertia = (
-        p.wheel_inertia_front,
-        p.wheel_inertia_front,
-        p.wheel_inertia_rear,
-        p.wheel_inertia_rear,
-    )
+        p.wheel_inertia_front, p.wheel_inertia_front, p.wheel_inertia_rear, p.wheel_inertia_rear
+    )  # fmt: skip
+    drive_share = (0.0, 0.0, 0.5, 0.5)  # rear-wheel drive, split equally
 
-    # motion resistance (zero unless configured)
-    if p.drag_area > 0.0:
-        drag = 0.5 * p.air_density * p.drag_area * vx * abs(vx)
-    else:
-        drag = 0.0
-    v_low = p.low_speed_limit
+    drag = equations.drag_force(p, vx)
     rolling_moment = np.zeros(4)
     rolling_force = 0.0
     if p.rolling_resistance_coefficient > 0.0:
         total = 0.0
         for i in range(4):
-            rolling_moment[i] = (
-                p.rolling_resistance_coefficient * loads[i] * radius
-                * math.tanh(state[3 + i] * radius / v_low)
-            )  # fmt: skip
+            rolling_moment[i] = equations.rolling_resistance_moment(p, loads[i], state[3 + i])
             total += rolling_moment[i]
-        rolling_force = total / radius
+        rolling_force = total / p.wheel_radius
+    acceleration, integral_rate = equations.speed_hold(p, target_speed, vx, state[10])
+    torque = equations.axle_torque(p, acceleration, rolling_force, drag)
 
-    # speed hold: PI with soft saturation and back-calculation anti-windup
-    k_p = p.speed_hold_proportional
-    a_max = p.speed_hold_max_acceleration
-    speed_error = target_speed - vx
-    command = k_p * speed_error + p.speed_hold_integral * speed_error_integral
-    acceleration = a_max * math.tanh(command / a_max)
-    integral_rate = speed_error + (acceleration - command) / k_p
-    axle_torque = radius * (mass * acceleration + rolling_force + drag)
-
-    # per wheel: slips, tyre forces, body forces, spin acceleration
     sum_fx = 0.0
     sum_fy = 0.0
     yaw_moment = 0.0
     for i in range(4):
-        cos_steer = math.cos(steers[i])
-        sin_steer = math.sin(steers[i])
-        centre_vx = vx - yaw_rate * wheel_y[i]
-        centre_vy = vy + yaw_rate * wheel_x[i]
-        wheel_vx = cos_steer * centre_vx + sin_steer * centre_vy
-        wheel_vy = -sin_steer * centre_vx + cos_steer * centre_vy
-        speed = abs(wheel_vx)  # regularised reference speed V_ref
-        if speed >= v_low:
-            reference_speed = speed
-        else:
-            reference_speed = 0.5 * v_low + 0.5 * speed * speed / v_low
-        slip_angle = math.atan(wheel_vy / reference_speed)
-        slip_ratio = (state[3 + i] * radius - wheel_vx) / reference_speed
+        cos_steer, sin_steer, slip_angle, slip_ratio = equations.wheel_slips(
+            vx, vy, yaw_rate, state[3 + i], steers[i], wheel_x[i], wheel_y[i], p.wheel_radius,
+            p.low_speed_limit,
+        )  # fmt: skip
+        tyre = tyre_front if i < 2 else tyre_rear
         if i % 2 == 0:  # left-hand tyre: the file's tyre
-            tyre = tyre_front if i < 2 else tyre_rear
-            fx, fy = magic_formula_forces(tyre, loads[i], slip_angle, slip_ratio, 0.0)
+            fx, fy = magic_formula.forces(tyre, loads[i], slip_angle, slip_ratio, 0.0)
         else:  # right-hand tyre: mirrored, F_y,right(α, κ) = −F_y,file(−α, κ)
-            tyre = tyre_front if i < 2 else tyre_rear
-            fx, fy = magic_formula_forces(tyre, loads[i], -slip_angle, slip_ratio, 0.0)
+            fx, fy = magic_formula.forces(tyre, loads[i], -slip_angle, slip_ratio, 0.0)
             fy = -fy
-        body_fx = cos_steer * fx - sin_steer * fy
-        body_fy = sin_steer * fx + cos_steer * fy
+        body_fx, body_fy = equations.body_forces(cos_steer, sin_steer, fx, fy)
         sum_fx += body_fx
         sum_fy += body_fy
-        yaw_moment += wheel_x[i] * body_fy - wheel_y[i] * body_fx
-        if axle_torque < 0.0 and p.brake_by_load > 0.0:  # braking, split by the wheel loads
-            drive_torque = axle_torque * loads[i] / weight
-        else:  # rear-wheel drive, equal split
-            drive_torque = 0.5 * axle_torque if i >= 2 else 0.0
-        out[3 + i] = (drive_torque - radius * fx - rolling_moment[i]) / inertia[i]
+        yaw_moment += equations.yaw_moment(wheel_x[i], wheel_y[i], body_fx, body_fy)
+        wheel_torque = equations.drive_torque(p, torque, loads[i], drive_share[i])
+        out[3 + i] = equations.wheel_spin_acceleration(
+            p, wheel_torque, fx, rolling_moment[i], inertia[i]
+        )
+    rates = equations.body_rates(
+        p, sum_fx, sum_fy, yaw_moment, drag, vx, vy, yaw_rate, state[9], integral_rate,
+        state[11], state[12], bank_gravity,
+    )  # fmt: skip
+    out[0] = rates[0]
+    out[1] = rates[1]
+    out[2] = rates[2]
+    for j in range(6):
+        out[7 + j] = rates[3 + j]
 
-    # rigid body in body axes, position, controller, load filters
-    longitudinal_acceleration = (sum_fx - drag) / mass
-    lateral_acceleration = sum_fy / mass
-    lag = p.load_transfer_time_constant
-    out[0] = longitudinal_acceleration + vy * yaw_rate  # v̇_x
-    out[1] = lateral_acceleration - bank_gravity - vx * yaw_rate  # v̇_y
-    out[2] = yaw_moment / p.yaw_inertia  # ṙ
-    out[7] = vx * math.cos(yaw_angle) - vy * math.sin(yaw_angle)  # Ẋ
-    out[8] = vx * math.sin(yaw_angle) + vy * math.cos(yaw_angle)  # Ẏ
-    out[9] = yaw_rate  # ψ̇
-    out[10] = integral_rate  # ż
-    out[11] = (longitudinal_acceleration - load_ax) / lag  # ȧ_x,load
-    out[12] = (lateral_acceleration - load_ay) / lag  # ȧ_y,load
+
+@njit(cache=True)
+def axle_slip_angles(vx, vy, yaw_rate, steer_angle, vehicle):
+    """(front, rear) axle slip angles [rad], each the mean of its two wheels' ISO slip
+    angles, at body velocities v_x, v_y [m/s] and yaw rate r [rad/s] with ``steer_angle``
+    [rad] held (the loss-of-control monitor's; the slips of :func:`_rates_into`)."""
+    p = vehicle[0]
+    steer_left, steer_right = equations.road_wheel_angles(p, steer_angle)
+    steers = (steer_left, steer_right, 0.0, 0.0)
+    wheel_x = (p.cg_to_front_axle, p.cg_to_front_axle, -p.cg_to_rear_axle, -p.cg_to_rear_axle)
+    wheel_y = (0.5 * p.track_front, -0.5 * p.track_front, 0.5 * p.track_rear, -0.5 * p.track_rear)
+    slip = np.empty(4)
+    for i in range(4):
+        slip[i] = equations.wheel_slips(
+            vx, vy, yaw_rate, 0.0, steers[i], wheel_x[i], wheel_y[i], p.wheel_radius,
+            p.low_speed_limit,
+        )[2]  # fmt: skip
+    return 0.5 * (slip[0] + slip[1]), 0.5 * (slip[2] + slip[3])
 
 
 @njit(cache=True)
@@ -379,3 +320,12 @@ def integrate_held_controls(
         if not finite:
             break
     return states, rates
+
+
+#: the files whose functions numba compiles into these kernels (numba itself notices an edit
+#: of this file only)
+KERNEL_SOURCES = (
+    Path(__file__), Path(equations.__file__), Path(magic_formula.__file__),
+    Path(magic_formula_kernel.__file__),
+)  # fmt: skip
+drop_stale_cache(Path(two_track_rates.stats.cache_path), KERNEL_SOURCES, "two_track_kernel")

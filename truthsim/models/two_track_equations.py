@@ -1,0 +1,200 @@
+"""The 7-DOF two-track truth's right-hand side, written once (docs/models/truth-models.md; the
+equations, symbols and units of the :mod:`truthsim.models.two_track` module docstring:
+Gillespie, *Fundamentals of Vehicle Dynamics*, ch. 2, 6, 7; Pacejka, *Tyre and Vehicle
+Dynamics*, §1.3).
+
+Every function is plain Python on numpy's functions and runs two ways:
+
+* from Python on numpy arrays (:class:`~truthsim.models.two_track.TwoTrackModel`'s
+  reference right-hand side and its truth frame: a per-wheel argument is an array whose last
+  axis holds the four wheels FL, FR, RL, RR, a per-car one has a last axis of 1);
+* compiled by numba on plain floats, one wheel at a time
+  (:mod:`truthsim.models.two_track_kernel` registers them with ``register_jitable``, and an
+  if-else for :func:`select`).
+
+The right-hand side is these pieces in order: wheel loads from the lagged accelerations
+(:func:`wheel_loads`), road-wheel angles (:func:`road_wheel_angles`), slips
+(:func:`wheel_slips`), the tyre forces (the tyre model's own, :mod:`tyres`), body forces
+(:func:`body_forces`), motion resistance (:func:`rolling_resistance_moment`,
+:func:`drag_force`), the speed hold (:func:`speed_hold`, :func:`drive_torque`), the wheel
+spin (:func:`wheel_spin_acceleration`) and the rigid body (:func:`body_rates`). Only the sums
+over the four wheels are the caller's (a numpy sum over the last axis, a loop compiled).
+
+``p``, the parameter record, has the attributes of
+:data:`truthsim.models.two_track_kernel.VEHICLE_DTYPE` (floats; SI units):
+:attr:`TwoTrackModel.parameters` in Python, one element of its ``kernel_parameters()``
+compiled.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def select(condition, if_true, if_false):  # noqa: ANN001, ANN201 - floats or arrays
+    """``if_true`` where ``condition`` holds, else ``if_false``: numpy's where on arrays; in
+    compiled code an if-else on floats (the overload in two_track_kernel)."""
+    return np.where(condition, if_true, if_false)
+
+
+def clip(value, low, high):  # noqa: ANN001, ANN201
+    """min(max(value, low), high) (a NaN stays NaN)."""
+    return np.minimum(np.maximum(value, low), high)
+
+
+def wheel_loads(p, load_ax, load_ay):  # noqa: ANN001, ANN201
+    """(F_z,FL, F_z,FR, F_z,RL, F_z,RR) [N] from quasi-static load transfer at the lagged
+    accelerations a_x,load, a_y,load [m/s^2], with the wheel-lift caps (module docstring of
+    two_track): Σ F_z = M g for any accelerations."""
+    weight = p.weight
+    # longitudinal: ΔF_z,long = M a_x h / L leaves the front axle (capped to [0, M g])
+    front_axle = clip(p.static_front_axle_load - p.pitch_transfer_gain * load_ax, 0.0, weight)
+    front_wheel = 0.5 * front_axle
+    rear_wheel = 0.5 * (weight - front_axle)
+    # lateral: per wheel, the right (outer in a left turn) wheel gains
+    roll_moment = p.roll_moment_gain * load_ay
+    track_f = p.track_front
+    track_r = p.track_rear
+    front_transfer = roll_moment * p.front_roll_share / track_f
+    rear_transfer = roll_moment * (1.0 - p.front_roll_share) / track_r
+    # wheel lift: an axle passes the roll moment it cannot carry to the other axle
+    front_capped = clip(front_transfer, -front_wheel, front_wheel)
+    rear_transfer = rear_transfer + (front_transfer - front_capped) * track_f / track_r
+    rear_capped = clip(rear_transfer, -rear_wheel, rear_wheel)
+    front_transfer = front_capped + (rear_transfer - rear_capped) * track_r / track_f
+    front_transfer = clip(front_transfer, -front_wheel, front_wheel)
+    return (
+        front_wheel - front_transfer,
+        front_wheel + front_transfer,
+        rear_wheel - rear_capped,
+        rear_wheel + rear_capped,
+    )
+
+
+def road_wheel_angles(p, steer_angle):  # noqa: ANN001, ANN201
+    """(δ_FL, δ_FR) [rad] for the control's steer angle δ: parallel steer (both at δ), or with
+    Ackermann fraction p the inner wheel turning more,
+    tan δ_in,out = L tan δ / (L ∓ p (t_f/2) tan δ) (Gillespie §6)."""
+    if p.ackermann_fraction == 0.0:
+        return steer_angle, steer_angle
+    length = p.wheelbase
+    offset = p.ackermann_fraction * 0.5 * p.track_front * np.tan(steer_angle)
+    tan_delta = np.tan(steer_angle)
+    left = np.arctan2(length * tan_delta, length - offset)
+    right = np.arctan2(length * tan_delta, length + offset)
+    return left, right
+
+
+def regularised_speed(longitudinal_speed, low_speed_limit):  # noqa: ANN001, ANN201
+    """The slips' reference speed V_ref [m/s] (module docstring of two_track): |V_x| at and
+    above v_low; below, v_low/2 + V_x²/(2 v_low), which meets |V_x| with the same slope."""
+    speed = np.abs(longitudinal_speed)
+    blended = 0.5 * low_speed_limit + 0.5 * speed * speed / low_speed_limit
+    return select(speed >= low_speed_limit, speed, blended)
+
+
+def wheel_slips(  # noqa: ANN201
+    vx, vy, yaw_rate, wheel_speed, steer, wheel_x, wheel_y, radius, low_speed_limit  # noqa: ANN001
+):  # fmt: skip
+    """(cos δ, sin δ, α [rad], κ [-]) of a wheel at (x_i, y_i) [m] from the CG steered by δ
+    [rad], spinning at ω [rad/s], for body velocities v_x, v_y [m/s] and yaw rate r [rad/s]:
+    the wheel-centre velocity rotated into wheel axes, α = atan(V_y / V_ref),
+    κ = (ω R_e − V_x) / V_ref (ISO, :mod:`tyres.base`)."""
+    cos_steer = np.cos(steer)
+    sin_steer = np.sin(steer)
+    centre_vx = vx - yaw_rate * wheel_y
+    centre_vy = vy + yaw_rate * wheel_x
+    wheel_vx = cos_steer * centre_vx + sin_steer * centre_vy
+    wheel_vy = -sin_steer * centre_vx + cos_steer * centre_vy
+    reference_speed = regularised_speed(wheel_vx, low_speed_limit)
+    slip_angle = np.arctan(wheel_vy / reference_speed)
+    slip_ratio = (wheel_speed * radius - wheel_vx) / reference_speed
+    return cos_steer, sin_steer, slip_angle, slip_ratio
+
+
+def body_forces(cos_steer, sin_steer, fx, fy):  # noqa: ANN001, ANN201
+    """A wheel's tyre forces F_x, F_y [N] rotated from wheel to body axes by its steer angle."""
+    return cos_steer * fx - sin_steer * fy, sin_steer * fx + cos_steer * fy
+
+
+def rolling_resistance_moment(p, vertical_load, wheel_speed):  # noqa: ANN001, ANN201
+    """M_roll,i = f_r F_z,i R_e tanh(ω_i R_e / v_low) [N m]."""
+    radius = p.wheel_radius
+    return (
+        p.rolling_resistance_coefficient * vertical_load * radius
+        * np.tanh(wheel_speed * radius / p.low_speed_limit)
+    )  # fmt: skip
+
+
+def drag_force(p, vx):  # noqa: ANN001, ANN201
+    """Aerodynamic drag ½ ρ C_d A v_x |v_x| [N] (positive against forward motion); 0.0
+    without a drag area."""
+    if p.drag_area > 0.0:
+        return 0.5 * p.air_density * p.drag_area * vx * np.abs(vx)
+    return 0.0
+
+
+def axle_torque(p, acceleration, rolling_force, drag):  # noqa: ANN001, ANN201
+    """T = R_e (M a + F_roll + F_drag) [N m]: the torque that gives the speed hold's
+    acceleration a [m/s^2] with the resistances fed forward."""
+    return p.wheel_radius * (p.mass * acceleration + rolling_force + drag)
+
+
+def speed_hold(p, target_speed, vx, speed_error_integral):  # noqa: ANN001, ANN201
+    """(a [m/s^2], ż [m/s]) of the speed-hold PI controller with soft saturation and
+    back-calculation anti-windup: e = v_target − v_x, a_cmd = k_p e + k_i z,
+    a = a_max tanh(a_cmd / a_max), ż = e + (a − a_cmd) / k_p."""
+    k_p = p.speed_hold_proportional
+    a_max = p.speed_hold_max_acceleration
+    speed_error = target_speed - vx
+    command = k_p * speed_error + p.speed_hold_integral * speed_error_integral
+    acceleration = a_max * np.tanh(command / a_max)
+    return acceleration, speed_error + (acceleration - command) / k_p
+
+
+def drive_torque(p, axle_torque, vertical_load, drive_share):  # noqa: ANN001, ANN201
+    """A wheel's drive torque [N m]: its share (0.5 rear, 0 front: rear-wheel drive) of the
+    axle torque T = R_e (M a + F_roll + F_drag); with ``brake_by_load`` a negative T is
+    split over all four wheels by their loads, T F_z,i / (M g)."""
+    torque = drive_share * axle_torque
+    if p.brake_by_load != 0.0:
+        torque = select(axle_torque < 0.0, axle_torque * vertical_load / p.weight, torque)
+    return torque
+
+
+def yaw_moment(wheel_x, wheel_y, body_fx, body_fy):  # noqa: ANN001, ANN201
+    """A wheel's moment about the CG, x_i F_y,i − y_i F_x,i [N m] (body axes)."""
+    return wheel_x * body_fy - wheel_y * body_fx
+
+
+def wheel_spin_acceleration(p, torque, fx, rolling_moment, wheel_inertia):  # noqa: ANN001, ANN201
+    """ω̇_i = (T_i − R_e F_x,i − M_roll,i) / I_w,i [rad/s^2]."""
+    return (torque - p.wheel_radius * fx - rolling_moment) / wheel_inertia
+
+
+def body_rates(  # noqa: ANN201
+    p, sum_fx, sum_fy, yaw_moment, drag, vx, vy, yaw_rate, yaw_angle, integral_rate,  # noqa: ANN001
+    load_ax, load_ay, bank_gravity,  # noqa: ANN001
+):  # fmt: skip
+    """(v̇_x, v̇_y, ṙ, Ẋ, Ẏ, ψ̇, ż, ȧ_x,load, ȧ_y,load, a_x, a_y): the rigid body in body
+    axes from the summed body forces [N] and yaw moment [N m], drag [N], the road's
+    bank_gravity g sin θ [m/s^2], the position, the controller and the load filters
+    (module docstring of two_track); a_x = (Σ F_x − F_drag) / M and a_y = Σ F_y / M [m/s^2]
+    last."""
+    mass = p.mass
+    longitudinal_acceleration = (sum_fx - drag) / mass
+    lateral_acceleration = sum_fy / mass
+    lag = p.load_transfer_time_constant
+    return (
+        longitudinal_acceleration + vy * yaw_rate,  # v̇_x
+        lateral_acceleration - bank_gravity - vx * yaw_rate,  # v̇_y
+        yaw_moment / p.yaw_inertia,  # ṙ
+        vx * np.cos(yaw_angle) - vy * np.sin(yaw_angle),  # Ẋ
+        vx * np.sin(yaw_angle) + vy * np.cos(yaw_angle),  # Ẏ
+        yaw_rate,  # ψ̇
+        integral_rate,  # ż
+        (longitudinal_acceleration - load_ax) / lag,  # ȧ_x,load
+        (lateral_acceleration - load_ay) / lag,  # ȧ_y,load
+        longitudinal_acceleration,
+        lateral_acceleration,
+    )
