@@ -38,7 +38,8 @@ class HeldInputIntegrator(TruthModel):
         self.solver = SolverSettings(method=method, rtol=1e-8, atol=1e-10)
 
     @classmethod
-    def from_vehicle(cls, vehicle):
+    def from_vehicle(cls, vehicle, road_friction=1.0):
+        cls.check_road_friction(road_friction)
         return cls("RK45")
 
     def observer_parameters(self):

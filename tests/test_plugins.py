@@ -47,7 +47,8 @@ class StiffTyreTruth(LinearSingleTrack):
     signals = TruthSignals(columns=COMMON_TRUTH_COLUMNS + ("lateral_velocity [m/s]",))
 
     @classmethod
-    def from_vehicle(cls, vehicle):
+    def from_vehicle(cls, vehicle, road_friction=1.0):
+        cls.check_road_friction(road_friction)
         params = vehicle.single_track()
         return cls(replace(
             params,

@@ -16,6 +16,7 @@ from truthsim.errors import ConfigError, SimulationError
 from truthsim.models.base import ControlInput
 from truthsim.models.registry import make_truth_model
 from truthsim.models.two_track import SIDESLIP_LIMIT_DEG, TwoTrackModel
+from truthsim.models.two_track_kernel import axle_slip_angles
 from truthsim.pipeline import runner
 from truthsim.pipeline.batch import Run, simulate_many_with_outcome
 from truthsim.pipeline.simulate import (
@@ -103,7 +104,7 @@ def test_the_7dof_truth_scales_both_tyres_and_its_kernel():
 
 @pytest.mark.parametrize("truth", ["linear-single-track", "linear-single-track-discrete"])
 def test_a_linear_truth_refuses_road_friction(truth):
-    with pytest.raises(ConfigError, match=rf"{truth}.*road_friction = 0\.5"):
+    with pytest.raises(ConfigError, match=rf"road_friction = 0\.5: truth model '{truth}'"):
         make_truth_model(truth, VEHICLE, 0.5)
     assert make_truth_model(truth, VEHICLE, 1.0).name == truth  # 1 is every model's road
 
@@ -182,11 +183,11 @@ def test_the_loss_of_control_check_sees_the_truths_slip_angles(ackermann):
     truth = simulate(model, _step(60.0, duration=2.0), VEHICLE.steering_ratio, quiet)
     for k in (0, 60, 150, len(truth) - 1):
         row = truth.iloc[k]
-        slip = model._wheel_slip_angles(
+        slip = axle_slip_angles(
             row[cols.SPEED], row["lateral_velocity [m/s]"], row[cols.YAW_RATE],
-            row["steer_angle_command [rad]"],
+            row["steer_angle_command [rad]"], model.kernel_parameters(),
         )  # fmt: skip
-        expected = [row[f"slip_angle_{wheel} [rad]"] for wheel in ("fl", "fr", "rl", "rr")]
+        expected = [row["slip_angle_front [rad]"], row["slip_angle_rear [rad]"]]
         assert slip == pytest.approx(expected, abs=1e-12)
 
 

@@ -389,11 +389,14 @@ _seed, _workers = _whole_number(0), _whole_number(1)
 
 
 def _road_friction(text: str) -> float:
-    """An argparse type: a finite number > 0."""
-    value = _finite_number(text)
-    if not value > 0.0:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected a number > 0")
-    return value
+    """An argparse type: a road friction (truthsim.models.base.checked_road_friction)."""
+    from truthsim.errors import ConfigError
+    from truthsim.models.base import checked_road_friction
+
+    try:
+        return checked_road_friction(_finite_number(text), "road friction")
+    except ConfigError as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
 
 
 def _finite_number(text: str) -> float:

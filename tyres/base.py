@@ -16,6 +16,7 @@ slip ``F_y = -cornering_stiffness * alpha``.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from typing import ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -27,6 +28,22 @@ class TyreModel(ABC):
     Every argument broadcasts with numpy rules, so a (4,) array evaluates the four wheels of a
     car in one call.
     """
+
+    #: True for a tyre whose friction limit a road can scale: :meth:`with_friction_scaling`
+    #: then gives the same tyre on a road of any relative friction > 0. False (the default):
+    #: only the tyre data's own road, factor 1
+    scales_friction: ClassVar[bool] = False
+
+    def with_friction_scaling(self, factor: float) -> TyreModel:
+        """The same tyre on a road of relative friction ``factor`` (1 = the tyre data's grip).
+        The default, for a tyre that cannot scale its friction: itself for factor 1, else
+        ValueError naming the tyre. A tyre with ``scales_friction`` overrides it."""
+        if factor == 1.0:
+            return self
+        raise ValueError(
+            f"{type(self).__name__} cannot scale its friction: road friction {factor!r} "
+            "needs a tyre with scales_friction (tyres.magic_formula.MagicFormulaTyre)"
+        )
 
     @abstractmethod
     def forces(

@@ -428,6 +428,9 @@ class MagicFormulaTyre(TyreModel):
     [N]; ``reference_load`` LFZO FNOMIN [N]; ``unloaded_radius`` [m].
     """
 
+    #: the road scales its peak friction (LMUX, LMUY): :meth:`with_friction_scaling`
+    scales_friction = True
+
     def __init__(
         self,
         coefficients: MagicFormulaCoefficients,

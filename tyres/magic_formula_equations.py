@@ -128,10 +128,7 @@ def combined_slip_weights(c, dfz, alpha, kappa):  # noqa: ANN001, ANN201
 def kappa_induced_side_force(c, Fz, dfz, mu_y, alpha, kappa, gamma_y):  # noqa: ANN001, ANN201
     """SVyκ [N], the side force induced by longitudinal slip, Pacejka (4.E66)-(4.E67)."""
     D_Vyk = (  # (4.E67)
-        mu_y
-        * Fz
-        * (c.RVY1 + c.RVY2 * dfz + c.RVY3 * gamma_y)
-        * np.cos(np.arctan(c.RVY4 * alpha))
+        mu_y * Fz * (c.RVY1 + c.RVY2 * dfz + c.RVY3 * gamma_y) * np.cos(np.arctan(c.RVY4 * alpha))
     )
     return D_Vyk * np.sin(c.RVY5 * np.arctan(c.RVY6 * kappa)) * c.LVYKA  # (4.E66)
 

@@ -265,9 +265,7 @@ def ukf_log(
 # what the UKFs add (observers.kernels.unscented_models) --------------------------------------
 _unprojected = ekf_kernels.compiled_model_function(unscented_models.unprojected)
 _track_ekf_project = ekf_kernels.compiled_model_function(track.track_ekf_project)
-_track_ukf_transition = ekf_kernels.compiled_model_function(
-    unscented_models.track_ukf_transition
-)
+_track_ukf_transition = ekf_kernels.compiled_model_function(unscented_models.track_ukf_transition)
 
 
 @njit(cache=True)

@@ -55,6 +55,24 @@ ROAD_BANK_ANGLE = "road_bank_angle [rad]"
 COMMON_TRUTH_COLUMNS = cols.CORE_TRUTH_COLUMNS + (POSITION_X, POSITION_Y, YAW_ANGLE)
 
 
+def checked_road_friction(value: object, where: str = "road_friction") -> float:
+    """``value`` as a float, the road's grip relative to the tyre data (1 = as measured): the
+    one check of a road friction wherever one comes in (the CLI, a suite file, the API, a
+    truth model's constructor). ConfigError naming ``where`` and the value unless it is a
+    finite number > 0."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(
+            f"{where} = {value!r}: expected a number > 0 (the road's grip relative to the "
+            "tyre data, 1 = as measured)"
+        )
+    if not (math.isfinite(value) and value > 0.0):
+        raise ConfigError(
+            f"{where} = {value!r}: expected a finite number > 0 (the road's grip relative to "
+            "the tyre data, 1 = as measured)"
+        )
+    return float(value)
+
+
 @dataclass(frozen=True)
 class AxleSignals:
     """Column names of one axle's tyre-level truth (a model with tyres declares them).
@@ -285,10 +303,10 @@ class TruthModel(ABC):
     #: speed and divides by it: the single-track ones); below it the run stops with a clear
     #: error instead of grinding through a stiff ODE. None: any speed
     min_target_speed: ClassVar[float | None] = None
-    #: True for a model whose tyres have a friction limit it can scale: its
-    #: :meth:`from_vehicle` then takes a keyword ``road_friction`` (> 0, 1 = the tyre data's
-    #: grip), :func:`truthsim.models.registry.make_truth_model` passes it on. False (the
-    #: default, and the linear single-track truths): the model refuses road_friction != 1
+    #: True for a model whose tyres have a friction limit it can scale, so that its
+    #: :meth:`from_vehicle` builds it on a road of any relative friction ``road_friction``
+    #: > 0 (1 = the tyre data's grip). False (the default, and the linear single-track
+    #: truths): :meth:`check_road_friction` refuses anything but 1
     has_road_friction: ClassVar[bool] = False
     #: True for a model that can drive on a banked road: its :meth:`from_vehicle` then takes
     #: a keyword ``road_bank`` (a :class:`RoadBank`), passed on by
@@ -298,9 +316,28 @@ class TruthModel(ABC):
     solver: SolverSettings = SolverSettings()
 
     @classmethod
-    @abstractmethod
-    def from_vehicle(cls, vehicle: VehicleParameters) -> TruthModel:
-        """The model of ``vehicle`` with its default options (what a suite case gets)."""
+    def from_vehicle(cls, vehicle: VehicleParameters, road_friction: float = 1.0) -> TruthModel:
+        """The model of ``vehicle`` with its default options (what a suite case gets) on a road
+        of relative friction ``road_friction`` (1: the tyre data's grip; the caller has
+        checked the number, :func:`checked_road_friction`).
+
+        The default: :meth:`check_road_friction` (anything but 1 refused unless the class
+        declares :attr:`has_road_friction`), then ``cls(vehicle)``. A model built otherwise
+        overrides it, with this signature, and calls :meth:`check_road_friction` first."""
+        cls.check_road_friction(road_friction)
+        return cls(vehicle)  # type: ignore[call-arg]
+
+    @classmethod
+    def check_road_friction(cls, road_friction: float) -> None:
+        """ConfigError naming the model unless it can drive on a road of relative friction
+        ``road_friction``: every model on 1, a model that declares :attr:`has_road_friction`
+        on any. The one place the question "can this truth scale friction" is answered."""
+        if road_friction != 1.0 and not cls.has_road_friction:
+            raise ConfigError(
+                f"road_friction = {road_friction:g}: truth model {cls.name!r} has no tyre "
+                "friction limit to scale; use a truth with friction-limited tyres "
+                "(two-track-7dof) or road_friction 1"
+            )
 
     @abstractmethod
     def observer_parameters(self) -> SingleTrackParameters:

@@ -12,12 +12,11 @@ name a subclass of :class:`truthsim.models.base.TruthModel`; it is loaded on fir
 
 from __future__ import annotations
 
-import math
 from typing import TYPE_CHECKING
 
 from observers.registry import EntryPointRegistry
 from truthsim.errors import ConfigError
-from truthsim.models.base import RoadBank, TruthModel
+from truthsim.models.base import RoadBank, TruthModel, checked_road_friction
 
 if TYPE_CHECKING:
     from truthsim.vehicle import VehicleParameters
@@ -48,36 +47,23 @@ def make_truth_model(
     """Build the truth model ``name`` for ``vehicle`` on a road of relative friction
     ``road_friction`` (> 0; 1, the default, is the tyre data's own grip).
 
-    A model that declares :attr:`~truthsim.models.base.TruthModel.has_road_friction` gets
-    ``from_vehicle(vehicle, road_friction=...)``; the 7-DOF truth scales both tyres' Magic
+    The number is checked by :func:`~truthsim.models.base.checked_road_friction`, the road by
+    the model class (:meth:`~truthsim.models.base.TruthModel.check_road_friction`: anything
+    but 1 needs a model that declares
+    :attr:`~truthsim.models.base.TruthModel.has_road_friction`), and the model is built with
+    ``from_vehicle(vehicle, road_friction=...)``. The 7-DOF truth scales both tyres' Magic
     Formula peak-friction factors λμx, λμy (LMUX, LMUY) by it, which scales μx, μy, hence Dx,
     Dy and the vertical shifts SVx, SVy, and leaves Kxκ and Kyα (the cornering stiffness) as
-    they are (:meth:`tyres.magic_formula.MagicFormulaTyre.with_friction_scaling`). Any other
-    model is built with ``from_vehicle(vehicle)`` as always, and refuses road_friction != 1.
+    they are (:meth:`tyres.magic_formula.MagicFormulaTyre.with_friction_scaling`).
 
     road_bank: the road's bank (None: flat), for a model that declares
     :attr:`~truthsim.models.base.TruthModel.has_road_bank` (it gets ``road_bank=...`` too);
     any other model refuses one.
     """
-    if (
-        isinstance(road_friction, bool)
-        or not isinstance(road_friction, (int, float))
-        or not (math.isfinite(road_friction) and road_friction > 0.0)
-    ):
-        raise ConfigError(
-            f"truth model {name!r}: road_friction = {road_friction!r}: expected a finite number "
-            "> 0 (1 = the tyre data's grip)"
-        )
+    road_friction = checked_road_friction(road_friction, f"truth model {name!r}: road_friction")
     model_class = get_truth_model(name)
+    model_class.check_road_friction(road_friction)
     options: dict[str, object] = {}
-    if road_friction != 1.0:
-        if not model_class.has_road_friction:
-            raise ConfigError(
-                f"truth model {name!r} has no tyre friction limit to scale: road_friction = "
-                f"{road_friction:g} needs a truth with friction-limited tyres (two-track-7dof), "
-                "or road_friction 1"
-            )
-        options["road_friction"] = road_friction
     if road_bank is not None:
         if not isinstance(road_bank, RoadBank):
             raise ConfigError(
@@ -88,7 +74,7 @@ def make_truth_model(
                 f"truth model {name!r} takes no road bank: a banked road needs two-track-7dof"
             )
         options["road_bank"] = road_bank
-    return model_class.from_vehicle(vehicle, **options)
+    return model_class.from_vehicle(vehicle, road_friction=road_friction, **options)
 
 
 def describe_truth_models() -> list[tuple[str, str]]:

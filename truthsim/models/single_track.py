@@ -68,8 +68,12 @@ class LinearSingleTrack(TruthModel):
         self.vehicle = vehicle
 
     @classmethod
-    def from_vehicle(cls, vehicle: VehicleParameters) -> LinearSingleTrack:
-        """The model with the vehicle's single-track data and nominal axle stiffness."""
+    def from_vehicle(
+        cls, vehicle: VehicleParameters, road_friction: float = 1.0
+    ) -> LinearSingleTrack:
+        """The model with the vehicle's single-track data and nominal axle stiffness, on the
+        tyre data's road only (:meth:`~truthsim.models.base.TruthModel.check_road_friction`)."""
+        cls.check_road_friction(road_friction)
         return cls(vehicle.single_track())
 
     def observer_parameters(self) -> SingleTrackParameters:

@@ -63,39 +63,8 @@ pitch response, which is far faster than the manoeuvres (a 5 ms lag is 1.2 deg o
 0.67 Hz, the sine manoeuvre's frequency). ``loop_residual`` in :meth:`TwoTrackModel.truth`
 reports how far the lagged accelerations are from the actual ones.
 
-Slips (ISO, :mod:`tyres.base`): with the wheel-centre velocity (V_x, V_y) in wheel axes,
-α = atan(V_y / V_ref) and κ = (ω R_e − V_x) / V_ref, V_ref = regularised |V_x|::
-
-    V_ref = |V_x|                              for |V_x| ≥ v_low
-    V_ref = v_low / 2 + V_x² / (2 v_low)       for |V_x| < v_low
-
-(continuous with a continuous slope at v_low, never below v_low / 2: the idea of MF-Tyre's
-VXLOW; v_low = ``low_speed_limit``, 1 m/s by default). Above v_low the slips are exact; below
-it they stay finite at standstill, so low speed neither gives NaN nor blows up. Tyres on the
-right-hand side are the left-hand tyre of the .tir file mirrored (MF-Tyre's TYRESIDE rule):
-F_y,right(α, κ) = −F_y,file(−α, κ), F_x,right(α, κ) = F_x,file(−α, κ), so the car is exactly
-left/right symmetric although the file has ply-steer and conicity shifts (SHy, SVy).
-
-Drive: rear-wheel drive. A speed-hold PI controller on the body speed v_x asks for an
-acceleration, softly saturated, and the drive torque is split equally between the rear
-wheels (it may be negative: rear-wheel braking)::
-
-    e = v_target − v_x,   a_cmd = k_p e + k_i z,   a = a_max tanh(a_cmd / a_max)
-    ż = e + (a − a_cmd) / k_p                       (back-calculation anti-windup)
-    T_RL = T_RR = R_e (M a + F_roll + F_drag) / 2   (resistances fed forward)
-
-With ``brake_by_load`` (off by default) a negative torque T = R_e (M a + …) < 0 is a brake
-torque on all four wheels in proportion to their loads, T_i = T F_z,i / (M g): the ideal
-brake distribution, every wheel at the same share of its grip, as a driver at the limit
-braking with a balanced (or ABS-controlled) system does (the replay of a real car's
-braking, :mod:`truthsim.twin`; rear-wheel braking alone locks the rear of a car that
-brakes at 1 g).
-Measured front-wheel angles: a control's ``steer_angle_difference`` δ_FL − δ_FR is added
-half to each front wheel, on top of the parallel or Ackermann geometry.
-
-Motion resistance is zero unless configured: rolling resistance moment
-M_roll,i = f_r F_z,i R_e tanh(ω_i R_e / v_low) and aerodynamic drag
-F_drag = ½ ρ C_d A v_x |v_x| acting at the CG (no lift, no pitch moment).
+Slips, drive, brakes and motion resistance: the module docstring of
+:mod:`truthsim.models.two_track_equations`, where those equations are written.
 
 Road friction (``road_friction``, μ > 0, default 1): both tyres' Magic Formula peak-friction
 factors λμx, λμy (LMUX, LMUY) are multiplied by μ
@@ -148,7 +117,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass
 from types import SimpleNamespace
 
 import numpy as np
@@ -157,178 +125,70 @@ from scipy.optimize import brentq
 
 from checks import non_negative, positive
 from maneuvers.base import VehiclePose
-from observers import log as cols
 from observers.model import SingleTrackParameters
 from truthsim.errors import ConfigError
 from truthsim.models import two_track_equations as equations
 from truthsim.models.base import (
-    POSITION_X,
-    POSITION_Y,
     ROAD_BANK_ANGLE,
     ROLL_ANGLE,
-    YAW_ANGLE,
-    AxleSignals,
     ControlInput,
     RoadBank,
     SolverSettings,
     TruthModel,
-    TruthSignals,
+    checked_road_friction,
 )
-from truthsim.models.two_track_kernel import VEHICLE_DTYPE, TwoTrackKernel, axle_slip_angles
-from truthsim.models.two_track_parameters import (
+from truthsim.models.two_track_kernel import VEHICLE_DTYPE, TwoTrackKernel
+from truthsim.models.two_track_monitor import (  # noqa: F401 - the limits, importable here too
+    AXLE_SLIDE_LIMIT,
+    SIDESLIP_LIMIT_DEG,
+    WHEEL_SLIP_LIMIT,
+    YAW_RATE_LIMIT,
+    loss_of_control,
+)
+from truthsim.models.two_track_parameters import (  # noqa: F401 - the state layout too
+    _FRONT_WHEELS,
+    _REAR_DRIVE_SPLIT,
+    _WHEEL_SIDE,
     DEFAULT_SOLVER,
     DEFAULT_SPEED_HOLD,
+    LATERAL_VELOCITY,
+    LOAD_LATERAL_ACCELERATION,
+    LOAD_LONGITUDINAL_ACCELERATION,
+    LONGITUDINAL_VELOCITY,
+    N_STATES,
     PARAMETER_FIELDS,
+    POSITION_X_INDEX,
+    POSITION_Y_INDEX,
+    SPEED_ERROR_INTEGRAL,
+    STATE_NAMES,
+    WHEEL_SPEEDS,
+    WHEELS,
+    YAW_ANGLE_INDEX,
+    YAW_RATE,
     SpeedHoldGains,
     parameter_values,
+    tyre_on_road,
+)
+from truthsim.models.two_track_truth import (  # noqa: F401 - the columns, importable here too
+    CORNERING_STIFFNESS_FRONT_SECANT,
+    CORNERING_STIFFNESS_FRONT_TANGENT,
+    CORNERING_STIFFNESS_REAR_SECANT,
+    CORNERING_STIFFNESS_REAR_TANGENT,
+    DRIVE_TORQUE,
+    LATERAL_VELOCITY_COLUMN,
+    LONGITUDINAL_ACCELERATION,
+    LOOP_RESIDUAL,
+    PER_WHEEL_COLUMNS,
+    SLIP_ANGLE_FRONT,
+    SLIP_ANGLE_REAR,
+    TRUTH_SIGNALS,
+    WheelStates,
+    truth_frame,
 )
 from truthsim.vehicle import GRAVITY, VehicleParameters
 from tyres.base import TyreModel
 from tyres.linear_range import peak_lateral_force
 from tyres.magic_formula import MagicFormulaTyre
-
-# ---------------------------------------------------------------- state layout (0-based)
-LONGITUDINAL_VELOCITY = 0
-LATERAL_VELOCITY = 1
-YAW_RATE = 2
-WHEEL_SPEEDS = slice(3, 7)  # FL, FR, RL, RR
-POSITION_X_INDEX = 7
-POSITION_Y_INDEX = 8
-YAW_ANGLE_INDEX = 9
-SPEED_ERROR_INTEGRAL = 10
-LOAD_LONGITUDINAL_ACCELERATION = 11
-LOAD_LATERAL_ACCELERATION = 12
-N_STATES = 13
-STATE_NAMES = (
-    "longitudinal_velocity [m/s]",
-    "lateral_velocity [m/s]",
-    "yaw_rate [rad/s]",
-    "wheel_speed_fl [rad/s]",
-    "wheel_speed_fr [rad/s]",
-    "wheel_speed_rl [rad/s]",
-    "wheel_speed_rr [rad/s]",
-    "position_x [m]",
-    "position_y [m]",
-    "yaw_angle [rad]",
-    "speed_error_integral [m]",
-    "load_transfer_longitudinal_acceleration [m/s^2]",
-    "load_transfer_lateral_acceleration [m/s^2]",
-)
-#: wheel order of every per-wheel array and the suffix of the per-wheel truth columns
-WHEELS = ("fl", "fr", "rl", "rr")
-#: +1 for a left-hand wheel, −1 for a right-hand one (mirrors the tyre, module docstring)
-_WHEEL_SIDE = np.array([1.0, -1.0, 1.0, -1.0])
-#: 1 for a steered (front) wheel, 0 for a rear wheel
-_FRONT_WHEELS = np.array([1.0, 1.0, 0.0, 0.0])
-#: share of the drive torque at each wheel: rear-wheel drive, split equally
-_REAR_DRIVE_SPLIT = np.array([0.0, 0.0, 0.5, 0.5])
-
-# ---------------------------------------------------------------- truth columns
-LONGITUDINAL_ACCELERATION = "longitudinal_acceleration [m/s^2]"
-LATERAL_VELOCITY_COLUMN = "lateral_velocity [m/s]"
-DRIVE_TORQUE = "drive_torque [N m]"
-LOOP_RESIDUAL = "load_transfer_lateral_acceleration_lag [m/s^2]"
-CORNERING_STIFFNESS_FRONT_SECANT = "cornering_stiffness_front_secant [N/rad]"
-CORNERING_STIFFNESS_FRONT_TANGENT = "cornering_stiffness_front_tangent [N/rad]"
-CORNERING_STIFFNESS_REAR_SECANT = "cornering_stiffness_rear_secant [N/rad]"
-CORNERING_STIFFNESS_REAR_TANGENT = "cornering_stiffness_rear_tangent [N/rad]"
-SLIP_ANGLE_FRONT = "slip_angle_front [rad]"
-SLIP_ANGLE_REAR = "slip_angle_rear [rad]"
-PER_WHEEL_COLUMNS = (
-    "vertical_load_{} [N]",
-    "slip_angle_{} [rad]",
-    "slip_ratio_{} [-]",
-    "longitudinal_force_{} [N]",
-    "lateral_force_{} [N]",
-    "friction_utilisation_{} [-]",
-    "wheel_speed_{} [rad/s]",
-)
-
-AXLE_COLUMNS = {
-    # axle: (slip angle, secant, tangent) columns
-    "front": (
-        SLIP_ANGLE_FRONT,
-        CORNERING_STIFFNESS_FRONT_SECANT,
-        CORNERING_STIFFNESS_FRONT_TANGENT,
-    ),
-    "rear": (SLIP_ANGLE_REAR, CORNERING_STIFFNESS_REAR_SECANT, CORNERING_STIFFNESS_REAR_TANGENT),
-}
-#: the truth frame of :meth:`TwoTrackModel.truth`, column by column (see its docstring)
-TRUTH_SIGNALS = TruthSignals(
-    columns=(
-        *cols.CORE_TRUTH_COLUMNS,
-        LONGITUDINAL_ACCELERATION,
-        POSITION_X,
-        POSITION_Y,
-        YAW_ANGLE,
-        LATERAL_VELOCITY_COLUMN,
-        DRIVE_TORQUE,
-        LOOP_RESIDUAL,
-        *(template.format(wheel) for template in PER_WHEEL_COLUMNS for wheel in WHEELS),
-        *(column for axle in AXLE_COLUMNS.values() for column in axle),
-    ),
-    axles={
-        axle: AxleSignals(
-            reference_stiffness=reference,
-            slip_angle=slip,
-            secant_stiffness=secant,
-            tangent_stiffness=tangent,
-            wheel_slip_angles=tuple(f"slip_angle_{w} [rad]" for w in wheels),
-            wheel_lateral_forces=tuple(f"lateral_force_{w} [N]" for w in wheels),
-        )
-        for axle, reference, wheels, (slip, secant, tangent) in (
-            ("front", cols.CORNERING_STIFFNESS_FRONT, WHEELS[:2], AXLE_COLUMNS["front"]),
-            ("rear", cols.CORNERING_STIFFNESS_REAR, WHEELS[2:], AXLE_COLUMNS["rear"]),
-        )
-    },
-    friction_utilisation=tuple(f"friction_utilisation_{wheel} [-]" for wheel in WHEELS),
-)
-
-#: below this axle slip angle [rad] the secant stiffness (0/0 at α = 0) is replaced by the
-#: tangent stiffness
-SECANT_SLIP_ANGLE_GUARD = 1e-3
-#: slip-angle step [rad] of the central difference that gives the tangent stiffness
-TANGENT_SLIP_ANGLE_STEP = 1e-5
-
-
-# Loss of control (TwoTrackModel.loss_of_control): a run stops at the first sample where one of
-# these holds. On the built-in suites (paper-7dof, tyre-regimes up to 0.95 g) the largest values
-# are |β| 2.3 deg, |r| 0.51 rad/s and |κ| 0.02, far inside. A speed criterion (v_x far below
-# the target) is not one of them: a launch from standstill starts there; a car that scrubs
-# its speed away slides an axle or spins first, which the others catch.
-#: |sideslip β| [deg] beyond which the car is spinning out: a car in control stays within
-#: about 10 deg even on a skid pad at the limit; 15 deg leaves room and is well before the spin
-SIDESLIP_LIMIT_DEG = 15.0
-#: |yaw rate| [rad/s] beyond which the yaw motion is a spin, not a turn (143 deg/s)
-YAW_RATE_LIMIT = 2.5
-#: an axle's slip angle beyond this multiple of its tyres' peak-force slip angle [-] (at the
-#: static wheel load): the axle slides (on the built-in suites at most 0.8, the front axle in
-#: tyre-regimes' 0.95 g step; μ = 0.35 with a step that asks for 0.9 g: 2.8, both axles)
-AXLE_SLIDE_LIMIT = 2.0
-#: |slip ratio κ| [-] of a wheel (ω R_e − v_x) / max(|v_x|, v_low), body speed as the
-#: reference: a wheel locking or spinning up (the tyres' peak Fx is at |κ| ≈ 0.1)
-WHEEL_SLIP_LIMIT = 0.5
-
-
-@dataclass(frozen=True)
-class WheelStates:
-    """Per-wheel quantities at one instant or many; every array has a last axis of 4 wheels
-    (FL, FR, RL, RR).
-
-    vertical_load [N]; steer_angle (road-wheel) [rad]; slip_angle [rad]; slip_ratio [-];
-    longitudinal_force, lateral_force [N] in wheel axes; body_force_x, body_force_y [N] the
-    same forces in body axes; drive_torque [N m] at each wheel.
-    """
-
-    vertical_load: np.ndarray
-    steer_angle: np.ndarray
-    slip_angle: np.ndarray
-    slip_ratio: np.ndarray
-    longitudinal_force: np.ndarray
-    lateral_force: np.ndarray
-    body_force_x: np.ndarray
-    body_force_y: np.ndarray
-    drive_torque: np.ndarray
 
 
 class TwoTrackModel(TruthModel):
@@ -408,10 +268,10 @@ class TwoTrackModel(TruthModel):
         for label, tyre in (("tyre_front", tyre_front), ("tyre_rear", tyre_rear)):
             if not isinstance(tyre, TyreModel):
                 raise ConfigError(f"{label} = {tyre!r}: expected a tyres.base.TyreModel")
-        road_friction = _checked_road_friction(road_friction, self.name)
+        road_friction = checked_road_friction(road_friction, f"{self.name}: road_friction")
         if road_friction != 1.0:
             tyre_front, tyre_rear = (
-                _on_road(tyre, road_friction, label)
+                tyre_on_road(tyre, road_friction, label)
                 for label, tyre in (("tyre_front", tyre_front), ("tyre_rear", tyre_rear))
             )
 
@@ -513,9 +373,7 @@ class TwoTrackModel(TruthModel):
         state[LONGITUDINAL_VELOCITY] = speed
         loads = self.vertical_loads(0.0, 0.0)
         radius = self.parameters.wheel_radius
-        reference_speed = float(
-            equations.regularised_speed(np.array(speed), self.low_speed_limit)
-        )
+        reference_speed = float(equations.regularised_speed(np.array(speed), self.low_speed_limit))
         rolling = (
             self.rolling_resistance_coefficient * loads * math.tanh(speed / self.low_speed_limit)
         )
@@ -596,167 +454,13 @@ class TwoTrackModel(TruthModel):
     ) -> pd.DataFrame:
         """Ground truth at the samples (controls held from each sample: right-continuous);
         ``steer_angle_difference``: δ_FL − δ_FR [rad] per sample (:class:`ControlInput`),
-        None for none.
-
-        Core columns (:data:`observers.log.CORE_TRUTH_COLUMNS`): sideslip β = atan2(v_y, v_x)
-        (= atan(v_y/v_x) when driving forward); yaw_rate; lateral_acceleration
-        a_y = v̇_y + v_x r; sideslip_rate β̇ = (v_x v̇_y − v_y v̇_x) / max(v_x² + v_y², v_low²);
-        yaw_acceleration ṙ; steer_angle = mean road-wheel angle of the front wheels;
-        speed = v_x; cornering_stiffness_front/rear = the "actual" axle stiffness, sum of
-        the two tyres' |Kyα| at static load (constant).
-
-        Further columns: longitudinal_acceleration a_x = v̇_x − v_y r, position_x/_y,
-        yaw_angle, lateral_velocity, drive_torque (both rear wheels), the lag of the loads'
-        lateral acceleration behind the actual one (``LOOP_RESIDUAL``; at a sample it also
-        holds the jump of a_y caused by the new steer input, which the loads follow within
-        a few τ), the axle slip angles
-        (mean of the axle's two wheels), and per wheel (_fl, _fr, _rl, _rr): vertical_load,
-        slip_angle, slip_ratio, longitudinal_force and lateral_force (wheel axes),
-        friction_utilisation √(F_x² + F_y²) / (μ_peak F_z) with μ_peak the tyre's peak
-        lateral friction coefficient at that load (Magic Formula μ_y = D_y / F_z, Pacejka
-        eq. 4.E23, with the road friction's λμy: relative to the scaled peak; NaN for a tyre
-        model without a peak; 0 for a lifted wheel), wheel_speed.
-
-        Effective axle cornering stiffness over time, front and rear:
-        ``_secant`` = −(F_y,left + F_y,right) / α_axle (α_axle the mean slip angle of the
-        axle, lateral forces in wheel axes); it is 0/0 at α = 0 and ill-conditioned near it
-        (under load transfer the left and right ply-steer / conicity shifts SHy, SVy no
-        longer cancel, so the axle force at α_axle = 0 is not exactly 0: on the paper sine
-        manoeuvre the secant is off the tangent by up to 46 % at |α| ≈ 5e-4 rad and 26 %
-        at 1e-3 … 3e-3 rad), so
-        for |α_axle| < 1e-3 rad it takes the tangent value; ``_tangent`` =
-        −∂(F_y,left + F_y,right)/∂α at the current loads and slip ratios, by a central
-        difference of ±1e-5 rad on both wheels' slip angles.
-        """
-        states = np.asarray(states, dtype=float)
-        steer_angle = np.asarray(steer_angle, dtype=float)
-        target_speed = np.asarray(target_speed, dtype=float)
-        difference = 0.0 if steer_angle_difference is None else np.asarray(
-            steer_angle_difference, dtype=float)  # fmt: skip
-        time = np.asarray(time, dtype=float)
-        bank_gravity = self.bank_lateral_gravity(time)
-        if self.road_bank is None:
-            rates, wheels = self._rates(
-                states, steer_angle, target_speed, steer_angle_difference=difference
-            )
-        else:
-            rates, wheels = self._rates(
-                states,
-                steer_angle,
-                target_speed,
-                bank_lateral_gravity=bank_gravity[:, None],
-                steer_angle_difference=difference,
-            )
-        vx, vy = states[:, LONGITUDINAL_VELOCITY], states[:, LATERAL_VELOCITY]
-        r = states[:, YAW_RATE]
-        vx_dot, vy_dot = rates[:, LONGITUDINAL_VELOCITY], rates[:, LATERAL_VELOCITY]
-        lateral_acceleration = vy_dot + vx * r
-        # what the loads follow: the lateral specific force Σ F_y / M = a_y + g sin θ
-        specific_force = (
-            lateral_acceleration if self.road_bank is None else lateral_acceleration + bank_gravity
-        )
-        speed_squared = np.maximum(vx * vx + vy * vy, self.low_speed_limit**2)
-        static_front, static_rear = self.static_cornering_stiffness()
-        n = time.size
-
-        columns: dict[str, np.ndarray] = {
-            cols.TIME: np.asarray(time, dtype=float),
-            cols.SIDESLIP: np.arctan2(vy, vx),
-            cols.YAW_RATE: r,
-            cols.LATERAL_ACCELERATION: lateral_acceleration,
-            cols.SIDESLIP_RATE: (vx * vy_dot - vy * vx_dot) / speed_squared,
-            cols.YAW_ACCELERATION: rates[:, YAW_RATE],
-            cols.STEER_ANGLE: np.mean(wheels.steer_angle[:, :2], axis=1),
-            cols.SPEED: vx,
-            cols.CORNERING_STIFFNESS_FRONT: np.full(n, static_front),
-            cols.CORNERING_STIFFNESS_REAR: np.full(n, static_rear),
-            LONGITUDINAL_ACCELERATION: vx_dot - vy * r,
-            POSITION_X: states[:, POSITION_X_INDEX],
-            POSITION_Y: states[:, POSITION_Y_INDEX],
-            YAW_ANGLE: states[:, YAW_ANGLE_INDEX],
-            LATERAL_VELOCITY_COLUMN: vy,
-            DRIVE_TORQUE: np.sum(wheels.drive_torque, axis=1),
-            LOOP_RESIDUAL: states[:, LOAD_LATERAL_ACCELERATION] - specific_force,
-        }
-        utilisation = self._friction_utilisation(wheels)
-        per_wheel = (
-            wheels.vertical_load,
-            wheels.slip_angle,
-            wheels.slip_ratio,
-            wheels.longitudinal_force,
-            wheels.lateral_force,
-            utilisation,
-            states[:, WHEEL_SPEEDS],
-        )
-        for template, values in zip(PER_WHEEL_COLUMNS, per_wheel, strict=True):
-            for i, wheel in enumerate(WHEELS):
-                columns[template.format(wheel)] = values[:, i]
-
-        tangent = self._tangent_cornering_stiffness(wheels)
-        for axle, wheel_pair, secant_name, tangent_name, slip_name in (
-            ("front", slice(0, 2), CORNERING_STIFFNESS_FRONT_SECANT,
-             CORNERING_STIFFNESS_FRONT_TANGENT, SLIP_ANGLE_FRONT),
-            ("rear", slice(2, 4), CORNERING_STIFFNESS_REAR_SECANT,
-             CORNERING_STIFFNESS_REAR_TANGENT, SLIP_ANGLE_REAR),
-        ):  # fmt: skip
-            axle_slip = np.mean(wheels.slip_angle[:, wheel_pair], axis=1)
-            axle_force = np.sum(wheels.lateral_force[:, wheel_pair], axis=1)
-            axle_tangent = tangent[axle]
-            small = np.abs(axle_slip) < SECANT_SLIP_ANGLE_GUARD
-            safe_slip = np.where(small, 1.0, axle_slip)
-            columns[slip_name] = axle_slip
-            columns[secant_name] = np.where(small, axle_tangent, -axle_force / safe_slip)
-            columns[tangent_name] = axle_tangent
-        if self.roll_gradient is not None:
-            columns[ROLL_ANGLE] = self.roll_gradient * specific_force
-        if self.road_bank is not None:
-            columns[ROAD_BANK_ANGLE] = np.asarray(self.road_bank.at(time), dtype=float)
-        return pd.DataFrame(columns)
+        None for none. The columns: :func:`truthsim.models.two_track_truth.truth_frame`."""
+        return truth_frame(self, time, states, steer_angle, target_speed, steer_angle_difference)
 
     def loss_of_control(self, time: float, state: np.ndarray, control: ControlInput) -> str | None:
-        """Why the car at ``state`` is out of control or out of the model's range, or None.
-
-        The first that holds of (module constants): |β| > :data:`SIDESLIP_LIMIT_DEG` (15
-        deg); |r| > :data:`YAW_RATE_LIMIT` (2.5 rad/s); an axle sliding: its slip angle
-        (mean of its wheels') beyond :data:`AXLE_SLIDE_LIMIT` (2) times the slip angle of
-        its tyre's peak lateral force at the static wheel load (the centred curve of
-        :func:`tyres.linear_range.peak_lateral_force`; past the peak more slip gives less
-        force: the front sliding is terminal understeer, the rear a spin coming); a wheel's |κ|
-        (body speed as the reference, (ω R_e − v_x) / max(|v_x|, v_low)) above
-        :data:`WHEEL_SLIP_LIMIT` (0.5). Beyond them the quasi-static loads, the steady-state
-        tyres without relaxation and the speed hold stand for no real car, and a spinning
-        car soon stiffens the ODE."""
-        vx, vy = float(state[LONGITUDINAL_VELOCITY]), float(state[LATERAL_VELOCITY])
-        sideslip = math.degrees(math.atan2(vy, vx))
-        if abs(sideslip) > SIDESLIP_LIMIT_DEG:
-            return f"|sideslip| > {SIDESLIP_LIMIT_DEG:g} deg ({sideslip:.1f} deg)"
-        yaw_rate = float(state[YAW_RATE])
-        if abs(yaw_rate) > YAW_RATE_LIMIT:
-            return f"|yaw rate| > {YAW_RATE_LIMIT:g} rad/s ({yaw_rate:.2f} rad/s)"
-        if self._peak_slip_angles is not None:
-            front_slip, rear_slip = axle_slip_angles(
-                vx, vy, yaw_rate, float(control.steer_angle), self._vehicle_record
-            )
-            for axle, axle_slip, peak in (
-                ("front", front_slip, self._peak_slip_angles[0]),
-                ("rear", rear_slip, self._peak_slip_angles[1]),
-            ):
-                if abs(axle_slip) > AXLE_SLIDE_LIMIT * peak:
-                    return (
-                        f"{axle} axle sliding: slip angle {math.degrees(axle_slip):.1f} deg, "
-                        f"beyond {AXLE_SLIDE_LIMIT:g} x its tyres' peak-force slip angle "
-                        f"{math.degrees(peak):.1f} deg"
-                    )
-        reference = max(abs(vx), self.low_speed_limit)
-        for i in range(4):
-            wheel_slip = (float(state[3 + i]) * self.parameters.wheel_radius - vx) / reference
-            if abs(wheel_slip) > WHEEL_SLIP_LIMIT:
-                kind = "spinning up" if wheel_slip > 0 else "locking"
-                return (
-                    f"wheel {WHEELS[i].upper()} {kind}: |slip ratio| > {WHEEL_SLIP_LIMIT:g} "
-                    f"({wheel_slip:.2f})"
-                )
-        return None
+        """Why the car at ``state`` is out of control or out of the model's range, or None:
+        :func:`truthsim.models.two_track_monitor.loss_of_control` (the criteria)."""
+        return loss_of_control(self, state, control)
 
     # ---------------------------------------------------------------- model pieces
 
@@ -885,72 +589,3 @@ class TwoTrackModel(TruthModel):
             drive_torque=drive_torque,
         )
         return rates, wheels
-
-    def _friction_utilisation(self, wheels: WheelStates) -> np.ndarray:
-        """√(F_x² + F_y²) / (μ_peak F_z) per wheel (see :meth:`truth`)."""
-        load = wheels.vertical_load
-        peak = np.concatenate(
-            [
-                _peak_friction(self.tyre_front, load[..., :2]),
-                _peak_friction(self.tyre_rear, load[..., 2:]),
-            ],
-            axis=-1,
-        )
-        force = np.hypot(wheels.longitudinal_force, wheels.lateral_force)
-        capacity = peak * load
-        lifted = load <= 0.0
-        return np.where(lifted, 0.0, force / np.where(lifted, 1.0, capacity))
-
-    def _tangent_cornering_stiffness(self, wheels: WheelStates) -> dict[str, np.ndarray]:
-        """−∂(F_y,left + F_y,right)/∂α per axle [N/rad], central difference on the tyres."""
-        step = TANGENT_SLIP_ANGLE_STEP
-        _, fy_plus = self.tyre_forces(
-            wheels.vertical_load, wheels.slip_angle + step, wheels.slip_ratio
-        )
-        _, fy_minus = self.tyre_forces(
-            wheels.vertical_load, wheels.slip_angle - step, wheels.slip_ratio
-        )
-        slope = -(fy_plus - fy_minus) / (2.0 * step)
-        return {
-            "front": np.sum(slope[..., :2], axis=-1),
-            "rear": np.sum(slope[..., 2:], axis=-1),
-        }
-
-
-def _peak_friction(tyre: TyreModel, vertical_load: np.ndarray) -> np.ndarray:
-    """μ_peak [-] of a tyre at the loads: Magic Formula μ_y = D_y / F_z (Pacejka 4.E23),
-    else the tyre's ``friction_coefficient`` attribute (Dugoff), else NaN (no peak)."""
-    if hasattr(tyre, "lateral_factors"):
-        peak_force = tyre.lateral_factors(vertical_load).peak_factor
-        return np.where(vertical_load > 0.0, peak_force / np.maximum(vertical_load, 1e-12), 0.0)
-    coefficient = getattr(tyre, "friction_coefficient", None)
-    if coefficient is not None:
-        return np.broadcast_to(np.asarray(coefficient, dtype=float), vertical_load.shape)
-    return np.full(vertical_load.shape, np.nan)
-
-
-def _checked_road_friction(road_friction: object, model_name: str) -> float:
-    """``road_friction`` as a float, or ConfigError unless it is a finite number > 0."""
-    if (
-        isinstance(road_friction, bool)
-        or not isinstance(road_friction, (int, float))
-        or not (math.isfinite(road_friction) and road_friction > 0.0)
-    ):
-        raise ConfigError(
-            f"{model_name}: road_friction = {road_friction!r}: expected a finite number > 0 "
-            "(1 = the tyre files' grip)"
-        )
-    return float(road_friction)
-
-
-def _on_road(tyre: TyreModel, road_friction: float, label: str) -> TyreModel:
-    """The tyre on a road of relative friction ``road_friction``: a Magic Formula tyre with
-    LMUX and LMUY scaled (:meth:`~tyres.magic_formula.MagicFormulaTyre.with_friction_scaling`);
-    ConfigError for another tyre model, whose friction this model cannot scale."""
-    scale = getattr(tyre, "with_friction_scaling", None)
-    if scale is None:
-        raise ConfigError(
-            f"{label} = {tyre!r}: road_friction = {road_friction:g} needs a tyre with "
-            "with_friction_scaling (tyres.magic_formula.MagicFormulaTyre)"
-        )
-    return scale(road_friction)

@@ -24,6 +24,40 @@ over the four wheels are the caller's (a numpy sum over the last axis, a loop co
 :data:`truthsim.models.two_track_kernel.VEHICLE_DTYPE` (floats; SI units):
 :attr:`TwoTrackModel.parameters` in Python, one element of its ``kernel_parameters()``
 compiled.
+
+Slips (ISO, :mod:`tyres.base`): with the wheel-centre velocity (V_x, V_y) in wheel axes,
+α = atan(V_y / V_ref) and κ = (ω R_e − V_x) / V_ref, V_ref = regularised |V_x|::
+
+    V_ref = |V_x|                              for |V_x| ≥ v_low
+    V_ref = v_low / 2 + V_x² / (2 v_low)       for |V_x| < v_low
+
+(continuous with a continuous slope at v_low, never below v_low / 2: the idea of MF-Tyre's
+VXLOW; v_low = ``low_speed_limit``, 1 m/s by default). Above v_low the slips are exact; below
+it they stay finite at standstill, so low speed neither gives NaN nor blows up. Tyres on the
+right-hand side are the left-hand tyre of the .tir file mirrored (MF-Tyre's TYRESIDE rule):
+F_y,right(α, κ) = −F_y,file(−α, κ), F_x,right(α, κ) = F_x,file(−α, κ), so the car is exactly
+left/right symmetric although the file has ply-steer and conicity shifts (SHy, SVy).
+
+Drive: rear-wheel drive. A speed-hold PI controller on the body speed v_x asks for an
+acceleration, softly saturated, and the drive torque is split equally between the rear
+wheels (it may be negative: rear-wheel braking)::
+
+    e = v_target − v_x,   a_cmd = k_p e + k_i z,   a = a_max tanh(a_cmd / a_max)
+    ż = e + (a − a_cmd) / k_p                       (back-calculation anti-windup)
+    T_RL = T_RR = R_e (M a + F_roll + F_drag) / 2   (resistances fed forward)
+
+With ``brake_by_load`` (off by default) a negative torque T = R_e (M a + …) < 0 is a brake
+torque on all four wheels in proportion to their loads, T_i = T F_z,i / (M g): the ideal
+brake distribution, every wheel at the same share of its grip, as a driver at the limit
+braking with a balanced (or ABS-controlled) system does (the replay of a real car's
+braking, :mod:`truthsim.twin`; rear-wheel braking alone locks the rear of a car that
+brakes at 1 g).
+Measured front-wheel angles: a control's ``steer_angle_difference`` δ_FL − δ_FR is added
+half to each front wheel, on top of the parallel or Ackermann geometry.
+
+Motion resistance is zero unless configured: rolling resistance moment
+M_roll,i = f_r F_z,i R_e tanh(ω_i R_e / v_low) and aerodynamic drag
+F_drag = ½ ρ C_d A v_x |v_x| acting at the CG (no lift, no pitch moment).
 """
 
 from __future__ import annotations
@@ -86,7 +120,7 @@ def road_wheel_angles(p, steer_angle):  # noqa: ANN001, ANN201
 
 
 def regularised_speed(longitudinal_speed, low_speed_limit):  # noqa: ANN001, ANN201
-    """The slips' reference speed V_ref [m/s] (module docstring of two_track): |V_x| at and
+    """The slips' reference speed V_ref [m/s] (module docstring): |V_x| at and
     above v_low; below, v_low/2 + V_x²/(2 v_low), which meets |V_x| with the same slope."""
     speed = np.abs(longitudinal_speed)
     blended = 0.5 * low_speed_limit + 0.5 * speed * speed / low_speed_limit

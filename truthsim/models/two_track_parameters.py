@@ -7,15 +7,51 @@ Python and compiled), built from the vehicle and the model's options (the symbol
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+
+import numpy as np
 
 from checks import positive
 from truthsim.errors import ConfigError
-from truthsim.models.base import SolverSettings
+from truthsim.models.base import SolverSettings, TruthModel
 from truthsim.vehicle import GRAVITY
+from tyres.base import TyreModel
 
-if TYPE_CHECKING:
-    from truthsim.models.two_track import TwoTrackModel
+# state layout (0-based): the module docstring of truthsim.models.two_track
+LONGITUDINAL_VELOCITY = 0
+LATERAL_VELOCITY = 1
+YAW_RATE = 2
+WHEEL_SPEEDS = slice(3, 7)  # FL, FR, RL, RR
+POSITION_X_INDEX = 7
+POSITION_Y_INDEX = 8
+YAW_ANGLE_INDEX = 9
+SPEED_ERROR_INTEGRAL = 10
+LOAD_LONGITUDINAL_ACCELERATION = 11
+LOAD_LATERAL_ACCELERATION = 12
+N_STATES = 13
+STATE_NAMES = (
+    "longitudinal_velocity [m/s]",
+    "lateral_velocity [m/s]",
+    "yaw_rate [rad/s]",
+    "wheel_speed_fl [rad/s]",
+    "wheel_speed_fr [rad/s]",
+    "wheel_speed_rl [rad/s]",
+    "wheel_speed_rr [rad/s]",
+    "position_x [m]",
+    "position_y [m]",
+    "yaw_angle [rad]",
+    "speed_error_integral [m]",
+    "load_transfer_longitudinal_acceleration [m/s^2]",
+    "load_transfer_lateral_acceleration [m/s^2]",
+)
+#: wheel order of every per-wheel array and the suffix of the per-wheel truth columns
+WHEELS = ("fl", "fr", "rl", "rr")
+#: +1 for a left-hand wheel, −1 for a right-hand one (mirrors the tyre, module docstring)
+_WHEEL_SIDE = np.array([1.0, -1.0, 1.0, -1.0])
+#: 1 for a steered (front) wheel, 0 for a rear wheel
+_FRONT_WHEELS = np.array([1.0, 1.0, 0.0, 0.0])
+#: share of the drive torque at each wheel: rear-wheel drive, split equally
+_REAR_DRIVE_SPLIT = np.array([0.0, 0.0, 0.5, 0.5])
+
 
 # Solver, chosen with benchmarks/solver_choice.py (issue #6): the loop of truthsim.pipeline.simulate
 # (one scipy solver per run, re-targeted at each 10 ms sample, truthsim.pipeline.held_control) on
@@ -91,8 +127,9 @@ class SpeedHoldGains:
 DEFAULT_SPEED_HOLD = SpeedHoldGains()
 
 
-def parameter_values(model: TwoTrackModel) -> dict[str, float]:
-    """The parameter record of ``model`` as {name: float}, names :data:`PARAMETER_FIELDS`:
+def parameter_values(model: TruthModel) -> dict[str, float]:
+    """The parameter record of ``model`` (a TwoTrackModel) as {name: float}, names
+    :data:`PARAMETER_FIELDS`:
     from its vehicle (with the ``two_track`` section) and its options."""
     vehicle = model.vehicle
     data = vehicle.require_two_track()
@@ -126,3 +163,15 @@ def parameter_values(model: TwoTrackModel) -> dict[str, float]:
         "brake_by_load": 1.0 if model.brake_by_load else 0.0,
     }
     return {name: float(values[name]) for name in PARAMETER_FIELDS}
+
+
+def tyre_on_road(tyre: TyreModel, road_friction: float, label: str) -> TyreModel:
+    """The tyre on a road of relative friction ``road_friction``
+    (:meth:`tyres.base.TyreModel.with_friction_scaling`; a Magic Formula tyre scales LMUX and
+    LMUY); ConfigError for a tyre that cannot scale its friction (``scales_friction``)."""
+    if not tyre.scales_friction:
+        raise ConfigError(
+            f"{label} = {tyre!r}: road_friction = {road_friction:g} needs a tyre that can scale "
+            "its friction (scales_friction: tyres.magic_formula.MagicFormulaTyre)"
+        )
+    return tyre.with_friction_scaling(road_friction)

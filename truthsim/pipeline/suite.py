@@ -79,7 +79,7 @@ from typing import Any
 from checks import near_miss, number
 from truthsim.config import read_yaml
 from truthsim.errors import ConfigError
-from truthsim.models.base import RoadBank
+from truthsim.models.base import RoadBank, checked_road_friction
 from truthsim.models.registry import get_truth_model, truth_model_names
 from truthsim.pipeline.metrics import METRICS_BY_NAME
 from truthsim.sensor_settings import checked_sensor_mapping
@@ -288,20 +288,14 @@ def truth_name(value: Any, where: str) -> str:
 
 
 def _road_friction(entry: dict, truth: str, where: str) -> float:
-    """A case's ``road_friction``: a finite number > 0 (default 1), and 1 for a truth model
-    without friction-limited tyres (:attr:`TruthModel.has_road_friction`)."""
-    value = number(f"{where}.road_friction", entry.get("road_friction", 1.0), error=ConfigError)
-    if not (math.isfinite(value) and value > 0.0):
-        raise ConfigError(
-            f"{where}.road_friction = {value!r}: expected a finite number > 0 (the road's grip "
-            "relative to the tyre data, 1 = as measured)"
-        )
-    if value != 1.0 and not get_truth_model(truth).has_road_friction:
-        raise ConfigError(
-            f"{where}.road_friction = {value!r}: truth model {truth!r} has no tyre friction "
-            "limit to scale; use two-track-7dof or leave road_friction at 1"
-        )
-    return float(value)
+    """A case's ``road_friction`` (default 1): :func:`~truthsim.models.base.checked_road_friction`,
+    and a road the case's truth model can drive on (:meth:`TruthModel.check_road_friction`)."""
+    value = checked_road_friction(entry.get("road_friction", 1.0), f"{where}.road_friction")
+    try:
+        get_truth_model(truth).check_road_friction(value)
+    except ConfigError as error:
+        raise ConfigError(f"{where}.{error}") from None
+    return value
 
 
 def road_bank_from(
