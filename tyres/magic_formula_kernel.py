@@ -45,8 +45,9 @@ for _function in (
     register_jitable(_function)
 
 #: (F_x, F_y) [N] of one wheel in wheel axes, :func:`tyres.magic_formula_equations.forces`
-#: compiled: magic_formula_forces(record[0], vertical_load, slip_angle, slip_ratio, camber)
-magic_formula_forces = njit(equations.forces)
+#: compiled: magic_formula_forces(record[0], vertical_load, slip_angle, slip_ratio, camber);
+#: numba caches it beside magic_formula_equations.py and notices an edit of that file
+magic_formula_forces = njit(cache=True)(equations.forces)
 
 
 def coefficient_record(tyre: MagicFormulaTyre) -> np.ndarray:
