@@ -1,6 +1,9 @@
 """The compiled right-hand side (truthsim.models.two_track_kernel, tyres.magic_formula_kernel)
-against the numpy reference it replaces in the hot loop: the same numbers to 1e-12 at
-random states and controls, including standstill, low speed, wheel lift and large slip."""
+against the numpy run of the same equations (truthsim.models.two_track_equations,
+tyres.magic_formula_equations): the same numbers to 1e-12 at random states and controls,
+including standstill, low speed, wheel lift and large slip (numba and numpy may differ in the
+last bit of a transcendental function). The independent references are in
+tests/test_written_once.py."""
 
 from __future__ import annotations
 

@@ -19,6 +19,9 @@ The right-hand side is these pieces in order: wheel loads from the lagged accele
 :func:`drag_force`), the speed hold (:func:`speed_hold`, :func:`drive_torque`), the wheel
 spin (:func:`wheel_spin_acceleration`) and the rigid body (:func:`body_rates`). Only the sums
 over the four wheels are the caller's (a numpy sum over the last axis, a loop compiled).
+Both ways compute the same operations in the same order; numpy's SIMD arctan, exp, tan and
+tanh and the C library's (numba's) may differ in the last bit, so the two agree to about
+1e-12 relative, not bitwise (tests/test_two_track_kernel.py).
 
 ``p``, the parameter record, has the attributes of
 :data:`truthsim.models.two_track_kernel.VEHICLE_DTYPE` (floats; SI units):
