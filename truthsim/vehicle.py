@@ -63,6 +63,11 @@ class TwoTrackData:
     roll_stiffness [N m/rad] (optional, instead of the roll gradient): the total roll stiffness
     of both axles; the roll gradient is then M g h / (K_φ − M g h) rad per g (roll axis at the
     ground, as the load transfer assumes), which needs K_φ > M g h.
+
+    downforce_area C_z A [m^2] (optional, 0 = none): aerodynamic downforce
+    F_z,aero = ½ ρ C_z A v_x², added to the axle loads before the load transfer, a share
+    downforce_front_share [-] (0 to 1) on the front axle (:mod:`truthsim.models.two_track`,
+    "Aerodynamic downforce"; docs/models/truth-models.md).
     """
 
     cg_height: float
@@ -76,8 +81,21 @@ class TwoTrackData:
     tyre_rear: Path
     roll_gradient_deg_per_g: float | None = None
     roll_stiffness: float | None = None
+    downforce_area: float = 0.0
+    downforce_front_share: float = 0.5
 
     def __post_init__(self) -> None:
+        # aerodynamic downforce (off by default)
+        area = non_negative("two_track.downforce_area", self.downforce_area, "m^2",
+                            error=ConfigError)  # fmt: skip
+        object.__setattr__(self, "downforce_area", area)
+        front = self.downforce_front_share
+        if not (isinstance(front, (int, float)) and not isinstance(front, bool)
+                and 0.0 <= front <= 1.0):  # fmt: skip
+            raise ConfigError(
+                f"two_track.downforce_front_share = {front!r}: expected a number from 0 to 1"
+            )
+        object.__setattr__(self, "downforce_front_share", float(front))
         if self.roll_stiffness is not None:
             if self.roll_gradient_deg_per_g is not None:
                 raise ConfigError(

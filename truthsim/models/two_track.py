@@ -97,6 +97,18 @@ Motion resistance is zero unless configured: rolling resistance moment
 M_roll,i = f_r F_z,i R_e tanh(ω_i R_e / v_low) and aerodynamic drag
 F_drag = ½ ρ C_d A v_x |v_x| acting at the CG (no lift, no pitch moment).
 
+Aerodynamic downforce (off by default: ``two_track.downforce_area`` C_z A = 0; Katz, *Race
+Car Aerodynamics*, ch. 1; Milliken & Milliken, *Race Car Vehicle Dynamics*, ch. 17)::
+
+    F_z,aero = ½ ρ C_z A v_x²,   front axle s_aero F_z,aero, rear axle (1 − s_aero) F_z,aero
+
+(s_aero = ``two_track.downforce_front_share``, ρ the air density above) is added to the
+static axle loads before the load transfer: the axles carry M g + F_z,aero, the
+longitudinal and lateral transfer are unchanged (aero acts at the axles, not at the CG, so
+it adds no roll moment), and the wheel-lift caps apply to the loaded axles. More load means
+more cornering stiffness and grip (the tyres' load sensitivity), growing with v_x². The
+braking split by load (``brake_by_load``) divides by the actual Σ F_z.
+
 Road friction (``road_friction``, μ > 0, default 1): both tyres' Magic Formula peak-friction
 factors λμx, λμy (LMUX, LMUY) are multiplied by μ
 (:meth:`tyres.magic_formula.MagicFormulaTyre.with_friction_scaling`): μx, μy, hence Dx, Dy,
@@ -475,6 +487,9 @@ class TwoTrackModel(TruthModel):
         )
         self._wheel_radius = data.wheel_radius
         self._weight = vehicle.mass * GRAVITY
+        # aerodynamic downforce per v_x² [N s²/m²] and its front share (module docstring)
+        self._downforce_gain = 0.5 * self.air_density * data.downforce_area
+        self._downforce_front_share = data.downforce_front_share
         front_axle_load, _ = vehicle.static_axle_loads()
         self._static_front_axle_load = front_axle_load
         # load transfer per unit acceleration [N per m/s^2] (module docstring)
@@ -538,6 +553,8 @@ class TwoTrackModel(TruthModel):
             "air_density": self.air_density,
             "ackermann_fraction": self.ackermann_fraction,
             "brake_by_load": 1.0 if self.brake_by_load else 0.0,
+            "downforce_gain": self._downforce_gain,
+            "downforce_front_share": self._downforce_front_share,
         }
         record = np.zeros(1, dtype=VEHICLE_DTYPE)
         for name, value in values.items():
@@ -576,7 +593,7 @@ class TwoTrackModel(TruthModel):
             raise ConfigError(f"speed = {speed!r}: expected a finite number [m/s]")
         state = np.zeros(N_STATES)
         state[LONGITUDINAL_VELOCITY] = speed
-        loads = self.vertical_loads(0.0, 0.0)
+        loads = self.vertical_loads(0.0, 0.0, speed)
         radius = self._wheel_radius
         reference_speed = float(_regularised_speed(np.array(speed), self.low_speed_limit))
         rolling = (
@@ -857,16 +874,23 @@ class TwoTrackModel(TruthModel):
         self,
         longitudinal_acceleration: float | np.ndarray,
         lateral_acceleration: float | np.ndarray,
+        longitudinal_velocity: float | np.ndarray = 0.0,
     ) -> np.ndarray:
         """Wheel loads F_z [N], last axis FL, FR, RL, RR, from quasi-static load transfer at
-        the body accelerations a_x, a_y [m/s^2] (module docstring, with the wheel-lift caps).
-        Σ F_z = M g for any accelerations."""
+        the body accelerations a_x, a_y [m/s^2] (module docstring, with the wheel-lift caps)
+        and the downforce at v_x [m/s]. Σ F_z = M g + ½ ρ C_z A v_x² for any accelerations."""
         ax = np.asarray(longitudinal_acceleration, dtype=float)
         ay = np.asarray(lateral_acceleration, dtype=float)
         weight = self._weight
-        # longitudinal: ΔF_z,long = M a_x h / L leaves the front axle (capped to [0, M g])
+        static_front = self._static_front_axle_load
+        if self._downforce_gain > 0.0:  # aerodynamic downforce on the axles (module docstring)
+            vx = np.asarray(longitudinal_velocity, dtype=float)
+            downforce = self._downforce_gain * vx * vx
+            weight = weight + downforce
+            static_front = static_front + self._downforce_front_share * downforce
+        # longitudinal: ΔF_z,long = M a_x h / L leaves the front axle (capped to [0, Σ F_z])
         front_axle = np.minimum(
-            np.maximum(self._static_front_axle_load - self._pitch_transfer_gain * ax, 0.0),
+            np.maximum(static_front - self._pitch_transfer_gain * ax, 0.0),
             weight,
         )
         front_wheel = 0.5 * front_axle
@@ -955,7 +979,7 @@ class TwoTrackModel(TruthModel):
         load_ay = state[..., LOAD_LATERAL_ACCELERATION : LOAD_LATERAL_ACCELERATION + 1]
 
         # wheel loads from the lagged accelerations (the algebraic loop, module docstring)
-        vertical_load = self.vertical_loads(load_ax[..., 0], load_ay[..., 0])
+        vertical_load = self.vertical_loads(load_ax[..., 0], load_ay[..., 0], vx[..., 0])
 
         # wheel-centre velocity in body axes, then in wheel axes (rotated by the steer angle)
         steer = self.wheel_steer_angles(steer_angle)
@@ -1000,7 +1024,10 @@ class TwoTrackModel(TruthModel):
         axle_torque = radius * (mass * acceleration + rolling_force + drag)
         drive_torque = _REAR_DRIVE_SPLIT * axle_torque
         if self.brake_by_load:  # braking torque on all wheels, by their loads
-            brake = axle_torque * vertical_load / self._weight
+            total_load = self._weight  # Σ F_z = M g + ½ ρ C_z A v_x² (module docstring)
+            if self._downforce_gain > 0.0:
+                total_load = total_load + self._downforce_gain * vx * vx
+            brake = axle_torque * vertical_load / total_load
             drive_torque = np.where(axle_torque < 0.0, brake, drive_torque)
 
         # rigid body in body axes, wheels, position

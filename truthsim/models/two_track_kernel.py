@@ -6,10 +6,10 @@ plain floats so that numba compiles them (``@njit(cache=True)``, no fastmath): q
 loads from the lagged accelerations with the wheel-lift caps, parallel or Ackermann steer,
 regularised ISO slips, the four Magic Formula tyres (combined slip; right-hand tyres the
 mirrored left-hand one) from :mod:`tyres.magic_formula_kernel`, motion resistance when
-configured, the speed-hold PI controller, and the rigid-body, wheel-spin, position and
-filter equations. The equations, symbols and units are those of the
-:mod:`truthsim.models.two_track` module docstring (Gillespie, *Fundamentals of Vehicle Dynamics*,
-ch. 2, 6, 7; Pacejka, *Tyre and Vehicle Dynamics*, §1.3).
+configured, aerodynamic downforce when configured, the speed-hold PI controller, and the
+rigid-body, wheel-spin, position and filter equations. The equations, symbols and units are
+those of the :mod:`truthsim.models.two_track` module docstring (Gillespie, *Fundamentals of
+Vehicle Dynamics*, ch. 2, 6, 7; Pacejka, *Tyre and Vehicle Dynamics*, §1.3).
 
 The model's numbers come from the :class:`~truthsim.models.two_track.TwoTrackModel` itself
 (its ``kernel_record()``, the record it declares) and the tyre coefficients from its two
@@ -64,6 +64,8 @@ VEHICLE_DTYPE = np.dtype(
             "air_density",  # ρ [kg/m^3]
             "ackermann_fraction",  # p [-]
             "brake_by_load",  # 1: a braking (negative) torque split by the wheel loads, 0: rear
+            "downforce_gain",  # ½ ρ C_z A [N s^2/m^2]: aerodynamic downforce per v_x²
+            "downforce_front_share",  # s_aero [-]: the front axle's share of the downforce
         )
     ]
 )
@@ -169,7 +171,12 @@ def _rates_into(
 
     # wheel loads from the lagged accelerations, with the wheel-lift caps
     weight = p.weight
-    front_axle = _clip(p.static_front_axle_load - p.pitch_transfer_gain * load_ax, 0.0, weight)
+    static_front = p.static_front_axle_load
+    if p.downforce_gain > 0.0:  # aerodynamic downforce on the axles (two_track module docstring)
+        downforce = p.downforce_gain * vx * vx
+        weight = weight + downforce
+        static_front = static_front + p.downforce_front_share * downforce
+    front_axle = _clip(static_front - p.pitch_transfer_gain * load_ax, 0.0, weight)
     front_wheel = 0.5 * front_axle
     rear_wheel = 0.5 * (weight - front_axle)
     roll_moment = p.roll_moment_gain * load_ay

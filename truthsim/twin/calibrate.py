@@ -113,6 +113,10 @@ PARAMETERS: dict[str, Parameter] = {
                   "CG height h"),
         Parameter("roll_stiffness_front_share", "-", "two_track", "roll_stiffness_front_share",
                   (0.15, 0.85), 1.0, "front share of the roll stiffness"),
+        Parameter("downforce_area", "m^2", "two_track", "downforce_area", (0.0, 8.0), 1.0,
+                  "aerodynamic downforce area C_z A (F_z,aero = ½ ρ C_z A v_x²)"),
+        Parameter("downforce_front_share", "-", "two_track", "downforce_front_share",
+                  (0.05, 0.95), 1.0, "front axle's share of the downforce"),
         Parameter("steer_angle_offset_deg", "deg", "sensor", "steer_angle_offset", (-3.0, 3.0),
                   math.pi / 180.0, "steer sensor offset (reads δ + offset)"),
         Parameter("steer_angle_gain", "-", "sensor", "steer_angle_gain", (0.5, 2.0), 1.0,
@@ -496,6 +500,9 @@ def vehicle_yaml(result: CalibrationResult, name: str, tyre_files: tuple[str, st
         "tyre_rear": tyre_files[1],
     }
     e = result.errors
+    if t.downforce_area > 0.0:
+        data["two_track"]["downforce_area"] = round(t.downforce_area, 5)
+        data["two_track"]["downforce_front_share"] = round(t.downforce_front_share, 5)
     if e.roll_gradient != 0.0:
         data["two_track"]["roll_gradient_deg_per_g"] = round(math.degrees(e.roll_gradient), 5)
     # white noise of the twin's sensors: the measured channels' own noise (module docstring)
