@@ -13,7 +13,7 @@ import pytest
 from truthsim.errors import ConfigError
 from truthsim.models.base import ControlInput
 from truthsim.models.two_track import TwoTrackModel
-from truthsim.twin.calibrate import PARAMETERS, Twin, parse_fit_names
+from truthsim.twin.calibrate import PARAMETERS, Twin, calibrate, parse_fit_names
 from truthsim.twin.replay import SensorErrors
 from truthsim.vehicle import GRAVITY, load_vehicle, vehicle_from_mapping
 
@@ -136,3 +136,16 @@ def test_calibration_fits_the_downforce_parameters() -> None:
     record = twin.model().kernel_record()
     assert record["downforce_gain"][0] == pytest.approx(0.5 * 1.2 * 2.5)
     assert math.isclose(record["downforce_front_share"][0], 0.35)
+
+
+def test_calibration_of_downforce_refuses_a_car_without_two_track_or_a_start_at_zero() -> None:
+    plain = dataclasses.replace(VEHICLE, two_track=None)
+    with pytest.raises(ConfigError, match="no 'two_track' section: the fit of downforce_area"):
+        calibrate(plain, None, ("downforce_area",))
+    # the vehicle has no downforce (0 m^2, the lower bound): the fit needs a start inside
+    with pytest.raises(
+        ConfigError,
+        match=r"downforce_area: the vehicle's value 0 is outside the fit's bounds 0\.\.8 m\^2; "
+        r"give a start value inside them with --start downforce_area=VALUE",
+    ):
+        calibrate(VEHICLE, None, ("downforce_area", "downforce_front_share"))

@@ -350,7 +350,8 @@ def calibrate(
         if not lo < value < hi:
             raise ConfigError(
                 f"--fit {name}: the vehicle's value {value:g} is outside the fit's bounds "
-                f"{lo:g}..{hi:g} {PARAMETERS[name].unit}"
+                f"{lo:g}..{hi:g} {PARAMETERS[name].unit}; give a start value inside them with "
+                f"--start {name}=VALUE"
             )
     truth_names = [n for n in names if PARAMETERS[n].home != "sensor" or
                    n in ("steer_angle_offset_deg", "steer_angle_gain")]  # fmt: skip
