@@ -371,7 +371,7 @@ class TwoTrackModel(TruthModel):
             raise ConfigError(f"speed = {speed!r}: expected a finite number [m/s]")
         state = np.zeros(N_STATES)
         state[LONGITUDINAL_VELOCITY] = speed
-        loads = self.vertical_loads(0.0, 0.0)
+        loads = self.vertical_loads(0.0, 0.0, speed)
         radius = self.parameters.wheel_radius
         reference_speed = float(equations.regularised_speed(np.array(speed), self.low_speed_limit))
         rolling = (
@@ -477,14 +477,17 @@ class TwoTrackModel(TruthModel):
         self,
         longitudinal_acceleration: float | np.ndarray,
         lateral_acceleration: float | np.ndarray,
+        longitudinal_velocity: float | np.ndarray = 0.0,
     ) -> np.ndarray:
         """Wheel loads F_z [N], last axis FL, FR, RL, RR, from quasi-static load transfer at
-        the body accelerations a_x, a_y [m/s^2] (module docstring, with the wheel-lift caps;
-        :func:`~truthsim.models.two_track_equations.wheel_loads`). Σ F_z = M g for any
-        accelerations."""
+        the body accelerations a_x, a_y [m/s^2] and the downforce at v_x [m/s] (module
+        docstring, with the wheel-lift caps;
+        :func:`~truthsim.models.two_track_equations.wheel_loads`). Σ F_z = M g + ½ ρ C_z A v_x²
+        for any accelerations (M g without a downforce area)."""
         ax = np.asarray(longitudinal_acceleration, dtype=float)
         ay = np.asarray(lateral_acceleration, dtype=float)
-        return np.stack(equations.wheel_loads(self.parameters, ax, ay), axis=-1)
+        vx = np.asarray(longitudinal_velocity, dtype=float)
+        return np.stack(equations.wheel_loads(self.parameters, ax, ay, vx), axis=-1)
 
     def wheel_steer_angles(self, steer_angle: float | np.ndarray) -> np.ndarray:
         """Road-wheel angles [rad], last axis FL, FR, RL, RR (rears 0), for the control's
@@ -539,7 +542,7 @@ class TwoTrackModel(TruthModel):
         load_ay = state[..., LOAD_LATERAL_ACCELERATION : LOAD_LATERAL_ACCELERATION + 1]
 
         # the equations of two_track_equations on (n, 4) per-wheel arrays; sums over the wheels
-        vertical_load = self.vertical_loads(load_ax[..., 0], load_ay[..., 0])
+        vertical_load = self.vertical_loads(load_ax[..., 0], load_ay[..., 0], vx[..., 0])
         steer = self.wheel_steer_angles(steer_angle)
         if np.any(steer_angle_difference != 0.0):
             half = 0.5 * np.asarray(steer_angle_difference, dtype=float)[..., None]
@@ -562,7 +565,9 @@ class TwoTrackModel(TruthModel):
             p, target, vx, state[..., SPEED_ERROR_INTEGRAL : SPEED_ERROR_INTEGRAL + 1]
         )
         axle_torque = equations.axle_torque(p, acceleration, rolling_force, drag)
-        drive_torque = equations.drive_torque(p, axle_torque, vertical_load, _REAR_DRIVE_SPLIT)
+        drive_torque = equations.drive_torque(
+            p, axle_torque, vertical_load, _REAR_DRIVE_SPLIT, equations.total_vertical_load(p, vx)
+        )
         wheel_acceleration = equations.wheel_spin_acceleration(
             p, drive_torque, fx_wheel, rolling_moment, self._wheel_inertia
         )

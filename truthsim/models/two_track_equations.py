@@ -61,6 +61,17 @@ half to each front wheel, on top of the parallel or Ackermann geometry.
 Motion resistance is zero unless configured: rolling resistance moment
 M_roll,i = f_r F_z,i R_e tanh(ω_i R_e / v_low) and aerodynamic drag
 F_drag = ½ ρ C_d A v_x |v_x| acting at the CG (no lift, no pitch moment).
+
+Aerodynamic downforce (off by default: ``two_track.downforce_area`` C_z A = 0; Katz, *Race
+Car Aerodynamics*, ch. 1; Milliken & Milliken, *Race Car Vehicle Dynamics*, ch. 17)::
+
+    F_z,aero = ½ ρ C_z A v_x²,   front axle s_aero F_z,aero, rear axle (1 − s_aero) F_z,aero
+
+(s_aero = ``two_track.downforce_front_share``) is added to the static axle loads before the
+load transfer: the axles carry M g + F_z,aero, the longitudinal and lateral transfer are
+unchanged (aero acts at the axles, so it adds no roll moment), the wheel-lift caps apply to
+the loaded axles, and the braking split by load divides by the actual Σ F_z. With C_z A = 0
+every term adds exactly 0.0, so the results are those of the model without it, bit for bit.
 """
 
 from __future__ import annotations
@@ -79,13 +90,28 @@ def clip(value, low, high):  # noqa: ANN001, ANN201
     return np.minimum(np.maximum(value, low), high)
 
 
-def wheel_loads(p, load_ax, load_ay):  # noqa: ANN001, ANN201
+def downforce(p, vx):  # noqa: ANN001, ANN201
+    """Aerodynamic downforce F_z,aero = ½ ρ C_z A v_x² [N] at the forward speed v_x [m/s]
+    (module docstring of two_track, "Aerodynamic downforce"); exactly 0.0 without a
+    downforce area."""
+    return p.downforce_gain * vx * vx
+
+
+def total_vertical_load(p, vx):  # noqa: ANN001, ANN201
+    """Σ F_z = M g + F_z,aero [N] at the forward speed v_x [m/s]."""
+    return p.weight + downforce(p, vx)
+
+
+def wheel_loads(p, load_ax, load_ay, vx):  # noqa: ANN001, ANN201
     """(F_z,FL, F_z,FR, F_z,RL, F_z,RR) [N] from quasi-static load transfer at the lagged
-    accelerations a_x,load, a_y,load [m/s^2], with the wheel-lift caps (module docstring of
-    two_track): Σ F_z = M g for any accelerations."""
-    weight = p.weight
-    # longitudinal: ΔF_z,long = M a_x h / L leaves the front axle (capped to [0, M g])
-    front_axle = clip(p.static_front_axle_load - p.pitch_transfer_gain * load_ax, 0.0, weight)
+    accelerations a_x,load, a_y,load [m/s^2], with the wheel-lift caps, on the static loads
+    plus the downforce at v_x [m/s] (module docstring of two_track): Σ F_z = M g + F_z,aero
+    for any accelerations (M g without a downforce area)."""
+    aero = downforce(p, vx)
+    weight = p.weight + aero
+    static_front = p.static_front_axle_load + p.downforce_front_share * aero
+    # longitudinal: ΔF_z,long = M a_x h / L leaves the front axle (capped to [0, Σ F_z])
+    front_axle = clip(static_front - p.pitch_transfer_gain * load_ax, 0.0, weight)
     front_wheel = 0.5 * front_axle
     rear_wheel = 0.5 * (weight - front_axle)
     # lateral: per wheel, the right (outer in a left turn) wheel gains
@@ -189,13 +215,14 @@ def speed_hold(p, target_speed, vx, speed_error_integral):  # noqa: ANN001, ANN2
     return acceleration, speed_error + (acceleration - command) / k_p
 
 
-def drive_torque(p, axle_torque, vertical_load, drive_share):  # noqa: ANN001, ANN201
+def drive_torque(p, axle_torque, vertical_load, drive_share, total_load):  # noqa: ANN001, ANN201
     """A wheel's drive torque [N m]: its share (0.5 rear, 0 front: rear-wheel drive) of the
     axle torque T = R_e (M a + F_roll + F_drag); with ``brake_by_load`` a negative T is
-    split over all four wheels by their loads, T F_z,i / (M g)."""
+    split over all four wheels by their loads, T F_z,i / Σ F_z (``total_load`` Σ F_z [N]:
+    :func:`total_vertical_load`)."""
     torque = drive_share * axle_torque
     if p.brake_by_load != 0.0:
-        torque = select(axle_torque < 0.0, axle_torque * vertical_load / p.weight, torque)
+        torque = select(axle_torque < 0.0, axle_torque * vertical_load / total_load, torque)
     return torque
 
 

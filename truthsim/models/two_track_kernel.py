@@ -45,6 +45,8 @@ VEHICLE_DTYPE = np.dtype([(name, np.float64) for name in PARAMETER_FIELDS])
 
 for _function in (
     equations.clip,
+    equations.downforce,
+    equations.total_vertical_load,
     equations.wheel_loads,
     equations.road_wheel_angles,
     equations.regularised_speed,
@@ -154,7 +156,8 @@ def _rates_into(
     vx = state[0]
     vy = state[1]
     yaw_rate = state[2]
-    loads = equations.wheel_loads(p, state[11], state[12])
+    loads = equations.wheel_loads(p, state[11], state[12], vx)
+    total_load = equations.total_vertical_load(p, vx)
     steer_left, steer_right = equations.road_wheel_angles(p, steer_angle)
     if difference != 0.0:
         steer_left += 0.5 * difference
@@ -197,7 +200,7 @@ def _rates_into(
         sum_fx += body_fx
         sum_fy += body_fy
         yaw_moment += equations.yaw_moment(wheel_x[i], wheel_y[i], body_fx, body_fy)
-        wheel_torque = equations.drive_torque(p, torque, loads[i], drive_share[i])
+        wheel_torque = equations.drive_torque(p, torque, loads[i], drive_share[i], total_load)
         out[3 + i] = equations.wheel_spin_acceleration(
             p, wheel_torque, fx, rolling_moment[i], inertia[i]
         )

@@ -100,6 +100,8 @@ PARAMETER_FIELDS = (
     "air_density",  # ρ [kg/m^3]
     "ackermann_fraction",  # p [-]
     "brake_by_load",  # 1: a braking (negative) torque split by the wheel loads, 0: rear
+    "downforce_gain",  # ½ ρ C_z A [N s^2/m^2]: aerodynamic downforce per v_x² (0: none)
+    "downforce_front_share",  # s_aero [-]: the front axle's share of the downforce
 )
 
 
@@ -161,6 +163,8 @@ def parameter_values(model: TruthModel) -> dict[str, float]:
         "air_density": model.air_density,
         "ackermann_fraction": model.ackermann_fraction,
         "brake_by_load": 1.0 if model.brake_by_load else 0.0,
+        "downforce_gain": 0.5 * model.air_density * data.downforce_area,
+        "downforce_front_share": data.downforce_front_share,
     }
     return {name: float(values[name]) for name in PARAMETER_FIELDS}
 
