@@ -5,14 +5,15 @@ the second half (docs/guide/tuning.md, "On the real log").
     python benchmarks/tune_real_log.py --score-only [OBSERVER ...]   # the committed files
 
 The log (``examples/real-log/data/stanford_track_20140222_part1.csv``) spans t = 149.99 to
-399.99 s at 0.01 s. First half: the first 125 s, ``--from-s 149.99 --to-s 274.98`` (12500
-samples); second half: the rest, ``--from-s 274.99 --to-s 399.99`` (12501 samples). Spans are
-inclusive; each run starts from the observer's prior at the span's first sample and is
-scored after its first second.
+399.99 s at 0.01 s. First half: ``--from-s 149.99 --to-s 274.99`` (12501 samples); second
+half: ``--from-s 275.0 --to-s 399.99`` (12500 samples), the leaderboard suite's two log cases.
+Spans are inclusive; each run starts from the observer's prior at the span's first sample and
+is scored after its first second.
 
 For each observer, two ``truthsim tune`` commands on the first half (``beta-rmse``, against
-the log's INS sideslip; ``innovation-likelihood``, no truth), each timed, then the β RMSE on
-the second half at the defaults and at both tuned settings. The tuned settings files are
+the log's INS sideslip; ``innovation-likelihood``, no truth), each with the method's options
+(:data:`METHOD`, docs/guide/tuning.md "Tuning that generalises"), each timed, then the β RMSE
+on the second half at the defaults and at both tuned settings. The tuned settings files are
 copied to ``benchmarks/suites/tuned/OBSERVER.OBJECTIVE.yaml`` with their command in the
 header. Prints the table (Markdown) and the timings. One core per tuning.
 """
@@ -20,6 +21,7 @@ header. Prints the table (Markdown) and the timings. One core per tuning.
 from __future__ import annotations
 
 import argparse
+import os
 import subprocess
 import sys
 import time
@@ -29,10 +31,17 @@ ROOT = Path(__file__).resolve().parents[1]
 LOG = "examples/real-log/data/stanford_track_20140222_part1.csv"
 CHANNELS = "examples/real-log/stanford-track.channels.yaml"
 VEHICLE = "stanford-track-car"
-FIRST_HALF = ("149.99", "274.98")
-SECOND_HALF = (274.99, 399.99)
-OBSERVERS = ("adaptive-ekf", "fixed-ekf", "adaptive-ekf-zoh", "dugoff-ekf", "track-ekf")
+FIRST_HALF = ("149.99", "274.99")
+SECOND_HALF = (275.0, 399.99)
+OBSERVERS = (
+    "adaptive-ekf", "fixed-ekf", "adaptive-ekf-zoh", "dugoff-ekf", "track-ekf", "ukf", "track-ukf",
+)  # fmt: skip
 OBJECTIVES = ("beta-rmse", "innovation-likelihood")
+#: the tuning method of each objective, chosen on the first half alone (docs/guide/tuning.md)
+METHOD = {
+    "beta-rmse": ["--blocks", "5", "--block-score", "worst-regret"],
+    "innovation-likelihood": ["--blocks", "5", "--block-score", "worst-regret"],
+}
 TUNED = ROOT / "benchmarks" / "suites" / "tuned"
 
 
@@ -41,7 +50,7 @@ def tune_command(observer: str, objective: str, trials: int, out: Path) -> list[
         "truthsim", "tune", observer, "--on", LOG, "--channels", CHANNELS,
         "--vehicle", VEHICLE, "--trials", str(trials), "--seed", "1",
         "--objective", objective, "--from-s", FIRST_HALF[0], "--to-s", FIRST_HALF[1],
-        "--quiet", "--out", str(out),
+        *METHOD[objective], "--quiet", "--out", str(out),
     ]  # fmt: skip
 
 
@@ -75,12 +84,12 @@ def main() -> int:
             started = time.perf_counter()
             subprocess.run(command, cwd=ROOT, check=True)
             seconds = time.perf_counter() - started
-            timings.append((observer, objective, seconds))
+            timings.append((observer, objective, seconds, os.getloadavg()[0]))
             best = out / "best-settings.yaml"
             text = best.read_text()
             target = TUNED / f"{observer}.{objective}.yaml"
             target.write_text(
-                f"# Tuned on the FIRST HALF of the shared real log only (t = 149.99-274.98 s of "
+                f"# Tuned on the FIRST HALF of the shared real log only (t = 149.99-274.99 s of "
                 f"{LOG});\n# scored on the second half in docs/guide/tuning.md "
                 f"(python benchmarks/tune_real_log.py).\n" + text
             )
@@ -97,8 +106,9 @@ def main() -> int:
         print(f"| {observer} | {s['defaults']:.3f} | {s['beta-rmse']:.3f} | "
               f"{s['innovation-likelihood']:.3f} | {ratio:.2f} |")  # fmt: skip
     print()
-    for observer, objective, seconds in timings:
-        print(f"tune {observer} {objective}, {args.trials} trials on 125 s: {seconds:.0f} s")
+    for observer, objective, seconds, load in timings:
+        print(f"tune {observer} {objective}, {args.trials} trials on 125 s: {seconds:.0f} s "
+              f"(load average {load:.1f} at its end)")  # fmt: skip
     return 0
 
 

@@ -31,13 +31,20 @@ from truthsim.errors import ConfigError
 from truthsim.pipeline.metrics import MetricSettings
 from truthsim.pipeline.suite import suite_from_mapping
 from truthsim.tuning import score_settings, tune
+from truthsim.tuning.data import TuningCase, measured_noise_settings
 from truthsim.tuning.objectives import (
+    OBJECTIVES,
     beta_rmse,
+    block_masks,
+    block_score,
     get_objective,
     innovation_likelihood,
+    mean_plus_spread,
     nis_consistency,
+    worst_regret,
 )
 from truthsim.tuning.space import settings_table, settings_yaml
+from truthsim.vehicle import load_vehicle
 
 pytest.importorskip("optuna")
 
@@ -156,6 +163,70 @@ def test_objectives_against_a_hand_computation():
     assert beta_rmse(run, truth, settings) == pytest.approx(math.sqrt((1 + 4) / 2))
 
 
+def test_blocks_cut_the_scored_samples_into_contiguous_equal_parts():
+    # 11 samples at 0.25 s: the first four (t < 1 s) are not scored, the last is not updated
+    time = np.arange(11) * 0.25
+    updated = np.ones(11, bool)
+    updated[-1] = False
+    sideslip = np.radians([9, 9, 9, 9, 1.0, 1.0, 2.0, 2.0, 3.0, 4.0, 9])
+    run = _run(time, np.ones((11, 2)), [np.eye(2)] * 11, sideslip, updated)
+    truth = {cols.SIDESLIP: np.zeros(11)}
+    masks = block_masks(run, truth, MetricSettings(), 3)
+    # scored samples 4..9 (six): blocks of two, in time order
+    assert [np.flatnonzero(m).tolist() for m in masks] == [[4, 5], [6, 7], [8, 9]]
+    per_block = [beta_rmse(run, truth, MetricSettings(), m) for m in masks]
+    assert per_block == pytest.approx([1.0, 2.0, math.sqrt((9 + 16) / 2)])
+    goal = OBJECTIVES["beta-rmse"]
+    # one block: the plain objective, exactly
+    whole = beta_rmse(run, truth, MetricSettings())
+    assert block_score(goal, run, truth, MetricSettings()) == whole
+    # mean + population std of the three
+    expected = np.mean(per_block) + np.std(per_block)
+    assert block_score(goal, run, truth, MetricSettings(), 3) == pytest.approx(expected)
+    # worst regret against a baseline: the largest per-block loss
+    baseline = np.array([2.0, 1.5, 4.0])
+    assert block_score(goal, run, truth, MetricSettings(), 3, baseline) == pytest.approx(0.5)
+
+
+def test_mean_plus_spread_and_worst_regret_by_hand():
+    assert mean_plus_spread([1.0, 2.0, 3.0]) == pytest.approx(2.0 + math.sqrt(2.0 / 3.0))
+    assert mean_plus_spread([0.4, 0.4]) == 0.4  # no spread: the mean
+    assert math.isnan(mean_plus_spread([1.0, math.nan]))
+    # the defaults against themselves score 0; better in every block: negative
+    assert worst_regret([1.0, 2.0], [1.0, 2.0]) == 0.0
+    assert worst_regret([0.5, 1.5], [1.0, 2.0]) == pytest.approx(-0.5)
+    # better in one block, worse in the other: the loss counts
+    assert worst_regret([0.1, 2.3], [1.0, 2.0]) == pytest.approx(0.3)
+    # a block where the defaults failed is left out; none left: the mean
+    assert worst_regret([0.1, 2.3], [math.nan, 2.0]) == pytest.approx(0.3)
+    assert worst_regret([1.0, 3.0], [math.nan, math.nan]) == 2.0
+    assert math.isnan(worst_regret([math.nan, 1.0], [1.0, 1.0]))
+
+
+def test_measured_noise_is_each_channel_minus_its_moving_average():
+    # white noise of known σ on a slow sine: the 21-sample moving average keeps the sine,
+    # the residual's RMS is σ·sqrt(1 − 1/21) (the average holds 1/21 of each sample's noise)
+    rng = np.random.default_rng(4)
+    n = 20000
+    t = np.arange(n) * 0.01
+    slow = 0.05 * np.sin(0.2 * t)
+    frame = pd.DataFrame({
+        cols.TIME: t, cols.STEER_ANGLE: slow, cols.SPEED: np.full(n, 20.0),
+        cols.YAW_RATE: slow + rng.normal(0, math.radians(0.4), n),
+        cols.LATERAL_ACCELERATION: slow + rng.normal(0, 1.1, n),
+    })  # fmt: skip
+    case = TuningCase("c", load_vehicle("paper-sedan").single_track(), {}, log=frame)
+    measured = measured_noise_settings(get_observer("adaptive-ekf"), [case], {})
+    shrink = math.sqrt(1 - 1 / 21)
+    assert set(measured) == {"gyro_noise_std_deg_s", "accelerometer_noise_std"}
+    assert measured["gyro_noise_std_deg_s"] == pytest.approx(0.4 * shrink, rel=0.02)
+    assert measured["accelerometer_noise_std"] == pytest.approx(1.1 * shrink, rel=0.02)
+    # a held setting stays the user's
+    adaptive = get_observer("adaptive-ekf")
+    held = measured_noise_settings(adaptive, [case], {"gyro_noise_std_deg_s": 1.0})
+    assert set(held) == {"accelerometer_noise_std"}
+
+
 def test_unknown_objective_suggests_the_near_one():
     with pytest.raises(ConfigError, match=r"'beta-rmes'.*did you mean 'beta-rmse'"):
         get_objective("beta-rmes")
@@ -216,6 +287,26 @@ def test_tune_is_reproducible_for_a_seed_and_resumes_to_the_same_trials(short_lo
         "trial", "state", "objective", "best_so_far", "seconds", "failure",
     ]  # fmt: skip
     assert len(trials) == 6 and (tmp_path / "a" / "objective.png").stat().st_size > 1000
+
+
+@pytest.mark.slow
+def test_worst_regret_tuning_starts_at_zero_with_the_defaults_and_is_reproducible(
+    short_log, tmp_path
+):
+    options = {"blocks": 3, "block_score": "worst-regret"}
+    first = _tune(short_log, tmp_path / "r1", 5, **options)
+    again = _tune(short_log, tmp_path / "r2", 5, **options)
+    pd.testing.assert_frame_equal(_history(first), _history(again))
+    # trial 0 is the defaults, which lose nothing against themselves: exactly 0
+    assert first.trials[0].params["gyro_noise_std_deg_s"] == 1.0
+    assert first.default_value == 0.0 and first.best.value <= 0.0
+    # the folder remembers the method: another block score is another tuning
+    with pytest.raises(ConfigError, match="blocks"):
+        _tune(short_log, tmp_path / "r1", 5, blocks=3)
+    # measured noise: the gyro and accelerometer settings are held, and written
+    held = _tune(short_log, tmp_path / "m", 2, measured_noise=True)
+    assert set(held.trials[0].params) == {"steer_noise_std_deg"}
+    assert {"gyro_noise_std_deg_s", "accelerometer_noise_std"} <= set(held.best_settings)
 
 
 @pytest.mark.slow

@@ -37,6 +37,15 @@ def add_command(
                    "(--set overrides it)")  # fmt: skip
     p.add_argument("--workers", type=whole_number(1), default=1,
                    help="parallel trial processes (reproducible only with 1)")  # fmt: skip
+    p.add_argument("--blocks", type=whole_number(1), default=1,
+                   help="score a trial by the mean plus spread of the objective over this many "
+                   "contiguous blocks of the span (default 1: the whole span)")  # fmt: skip
+    p.add_argument("--block-score", default="mean-spread",
+                   help="with --blocks: mean-spread (mean + std of the blocks' values) or "
+                   "worst-regret (the largest loss in a block against the defaults)")  # fmt: skip
+    p.add_argument("--measured-noise", action="store_true",
+                   help="hold the measurement-noise settings (gyro, accelerometer) at the noise "
+                   "measured on the tuning data (no truth), tune the rest")  # fmt: skip
     p.add_argument("--out", required=True, help="tuning folder (its storage: resumable)")
     p.add_argument("--force", action="store_true", help="write into --out even if truthsim "
                    "did not write it")  # fmt: skip
@@ -49,7 +58,8 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     import sys
 
     from truthsim.output.progress import Progress
-    from truthsim.tuning.study import require_optuna, summary_lines, tune
+    from truthsim.tuning.report import summary_lines
+    from truthsim.tuning.study import require_optuna, tune
 
     require_optuna()
     held = args.held_settings(args.settings, args.set)
@@ -59,7 +69,9 @@ def _cmd_tune(args: argparse.Namespace) -> int:
             args.observer, args.on, out=args.out, objective=args.objective,
             trials=args.trials, seed=args.seed, vehicle=args.vehicle, channels=args.channels,
             from_s=args.from_s, to_s=args.to_s, settings=held, workers=args.workers,
-            force=args.force, command=command,
+            blocks=args.blocks, block_score=args.block_score,
+            measured_noise=args.measured_noise, force=args.force,
+            command=command,
             progress=lambda done, _total, label: progress.update(done, label),
         )  # fmt: skip
     print("\n".join(summary_lines(result)))

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -132,3 +133,37 @@ def require_sideslip_truth(cases: list[TuningCase], source: str) -> None:
             f"({missing[0]}): map one under the channel map's truth: sideslip, or tune "
             "without truth (--objective innovation-likelihood or nis-consistency)"
         )
+
+
+#: the measurement-noise settings (R) ``--measured-noise`` holds, by the signal whose noise
+#: they are and the factor from its SI unit to the setting's unit. The steer angle's noise
+#: is not among them: the filters take δ as an input, and its σ_δ is their process noise
+#: (Q = B diag(σ_δ²) Bᵀ), which the tuner is left to find.
+NOISE_CHANNELS: dict[str, tuple[str, float]] = {
+    "gyro_noise_std_deg_s": (cols.YAW_RATE, math.degrees(1.0)),
+    "accelerometer_noise_std": (cols.LATERAL_ACCELERATION, 1.0),
+}
+
+
+def measured_noise_settings(
+    observer_type: type[Observer], cases: list[TuningCase], held: dict
+) -> dict[str, float]:
+    """The observer's measurement-noise settings (:data:`NOISE_CHANNELS`, those its ``Settings``
+    has and ``held`` does not hold) at the noise measured on the cases' own signals: the RMS
+    of each signal minus its centred 0.21-s moving average
+    (:func:`truthsim.twin.calibrate.noise_level`, the twin's calibration measures its sensors
+    so), the root mean square over the cases. No truth is used."""
+    from truthsim.twin.calibrate import noise_level
+
+    fields = {f.name for f in dataclasses.fields(observer_type.Settings)}
+    measured = {}
+    for name, (signal, factor) in NOISE_CHANNELS.items():
+        if name not in fields or name in held:
+            continue
+        levels = []
+        for case in cases:
+            frame = case.prepared.frame if case.prepared is not None else case.log
+            values = frame[signal].to_numpy(dtype=float)
+            levels.append(noise_level(values[np.isfinite(values)]))
+        measured[name] = float(factor * np.sqrt(np.mean(np.square(levels))))
+    return measured

@@ -41,16 +41,39 @@ from truthsim.errors import ConfigError
 from truthsim.pipeline.metrics import MetricSettings, RunContext, rmse_deg
 
 
-def beta_rmse(run: ObserverRun, truth: Mapping[str, np.ndarray], settings: MetricSettings) -> float:
-    """The β RMSE [deg] of the run's scored samples against ``truth[sideslip]``."""
-    return rmse_deg(RunContext(run, truth, settings), cols.SIDESLIP)
+def _context(
+    run: ObserverRun,
+    truth: Mapping[str, np.ndarray],
+    settings: MetricSettings,
+    within: np.ndarray | None,
+) -> RunContext:
+    """The run's metric context, its scored samples restricted to ``within`` (a boolean
+    mask over the run's samples: a block, :func:`block_masks`) when given."""
+    context = RunContext(run, truth, settings)
+    if within is not None:
+        object.__setattr__(context, "scored", context.scored & within)
+    return context
+
+
+def beta_rmse(
+    run: ObserverRun,
+    truth: Mapping[str, np.ndarray],
+    settings: MetricSettings,
+    within: np.ndarray | None = None,
+) -> float:
+    """The β RMSE [deg] of the run's scored samples (``within`` them, if given) against
+    ``truth[sideslip]``."""
+    return rmse_deg(_context(run, truth, settings, within), cols.SIDESLIP)
 
 
 def _scored_innovations(
-    run: ObserverRun, truth: Mapping[str, np.ndarray], settings: MetricSettings
+    run: ObserverRun,
+    truth: Mapping[str, np.ndarray],
+    settings: MetricSettings,
+    within: np.ndarray | None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(ν_k (N, p), S_k (N, p, p)) at the scored updates with finite values."""
-    scored = RunContext(run, truth, settings).scored
+    """(ν_k (N, p), S_k (N, p, p)) at the scored updates (``within``) with finite values."""
+    scored = _context(run, truth, settings, within).scored
     innovations = run.innovations[scored]
     covariances = run.innovation_covariances[scored]
     finite = np.isfinite(innovations).all(axis=1) & np.isfinite(covariances).all(axis=(1, 2))
@@ -58,11 +81,14 @@ def _scored_innovations(
 
 
 def innovation_likelihood(
-    run: ObserverRun, truth: Mapping[str, np.ndarray], settings: MetricSettings
+    run: ObserverRun,
+    truth: Mapping[str, np.ndarray],
+    settings: MetricSettings,
+    within: np.ndarray | None = None,
 ) -> float:
     """L = mean_k [log det S_k + ν_kᵀ S_k⁻¹ ν_k] (module docstring); NaN without a scored
     update or where an S_k is not positive definite."""
-    innovations, covariances = _scored_innovations(run, truth, settings)
+    innovations, covariances = _scored_innovations(run, truth, settings, within)
     if not len(innovations):
         return math.nan
     sign, log_det = np.linalg.slogdet(covariances)
@@ -74,10 +100,13 @@ def innovation_likelihood(
 
 
 def nis_consistency(
-    run: ObserverRun, truth: Mapping[str, np.ndarray], settings: MetricSettings
+    run: ObserverRun,
+    truth: Mapping[str, np.ndarray],
+    settings: MetricSettings,
+    within: np.ndarray | None = None,
 ) -> float:
     """C = |log(mean NIS / p)| (module docstring); NaN without a scored update."""
-    innovations, covariances = _scored_innovations(run, truth, settings)
+    innovations, covariances = _scored_innovations(run, truth, settings, within)
     if not len(innovations):
         return math.nan
     solved = np.linalg.solve(covariances, innovations[..., None])[..., 0]
@@ -90,12 +119,12 @@ def nis_consistency(
 @dataclass(frozen=True)
 class Objective:
     """A tuning objective: its name, unit, whether it needs the sideslip truth, the function
-    of (run, truth, metric settings) it is, and one line saying what it is."""
+    of (run, truth, metric settings[, within]) it is, and one line saying what it is."""
 
     name: str
     unit: str
     needs_truth: bool
-    compute: Callable[[ObserverRun, Mapping[str, np.ndarray], MetricSettings], float]
+    compute: Callable[..., float]
     description: str
 
 
@@ -129,3 +158,79 @@ def get_objective(name: str) -> Objective:
             f"expected one of {', '.join(OBJECTIVES)}"
         )
     return OBJECTIVES[name]
+
+
+def block_masks(
+    run: ObserverRun, truth: Mapping[str, np.ndarray], settings: MetricSettings, blocks: int
+) -> list[np.ndarray]:
+    """The run's scored samples cut, in time order, into ``blocks`` contiguous blocks of
+    equal count (the first ones one sample longer where it does not divide), each a boolean
+    mask over the run's samples (docs/guide/tuning.md, "Blocks")."""
+    scored = np.flatnonzero(RunContext(run, truth, settings).scored)
+    masks = []
+    for part in np.array_split(scored, blocks):
+        mask = np.zeros(run.time.size, dtype=bool)
+        mask[part] = True
+        masks.append(mask)
+    return masks
+
+
+def mean_plus_spread(values: np.ndarray | list[float]) -> float:
+    """J = mean_b J_b + std_b J_b (population standard deviation) of the per-block values
+    J_b: the robust score of a trial over blocks (docs/guide/tuning.md, "Blocks"). NaN if a
+    value is not finite."""
+    values = np.asarray(values, dtype=float)
+    if not values.size or not np.all(np.isfinite(values)):
+        return math.nan
+    return float(np.mean(values) + np.std(values))
+
+
+def worst_regret(values: np.ndarray | list[float], baseline: np.ndarray | list[float]) -> float:
+    """R = max_b (J_b − J_b⁰): the largest loss, over the blocks, against the baseline's
+    per-block values J_b⁰ (the observer's defaults: docs/guide/tuning.md, "Blocks"). R ≤ 0
+    means no worse than the defaults in every block; the defaults themselves score 0. Blocks
+    where J_b⁰ is not finite (the defaults failed there) are left out; with none left, the
+    mean of the J_b. NaN if a J_b is not finite."""
+    values = np.asarray(values, dtype=float)
+    baseline = np.asarray(baseline, dtype=float)
+    if not values.size or not np.all(np.isfinite(values)):
+        return math.nan
+    known = np.isfinite(baseline)
+    if not np.any(known):
+        return float(np.mean(values))
+    return float(np.max(values[known] - baseline[known]))
+
+
+#: how a trial's per-block values make its score (``--block-score``)
+BLOCK_SCORES = ("mean-spread", "worst-regret")
+
+
+def block_values(
+    objective: Objective,
+    run: ObserverRun,
+    truth: Mapping[str, np.ndarray],
+    settings: MetricSettings,
+    blocks: int,
+) -> np.ndarray:
+    """The objective on each of ``blocks`` contiguous blocks of the run (:func:`block_masks`)."""
+    masks = block_masks(run, truth, settings, blocks)
+    return np.array([objective.compute(run, truth, settings, m) for m in masks])
+
+
+def block_score(
+    objective: Objective,
+    run: ObserverRun,
+    truth: Mapping[str, np.ndarray],
+    settings: MetricSettings,
+    blocks: int = 1,
+    baseline: np.ndarray | None = None,
+) -> float:
+    """The objective of one run: over all its scored samples (``blocks`` = 1); with more
+    blocks, :func:`mean_plus_spread` of its per-block values, or :func:`worst_regret`
+    against ``baseline`` (the defaults' per-block values) when that is given."""
+    if blocks == 1:
+        return objective.compute(run, truth, settings)
+    values = block_values(objective, run, truth, settings, blocks)
+    if baseline is not None:
+        return worst_regret(values, baseline)
+    return mean_plus_spread(values)

@@ -35,9 +35,9 @@ or held settings is refused, and so is a DIR another ``tune`` is running in),
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import math
 import os
-import shlex
 import time
 import warnings
 from collections.abc import Callable, Mapping, Sequence
@@ -46,10 +46,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pandas as pd
 
 from observers.base import (
-    Observer,
     ObserverSettingsError,
     TunableSetting,
     search_space,
@@ -60,24 +58,38 @@ from observers.registry import get_observer
 from truthsim.errors import ConfigError
 from truthsim.pipeline.metrics import MetricSettings
 from truthsim.tuning.data import (
+    NOISE_CHANNELS,
     TuningCase,
     file_digest,
     log_case,
+    measured_noise_settings,
     require_sideslip_truth,
     suite_cases,
 )
-from truthsim.tuning.objectives import Objective, get_objective
-from truthsim.tuning.space import settings_yaml
+from truthsim.tuning.objectives import (
+    BLOCK_SCORES,
+    Objective,
+    block_score,
+    block_values,
+    get_objective,
+)
+from truthsim.tuning.report import (
+    BEST,
+    FIGURE,
+    TRIALS,
+    TuneResult,
+    finish,
+    trials_of,
+)
 
 STUDY_NAME = "truthsim-tune"
 STORAGE = "tune.db"
 LOCK = "tune.lock"
-BEST = "best-settings.yaml"
-TRIALS = "trials.csv"
-FIGURE = "objective.png"
 OUTPUTS = (STORAGE, LOCK, BEST, TRIALS, FIGURE)
 #: trials drawn at random before TPE models the history
 STARTUP_TRIALS = 10
+#: the most blocks a run may be cut into (--blocks)
+MAX_BLOCKS = 100
 
 
 def require_optuna() -> Any:
@@ -94,48 +106,6 @@ def require_optuna() -> Any:
 
 
 @dataclass(frozen=True)
-class Trial:
-    """One finished trial: number, ``ok`` or ``failed``, the objective (NaN when failed),
-    the reason of a failure, the wall-clock seconds, the tuned values by name."""
-
-    number: int
-    state: str
-    value: float
-    failure: str
-    seconds: float
-    params: dict[str, float]
-
-
-@dataclass(frozen=True)
-class TuneResult:
-    """A tuning: the observer, the objective, the trials in order, the best trial (None when
-    every trial failed), the full settings mapping of the best trial (held settings and tuned
-    values), the defaults' value (trial 0) and the folder."""
-
-    observer: str
-    objective: str
-    trials: list[Trial]
-    best: Trial | None
-    best_settings: dict[str, Any]
-    default_value: float
-    out: Path
-
-    def frame(self) -> pd.DataFrame:
-        """trials.csv: trial, state, objective, best_so_far, seconds, failure, one column per
-        tuned setting."""
-        rows, best = [], math.inf
-        for trial in self.trials:
-            if trial.state == "ok":
-                best = min(best, trial.value)
-            rows.append({
-                "trial": trial.number, "state": trial.state, "objective": trial.value,
-                "best_so_far": best if math.isfinite(best) else math.nan,
-                "seconds": trial.seconds, "failure": trial.failure, **trial.params,
-            })  # fmt: skip
-        return pd.DataFrame(rows)
-
-
-@dataclass(frozen=True)
 class _Job:
     """What a trial needs (pickled to the worker processes)."""
 
@@ -148,6 +118,9 @@ class _Job:
     seed: int
     trials: int
     folder: str
+    blocks: int = 1
+    #: worst-regret: the defaults' per-block values, one tuple per case (None: mean-spread)
+    baseline: tuple[tuple[float, ...], ...] | None = None
 
 
 def _seed_of(seed: int, number: int) -> int:
@@ -162,7 +135,7 @@ def evaluate(job: _Job, values: Mapping[str, float]) -> tuple[float, str, dict[s
     settings = settings_with(observer_class.Settings, values, job.held)
     metric_settings = MetricSettings(adaptation_window=job.adaptation_window)
     per_case = {}
-    for case in job.cases:
+    for number, case in enumerate(job.cases):
         try:
             observer = observer_class.from_settings(case.vehicle, settings)
         except ObserverSettingsError as exc:
@@ -171,7 +144,8 @@ def evaluate(job: _Job, values: Mapping[str, float]) -> tuple[float, str, dict[s
         divergence = find_divergence(run, case.vehicle)
         if divergence is not None:
             return math.nan, f"diverged on {case.name}: {divergence}", per_case
-        value = objective.compute(run, case.truth, metric_settings)
+        baseline = None if job.baseline is None else np.array(job.baseline[number])
+        value = block_score(objective, run, case.truth, metric_settings, job.blocks, baseline)
         if not math.isfinite(value):
             return math.nan, f"objective not finite on {case.name}", per_case
         per_case[case.name] = value
@@ -241,23 +215,6 @@ def _run_trials(job: _Job, study: Any = None, report: Callable[[], None] | None 
             report()
 
 
-def _trials(study: Any) -> list[Trial]:
-    from optuna.trial import TrialState
-
-    found = []
-    for t in sorted(study.get_trials(deepcopy=False), key=lambda t: t.number):
-        if t.state == TrialState.COMPLETE and "failure" not in t.user_attrs:
-            state, value = "ok", float(t.value)
-        elif t.state in (TrialState.COMPLETE, TrialState.FAIL):
-            state, value = "failed", math.nan
-        else:
-            continue
-        failure = str(t.user_attrs.get("failure", ""))
-        seconds = float(t.user_attrs.get("seconds", math.nan))
-        found.append(Trial(t.number, state, value, failure, seconds, dict(t.params)))
-    return found
-
-
 def _identity(
     observer: str, objective: str, data: dict[str, Any], seed: int, held: Mapping[str, Any]
 ) -> dict[str, str]:
@@ -303,12 +260,20 @@ def tune(
     to_s: float | None = None,
     settings: Mapping[str, Any] | None = None,
     workers: int = 1,
+    blocks: int = 1,
+    block_score: str = "mean-spread",
+    measured_noise: bool = False,
     force: bool = False,
     progress: Callable[[int, int, str], None] | None = None,
     command: str | None = None,
 ) -> TuneResult:
     """Tune ``observer``'s declared settings on ``on`` (a suite name or file, or a log) and
     write DIR = ``out`` (module docstring). ``settings``: held settings (not tuned);
+    ``blocks``: a trial's value is the mean plus spread of the objective over this many
+    contiguous blocks of each run (1: over the whole run), or (``block_score`` =
+    ``"worst-regret"``) its largest per-block loss against the defaults; ``measured_noise``:
+    the measurement-noise settings held at the noise measured on the tuning data
+    (:func:`truthsim.tuning.data.measured_noise_settings`);
     ``progress(done, total, label)`` after each finished trial; ``command``: the command
     line for the settings file's header (default: this call as a ``truthsim tune`` line)."""
     from truthsim.output.files import prepare_output_folder
@@ -323,15 +288,16 @@ def tune(
         raise ConfigError(f"--workers {workers!r}: expected an integer >= 1")
     if not (isinstance(seed, int) and seed >= 0):
         raise ConfigError(f"--seed {seed!r}: expected an integer >= 0")
+    if not (isinstance(blocks, int) and 1 <= blocks <= MAX_BLOCKS):
+        raise ConfigError(f"--blocks {blocks!r}: expected an integer in [1, {MAX_BLOCKS}]")
+    if block_score not in BLOCK_SCORES:
+        raise ConfigError(
+            f"--block-score {block_score!r}: expected one of {', '.join(BLOCK_SCORES)}"
+        )
     observer_class = get_observer(observer)
     goal = get_objective(objective)
     held = dict(settings or {})
-    space = tuple(d for d in search_space(observer_class.Settings) if d.field not in held)
-    if not space:
-        raise ConfigError(
-            f"{observer}: no setting to tune (its Settings declare none with tune=..., or "
-            "--set holds them all; truthsim observers --settings NAME lists them)"
-        )
+    _space_of(observer_class, held, measured_noise)
     is_suite = _is_suite(on)
     if is_suite:
         suite = load_suite(on)
@@ -356,6 +322,10 @@ def tune(
                 "vehicle": str(vehicle), "from_s": str(from_s), "to_s": str(to_s)}  # fmt: skip
         source = str(on)
     identity = _identity(observer, objective, data, seed, held)
+    if blocks != 1:
+        identity["blocks"] = f"{blocks} {block_score}"
+    if measured_noise:  # the measured values join the held settings once the data are read
+        identity["measured noise"] = "yes"
     folder = Path(os.path.abspath(out))
     from truthsim.output.files import check_output_folder
 
@@ -370,16 +340,55 @@ def tune(
         base = observer_class.from_settings(car.single_track(), held)
         cases = [log_case(on, base, channels, from_s, to_s)]
         window = MetricSettings().adaptation_window
+    if measured_noise:
+        held = {**measured_noise_settings(observer_class, cases, held), **held}
+    space = _space_of(observer_class, held, measured_noise)
     for case in cases:
         observer_class.from_settings(case.vehicle, held)
     if goal.needs_truth:
         require_sideslip_truth(cases, source)
-    job = _Job(observer, space, held, objective, tuple(cases), window, seed, trials, str(folder))
+    job = _Job(observer, space, held, objective, tuple(cases), window, seed, trials, str(folder),
+               blocks)  # fmt: skip
+    if blocks != 1 and block_score == "worst-regret":
+        job = dataclasses.replace(job, baseline=_default_blocks(job, goal))
     prepare_output_folder(folder, kind="tune", files=OUTPUTS, force=force, inputs=inputs)
     with _running(folder):
         study = _open_study(optuna, folder, identity, space)
         _run(job, workers, study, progress)
-        return _finish(job, goal, study, source, from_s, to_s, command, on)
+        return finish(job, goal, study, source, from_s, to_s, command, on)
+
+
+def _default_blocks(job: _Job, goal: Objective) -> tuple[tuple[float, ...], ...]:
+    """The defaults' (and held settings') objective on each block of each case; NaN where
+    they fail (worst-regret's baseline, :func:`truthsim.tuning.objectives.worst_regret`)."""
+    observer_class = get_observer(job.observer)
+    settings = settings_with(observer_class.Settings, {}, job.held)
+    metric_settings = MetricSettings(adaptation_window=job.adaptation_window)
+    found = []
+    for case in job.cases:
+        run = case.run(observer_class.from_settings(case.vehicle, settings))
+        if find_divergence(run, case.vehicle) is not None:
+            found.append((math.nan,) * job.blocks)
+            continue
+        values = block_values(goal, run, case.truth, metric_settings, job.blocks)
+        found.append(tuple(float(v) for v in values))
+    return tuple(found)
+
+
+def _space_of(
+    observer_class: type, held: Mapping[str, Any], measured_noise: bool
+) -> tuple[TunableSetting, ...]:
+    """The declared search space without the held settings (and, with ``measured_noise``,
+    without the measurement-noise settings); ConfigError when nothing is left to tune."""
+    skip = set(held) | (set(NOISE_CHANNELS) if measured_noise else set())
+    space = tuple(d for d in search_space(observer_class.Settings) if d.field not in skip)
+    if not space:
+        raise ConfigError(
+            f"{observer_class.name}: no setting to tune (its Settings declare none with "
+            "tune=..., or --set/--measured-noise hold them all; truthsim observers --settings "
+            "NAME lists them)"
+        )
+    return space
 
 
 @contextlib.contextmanager
@@ -465,7 +474,7 @@ def _run(job: _Job, workers: int, study: Any, progress: Callable | None) -> None
     def report() -> None:
         if progress is None:
             return
-        done = _trials(study)
+        done = trials_of(study)
         values = [t.value for t in done if t.state == "ok"]
         label = f"best {min(values):.5g}" if values else "no trial finished yet"
         progress(len(done), job.trials, label)
@@ -488,111 +497,6 @@ def _run(job: _Job, workers: int, study: Any, progress: Callable | None) -> None
             for future in finished:
                 future.result()
             report()
-
-
-def _finish(
-    job: _Job, goal: Objective, study: Any, source: str, from_s, to_s, command, on
-) -> TuneResult:
-    """Write best-settings.yaml, trials.csv and objective.png; the result."""
-    from truthsim.output.figures import save_figure
-    from truthsim.output.files import write_frame, write_text
-
-    folder = Path(job.folder)
-    trials = _trials(study)
-    ok = [t for t in trials if t.state == "ok"]
-    best = min(ok, key=lambda t: (t.value, t.number)) if ok else None
-    default = next((t for t in trials if t.number == 0), None)
-    default_value = default.value if default is not None else math.nan
-    observer_class = get_observer(job.observer)
-    best_settings = settings_with(observer_class.Settings, best.params if best else {}, job.held)
-    ordered = {name: best_settings[name] for name in _field_order(observer_class, best_settings)}
-    result = TuneResult(job.observer, job.objective, trials, best, ordered, default_value, folder)
-    span = "" if from_s is None and to_s is None else (
-        f", span t = {from_s if from_s is not None else 'start'}"
-        f" to {to_s if to_s is not None else 'end'} s")  # fmt: skip
-    if command is None:
-        command = _command_line(job, on, from_s, to_s)
-    header = [
-        f"{job.observer} settings tuned by truthsim tune ({job.objective}, {len(trials)} trials, "
-        f"seed {job.seed})",
-        f"on {source}{span}",
-        f"best {job.objective} {best.value:.6g} {goal.unit} (trial {best.number}); defaults "
-        f"{default_value:.6g}"
-        if best
-        else "every trial failed: these are the defaults",
-        f"command: {command}",
-    ]
-    write_text(settings_yaml(ordered, header), folder / BEST)
-    write_frame(result.frame(), folder / TRIALS)
-    save_figure(objective_figure(result, goal), folder / FIGURE)
-    return result
-
-
-def _field_order(observer_class: type[Observer], settings: Mapping[str, Any]) -> list[str]:
-    import dataclasses
-
-    return [f.name for f in dataclasses.fields(observer_class.Settings) if f.name in settings]
-
-
-def _command_line(job: _Job, on, from_s, to_s) -> str:
-    words = ["truthsim", "tune", job.observer, "--on", str(on), "--objective", job.objective,
-             "--trials", str(job.trials), "--seed", str(job.seed)]  # fmt: skip
-    if from_s is not None:
-        words += ["--from-s", f"{from_s:g}"]
-    if to_s is not None:
-        words += ["--to-s", f"{to_s:g}"]
-    for key, value in job.held.items():
-        words += ["--set", f"{key}={value}"]
-    return shlex.join(words)
-
-
-def objective_figure(result: TuneResult, goal: Objective):
-    """The objective of every trial (failed ones marked at the top), the best so far, and the
-    defaults' value."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    figure = Figure(figsize=(8, 4.5), layout="constrained")
-    FigureCanvasAgg(figure)
-    ax = figure.subplots()
-    frame = result.frame()
-    ok = frame[frame.state == "ok"]
-    failed = frame[frame.state == "failed"]
-    ax.scatter(ok.trial, ok.objective, s=14, color="tab:blue", label="trial")
-    ax.step(frame.trial, frame.best_so_far, where="post", color="tab:red", label="best so far")
-    if math.isfinite(result.default_value):
-        ax.axhline(result.default_value, color="0.4", ls="--", lw=1, label="defaults (trial 0)")
-    if len(failed):
-        top = float(ok.objective.max()) if len(ok) else 1.0
-        ax.scatter(failed.trial, np.full(len(failed), top), marker="x", color="0.3",
-                   label=f"failed ({len(failed)})")  # fmt: skip
-    if len(ok) and goal.name != "innovation-likelihood" and float(ok.objective.min()) > 0:
-        ax.set_yscale("log")
-    ax.set_xlabel("trial")
-    ax.set_ylabel(f"{goal.name} [{goal.unit}]")
-    best = f"best {result.best.value:.4g} (trial {result.best.number})" if result.best else ""
-    ax.set_title(f"truthsim tune {result.observer}: {goal.name}, {best}")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    return figure
-
-
-def summary_lines(result: TuneResult, tuned: Sequence[str] = ()) -> list[str]:
-    """The console's lines after a tuning."""
-    failed = sum(1 for t in result.trials if t.state == "failed")
-    lines = [f"{len(result.trials)} trials ({failed} failed) of {result.observer} on "
-             f"{result.objective}"]  # fmt: skip
-    if result.best is None:
-        lines.append("every trial failed (trials.csv says why); no settings tuned")
-    else:
-        lines.append(
-            f"best {result.objective} = {result.best.value:.6g} (trial {result.best.number}); "
-            f"defaults: {result.default_value:.6g}"
-        )
-        lines += [f"  {name} = {value}" for name, value in result.best.params.items()]
-    out = result.out
-    lines.append(f"settings: {out / BEST}   trials: {out / TRIALS}   figure: {out / FIGURE}")
-    return lines
 
 
 def score_settings(
