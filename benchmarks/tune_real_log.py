@@ -21,6 +21,7 @@ header. Prints the table (Markdown) and the timings. One core per tuning.
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import subprocess
 import sys
@@ -54,6 +55,18 @@ def tune_command(observer: str, objective: str, trials: int, out: Path) -> list[
     ]  # fmt: skip
 
 
+def publish(out: Path, observer: str, objective: str) -> Path:
+    """Copy the tuning folder's best settings to benchmarks/suites/tuned/, with a header."""
+    text = (ROOT / out / "best-settings.yaml").read_text()
+    target = TUNED / f"{observer}.{objective}.yaml"
+    target.write_text(
+        f"# Tuned on the FIRST HALF of the shared real log only (t = 149.99-274.99 s of "
+        f"{LOG});\n# scored on the second half in docs/guide/tuning.md "
+        f"(python benchmarks/tune_real_log.py).\n" + text
+    )
+    return target
+
+
 def main() -> int:
     from truthsim.config import read_settings_file
     from truthsim.tuning import score_settings
@@ -67,8 +80,18 @@ def main() -> int:
         help="no tuning: score the settings files in benchmarks/suites/tuned (both halves, "
         "β RMSE, innovation likelihood and NIS consistency)",
     )  # fmt: skip
+    parser.add_argument(
+        "--publish-only", action="store_true",
+        help="no tuning: copy the tuning folders' best settings in --work to "
+        "benchmarks/suites/tuned, then --score-only",
+    )  # fmt: skip
     args = parser.parse_args()
-    if args.score_only:
+    work = Path(args.work)
+    if args.publish_only:
+        for observer in args.observers:
+            for objective in OBJECTIVES:
+                publish(work / f"{observer}.{objective}", observer, objective)
+    if args.score_only or args.publish_only:
         return score_only(args.observers)
     work = Path(args.work)  # relative to the repository: the headers name it so
     TUNED.mkdir(parents=True, exist_ok=True)
@@ -85,15 +108,7 @@ def main() -> int:
             subprocess.run(command, cwd=ROOT, check=True)
             seconds = time.perf_counter() - started
             timings.append((observer, objective, seconds, os.getloadavg()[0]))
-            best = out / "best-settings.yaml"
-            text = best.read_text()
-            target = TUNED / f"{observer}.{objective}.yaml"
-            target.write_text(
-                f"# Tuned on the FIRST HALF of the shared real log only (t = 149.99-274.99 s of "
-                f"{LOG});\n# scored on the second half in docs/guide/tuning.md "
-                f"(python benchmarks/tune_real_log.py).\n" + text
-            )
-            settings = read_settings_file(target)
+            settings = read_settings_file(publish(out, observer, objective))
             scores[objective] = score_settings(observer, ROOT / LOG, settings=settings, **common)
             print(f"{observer} {objective}: {seconds:.1f} s; second-half β RMSE "
                   f"{scores[objective]:.4f} deg", file=sys.stderr, flush=True)  # fmt: skip
@@ -113,11 +128,23 @@ def main() -> int:
 
 
 def score_only(observers: list[str]) -> int:
-    """The table of every settings file on both halves, each objective."""
+    """The table of every settings file on both halves, each objective, and the second
+    half's β RMSE summary."""
     from truthsim.config import read_settings_file
+    from truthsim.errors import ConfigError
     from truthsim.tuning import score_settings
 
+    def score(observer: str, settings: dict, span: tuple[float, float], objective: str) -> float:
+        try:
+            return score_settings(
+                observer, ROOT / LOG, vehicle=VEHICLE, channels=ROOT / CHANNELS,
+                settings=settings, from_s=span[0], to_s=span[1], objective=objective,
+            )  # fmt: skip
+        except ConfigError:  # the run diverged: no score
+            return math.nan
+
     halves = {"first": (float(FIRST_HALF[0]), float(FIRST_HALF[1])), "second": SECOND_HALF}
+    summary = []
     objectives = ("beta-rmse", "innovation-likelihood", "nis-consistency")
     print("| observer | settings | " + " | ".join(
         f"{o}, {h} half" for h in halves for o in objectives) + " |")  # fmt: skip
@@ -126,21 +153,19 @@ def score_only(observers: list[str]) -> int:
         for tag in ("defaults", *OBJECTIVES):
             path = TUNED / f"{observer}.{tag}.yaml"
             settings = {} if tag == "defaults" else read_settings_file(path)
-            values = [
-                score_settings(
-                    observer,
-                    ROOT / LOG,
-                    vehicle=VEHICLE,
-                    channels=ROOT / CHANNELS,
-                    settings=settings,
-                    from_s=a,
-                    to_s=b,
-                    objective=o,
-                )  # fmt: skip
-                for a, b in halves.values()
-                for o in objectives
-            ]
+            values = [score(observer, settings, span, o) for span in halves.values()
+                      for o in objectives]  # fmt: skip
+            summary.append((observer, tag, values[len(objectives)]))
             print(f"| {observer} | {tag} | " + " | ".join(f"{v:.3f}" for v in values) + " |")
+    print("\nβ RMSE on the second half [deg]:\n")
+    print("| observer | defaults | tuned, beta-rmse | tuned, innovation-likelihood (no truth) | "
+          "likelihood-tuned / beta-tuned |")  # fmt: skip
+    print("|---|---:|---:|---:|---:|")
+    for observer in observers:
+        s = {tag: value for name, tag, value in summary if name == observer}
+        ratio = s["innovation-likelihood"] / s["beta-rmse"]
+        print(f"| {observer} | {s['defaults']:.3f} | {s['beta-rmse']:.3f} | "
+              f"{s['innovation-likelihood']:.3f} | {ratio:.2f} |")  # fmt: skip
     return 0
 
 

@@ -4,10 +4,12 @@
 # passing of two wavelengths, domain-randomised by a Latin hypercube over speed, peak lateral
 # acceleration, sensor noise, sensor biases, steer offset and gyro latency (the linear tyres
 # have no friction limit: no road friction factor, peak a_y up to 1.6 g as on the real log).
-# The model shipped with the leaderboard suite was trained on it with
+# Train with
 #
-#   truthsim train --data train-stanford-linear --out benchmarks/suites/learned-sideslip-sim.joblib
+#   truthsim train --data train-stanford-linear --out model.joblib
 #
+# (the leaderboard's model was trained on it until the twin's replay of the log's first half
+# replaced it: docs/guide/learned-observer.md).
 # As a study it also runs (truthsim study train-stanford-linear): adaptive-ekf on the same runs.
 name: train-stanford-linear
 description: >-

@@ -108,7 +108,7 @@ def finish(
         command = _command_line(job, on, from_s, to_s)
     header = [
         f"{job.observer} settings tuned by truthsim tune ({job.objective}"
-        + (f" over {job.blocks} blocks, mean + std" if job.blocks != 1 else "")
+        + (f" over {job.blocks} blocks, {_block_label(job)}" if job.blocks != 1 else "")
         + f", {len(trials)} trials, seed {job.seed})",
         f"on {source}{span}",
         f"best {job.objective} {best.value:.6g} {goal.unit} (trial {best.number}); defaults "
@@ -121,6 +121,12 @@ def finish(
     write_frame(result.frame(), folder / TRIALS)
     save_figure(objective_figure(result, goal), folder / FIGURE)
     return result
+
+
+def _block_label(job: Any) -> str:
+    if job.baseline is None:
+        return "mean + std"
+    return "worst regret against the defaults"
 
 
 def _field_order(observer_class: type[Observer], settings: Mapping[str, Any]) -> list[str]:
