@@ -1,11 +1,11 @@
-# Tuned on the FIRST HALF of the shared real log only (t = 149.99-274.98 s of examples/real-log/data/stanford_track_20140222_part1.csv);
+# Tuned on the FIRST HALF of the shared real log only (t = 149.99-274.99 s of examples/real-log/data/stanford_track_20140222_part1.csv);
 # scored on the second half in docs/guide/tuning.md (python benchmarks/tune_real_log.py).
-# adaptive-ekf-zoh settings tuned by truthsim tune (beta-rmse, 100 trials, seed 1)
-# on examples/real-log/data/stanford_track_20140222_part1.csv, span t = 149.99 to 274.98 s
-# best beta-rmse 0.429662 deg (trial 61); defaults 1.04377
-# command: truthsim tune adaptive-ekf-zoh --on examples/real-log/data/stanford_track_20140222_part1.csv --channels examples/real-log/stanford-track.channels.yaml --vehicle stanford-track-car --trials 100 --seed 1 --objective beta-rmse --from-s 149.99 --to-s 274.98 --quiet --out truthsim-tunings/adaptive-ekf-zoh.beta-rmse
-steer_noise_std_deg: 0.57226833
-stiffness_noise_std: 3775.551023
-gyro_noise_std_deg_s: 3.787001083
-accelerometer_noise_std: 1.371499505
-initial_stiffness_std_fraction: 0.04946566717
+# adaptive-ekf-zoh settings tuned by truthsim tune (beta-rmse over 5 blocks, worst regret against the defaults, 100 trials, seed 1)
+# on examples/real-log/data/stanford_track_20140222_part1.csv, span t = 149.99 to 274.99 s
+# best beta-rmse -0.087457 deg (trial 74); defaults 0
+# command: truthsim tune adaptive-ekf-zoh --on examples/real-log/data/stanford_track_20140222_part1.csv --channels examples/real-log/stanford-track.channels.yaml --vehicle stanford-track-car --trials 100 --seed 1 --objective beta-rmse --from-s 149.99 --to-s 274.99 --blocks 5 --block-score worst-regret --workers 1 --quiet --out truthsim-tunings/adaptive-ekf-zoh.beta-rmse
+steer_noise_std_deg: 9.281018441
+stiffness_noise_std: 796.5721837
+gyro_noise_std_deg_s: 0.08389260364
+accelerometer_noise_std: 0.1970513642
+initial_stiffness_std_fraction: 0.07675300465

@@ -1,9 +1,9 @@
-# Tuned on the FIRST HALF of the shared real log only (t = 149.99-274.98 s of examples/real-log/data/stanford_track_20140222_part1.csv);
+# Tuned on the FIRST HALF of the shared real log only (t = 149.99-274.99 s of examples/real-log/data/stanford_track_20140222_part1.csv);
 # scored on the second half in docs/guide/tuning.md (python benchmarks/tune_real_log.py).
-# fixed-ekf settings tuned by truthsim tune (beta-rmse, 100 trials, seed 1)
-# on examples/real-log/data/stanford_track_20140222_part1.csv, span t = 149.99 to 274.98 s
-# best beta-rmse 0.369916 deg (trial 86); defaults 0.402824
-# command: truthsim tune fixed-ekf --on examples/real-log/data/stanford_track_20140222_part1.csv --channels examples/real-log/stanford-track.channels.yaml --vehicle stanford-track-car --trials 100 --seed 1 --objective beta-rmse --from-s 149.99 --to-s 274.98 --quiet --out truthsim-tunings/fixed-ekf.beta-rmse
-steer_noise_std_deg: 2.842109212
-gyro_noise_std_deg_s: 2.308503736
-accelerometer_noise_std: 0.706351718
+# fixed-ekf settings tuned by truthsim tune (beta-rmse over 5 blocks, worst regret against the defaults, 100 trials, seed 1)
+# on examples/real-log/data/stanford_track_20140222_part1.csv, span t = 149.99 to 274.99 s
+# best beta-rmse -0.0117166 deg (trial 49); defaults 0
+# command: truthsim tune fixed-ekf --on examples/real-log/data/stanford_track_20140222_part1.csv --channels examples/real-log/stanford-track.channels.yaml --vehicle stanford-track-car --trials 100 --seed 1 --objective beta-rmse --from-s 149.99 --to-s 274.99 --blocks 5 --block-score worst-regret --workers 1 --quiet --out truthsim-tunings/fixed-ekf.beta-rmse
+steer_noise_std_deg: 0.3599137366
+gyro_noise_std_deg_s: 4.422542017
+accelerometer_noise_std: 0.1474658617
