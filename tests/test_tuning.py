@@ -459,8 +459,13 @@ def test_the_committed_tuned_files_are_settings_of_their_observers():
         observer, objective = path.name.removesuffix(".yaml").rsplit(".", 1)
         text = path.read_text()
         assert "FIRST HALF" in text and f"--objective {objective}" in text, path.name
-        assert "--from-s 149.99 --to-s 274.98" in text, path.name
+        assert "--from-s 149.99 --to-s 274.99" in text, path.name  # the leaderboard's half
+        method = {"beta-rmse": "--blocks 5 --block-score worst-regret",
+                  "innovation-likelihood": "--measured-noise"}[objective]  # fmt: skip
+        assert method in text, path.name
         get_observer(observer).from_settings(vehicle, read_settings_file(path))
+    tuned = {path.name.split(".")[0] for path in files}
+    assert tuned == {*BUILT_IN, "ukf", "track-ukf"} and len(files) == 2 * len(tuned)
 
 
 @pytest.mark.slow
