@@ -227,6 +227,19 @@ def test_measured_noise_is_each_channel_minus_its_moving_average():
     assert set(held) == {"accelerometer_noise_std"}
 
 
+@pytest.mark.parametrize(
+    "options, message",
+    [
+        ({"blocks": 0}, r"--blocks 0: expected an integer in \[1, 100\]"),
+        ({"blocks": 3, "block_score": "worst"}, "--block-score 'worst': expected one of"),
+    ],
+)
+def test_bad_block_options_are_one_line_before_anything_is_read(options, message, tmp_path):
+    with pytest.raises(ConfigError, match=message):
+        tune("fixed-ekf", tmp_path / "no-log.csv", out=tmp_path / "out", **options)
+    assert not (tmp_path / "out").exists()
+
+
 def test_unknown_objective_suggests_the_near_one():
     with pytest.raises(ConfigError, match=r"'beta-rmes'.*did you mean 'beta-rmse'"):
         get_objective("beta-rmes")

@@ -38,8 +38,8 @@ def add_command(
     p.add_argument("--workers", type=whole_number(1), default=1,
                    help="parallel trial processes (reproducible only with 1)")  # fmt: skip
     p.add_argument("--blocks", type=whole_number(1), default=1,
-                   help="score a trial by the mean plus spread of the objective over this many "
-                   "contiguous blocks of the span (default 1: the whole span)")  # fmt: skip
+                   help="score a trial over this many contiguous blocks of the span, as "
+                   "--block-score says (default 1: the whole span)")  # fmt: skip
     p.add_argument("--block-score", default="mean-spread",
                    help="with --blocks: mean-spread (mean + std of the blocks' values) or "
                    "worst-regret (the largest loss in a block against the defaults)")  # fmt: skip
