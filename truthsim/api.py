@@ -835,7 +835,8 @@ def tune(observer: str, on: str | Path, *, out: str | Path, **options: Any):
     """Tune an observer's declared settings on a log or a suite (``truthsim tune``,
     :func:`truthsim.tuning.study.tune`, docs/guide/tuning.md; the extra ``tune``: optuna).
     ``options``: objective, trials, seed, vehicle, channels, from_s, to_s, settings (held),
-    workers, force, progress. Returns a TuneResult (.best, .best_settings, .frame())."""
+    workers, blocks, block_score, measured_noise, force, progress. Returns a TuneResult
+    (.best, .best_settings, .frame())."""
     from truthsim.tuning.study import tune as run_tuning
 
     return run_tuning(observer, on, out=out, **options)

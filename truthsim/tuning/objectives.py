@@ -24,6 +24,10 @@ innovation and S_k its covariance at update k (p measurements), NIS_k = ν_kᵀ 
   average, so many settings reach C ≈ 0: it is a check, not a good tuning criterion alone.
 
 A mean over a suite's runs (:mod:`truthsim.tuning.study`) is the plain mean of these.
+
+Blocks (``--blocks K``): :func:`block_masks` cuts a run's scored samples into K contiguous
+blocks; :func:`block_score` makes one number of the objective on each, their
+:func:`mean_plus_spread` or their :func:`worst_regret` against the defaults' values.
 """
 
 from __future__ import annotations

@@ -19,6 +19,13 @@ is told +inf for it, so TPE counts it among the worst trials and draws away from
 settings (a trial ignored instead would leave TPE drawing there again: on the real log most
 of the paper filter's random first trials diverge).
 
+With ``--blocks K`` each run is scored on K contiguous blocks of its scored samples, and a
+trial's value is their mean plus spread or (``--block-score worst-regret``) its largest loss
+against the defaults' value on the same block, the defaults run once before the first trial
+(:mod:`truthsim.tuning.objectives`, docs/guide/tuning.md "Blocks"). ``--measured-noise``
+holds the gyro and accelerometer noise at the tuning data's own measured noise
+(:func:`truthsim.tuning.data.measured_noise_settings`).
+
 Reproducibility: the sampler of trial n is seeded by (S, n), so with ``--workers 1`` a seed
 gives the same trials, and a run interrupted and resumed gives the trials an uninterrupted
 run gives (a trial interrupted in the middle is recorded failed, ``interrupted``, and counts).
