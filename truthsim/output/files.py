@@ -306,28 +306,37 @@ def _plain_numeric_columns(table: Table) -> tuple[list[str], list[np.ndarray]] |
         arrays = [np.asarray(values) for values in table.values()]
     if any(array.dtype.kind not in "fiub" or array.ndim != 1 for array in arrays):
         return None
+    if any(array.dtype.kind == "u" and array.size and array.max() > np.iinfo(np.int64).max
+           for array in arrays):  # fmt: skip
+        return None  # beyond the compiled writer's int64
     return names, arrays
 
 
 def csv_chunks(names: list[str], arrays: list[np.ndarray]) -> Iterator[str]:
     """The CSV text of numeric columns in chunks of rows, exactly as pandas'
     ``to_csv(index=False, float_format=CSV_FLOAT_FORMAT)`` writes them (header first; floats
-    as ``%.10g``, NaN as an empty field; ints and bools as ``str``), about 3x faster: one
-    ``%`` per row instead of one formatter call per value."""
+    as ``%.10g``, NaN as an empty field; ints and bools as ``str``), formatted by the
+    compiled :func:`truthsim.output.csv_text.format_rows` (about 10x faster than one
+    Python ``%`` per row)."""
+    from truthsim.output import csv_text  # imports numba: only when a table is written
+
     yield ",".join(names) + "\n"
+    kinds = np.array([csv_text.FLOAT if a.dtype.kind == "f" else csv_text.BOOLEAN
+                      if a.dtype.kind == "b" else csv_text.INTEGER for a in arrays])  # fmt: skip
+    integer_kinds = kinds != csv_text.FLOAT  # ints and bools: one int64 matrix
+    columns = np.zeros(len(arrays), dtype=np.int64)  # each column's place in its matrix
+    for chosen in (integer_kinds, ~integer_kinds):
+        columns[chosen] = np.arange(np.count_nonzero(chosen))
     rows = len(arrays[0]) if arrays else 0
     for start in range(0, rows, CSV_CHUNK_ROWS):
-        formats, values = [], []
-        for array in arrays:
-            chunk = array[start : start + CSV_CHUNK_ROWS]
-            if chunk.dtype.kind == "f" and np.isnan(chunk).any():
-                formats.append("%s")
-                values.append([CSV_FLOAT_FORMAT % x if x == x else "" for x in chunk.tolist()])
-            else:
-                formats.append(CSV_FLOAT_FORMAT if chunk.dtype.kind == "f" else "%s")
-                values.append(chunk.tolist())
-        row = ",".join(formats) + "\n"
-        yield "".join([row % cells for cells in zip(*values, strict=True)])
+        stop = min(start + CSV_CHUNK_ROWS, rows)
+        floats = np.empty((stop - start, int(np.count_nonzero(~integer_kinds))))
+        integers = np.empty((stop - start, int(np.count_nonzero(integer_kinds))), np.int64)
+        for array, kind, column in zip(arrays, kinds, columns, strict=True):
+            target = floats if kind == csv_text.FLOAT else integers
+            target[:, column] = array[start:stop]
+        text = csv_text.csv_rows(floats, integers, kinds, columns, CSV_FLOAT_FORMAT)
+        yield text.decode("ascii")
 
 
 def _write_csv(table: Table, path: Path, compress: bool) -> None:
