@@ -70,11 +70,10 @@ def main(argv: list[str]) -> int:
 def draw(results: list, path: Path) -> None:
     """β of every observer against the INS sideslip; CF and CR of those that estimate them."""
     import numpy as np
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
 
-    figure = Figure(figsize=(10, 7))
-    FigureCanvasAgg(figure)
+    from truthsim.output.plotting import new_figure, save_figure
+
+    figure = new_figure(10, 7)
     sideslip, stiffness = figure.subplots(2, 1, sharex=True)
     frame = results[0].prepared.frame
     time = frame[cols.TIME].to_numpy()
@@ -110,7 +109,7 @@ def draw(results: list, path: Path) -> None:
     stiffness.legend(loc="lower left", fontsize=8, ncol=3, title="thin lines: the source's Cf, Cr",
                      title_fontsize=8)  # fmt: skip
     figure.subplots_adjust(left=0.08, right=0.98, bottom=0.08, top=0.95, hspace=0.1)
-    figure.savefig(path, dpi=110, metadata={"Software": None})
+    save_figure(figure, path)
 
 
 if __name__ == "__main__":

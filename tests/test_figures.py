@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from observers import log as cols
-from truthsim.output import figures
+from truthsim.output import case_figures, figure_helpers, figures, plotting, suite_figures
 from truthsim.pipeline import runner as bench
 from truthsim.pipeline.metrics import mahalanobis_cutoff
 from truthsim.pipeline.runner import BenchResult, CaseRun
@@ -97,7 +97,7 @@ def written(result, tmp_path_factory) -> tuple[Path, list[Path]]:
 
 
 def _case_run(result: BenchResult, name: str) -> CaseRun:
-    return next(c for c in figures.first_seed_runs(result) if c.case.name == name)
+    return next(c for c in figure_helpers.first_seed_runs(result) if c.case.name == name)
 
 
 def _lines(ax, label_part: str):
@@ -131,17 +131,17 @@ def test_no_figure_is_left_open(written):
 
 
 def test_first_seed_only(result):
-    firsts = figures.first_seed_runs(result)
+    firsts = figure_helpers.first_seed_runs(result)
     assert [c.case.name for c in firsts] == [c.name for c in CASES]
     assert all(c.seed == 1 for c in firsts)
-    figure = figures.sideslip_figure(result, _case_run(result, "sine-80kph"))
+    figure = case_figures.sideslip_figure(result, _case_run(result, "sine-80kph"))
     title = figure.get_suptitle()
     assert "sine-80kph" in title and "linear-single-track" in title and "seed 1" in title
 
 
 def test_mahalanobis_cutoff_lines(result):
     case_run = _case_run(result, "sine-80kph")
-    figure = figures.mahalanobis_figure(result, case_run)
+    figure = case_figures.mahalanobis_figure(result, case_run)
     (ax,) = figure.axes
     assert ax.get_yscale() == "log"
     cutoffs = {line.get_gid(): line for line in ax.get_lines() if line.get_gid()}
@@ -152,7 +152,7 @@ def test_mahalanobis_cutoff_lines(result):
     assert mahalanobis_cutoff(6) == pytest.approx(math.sqrt(16.811894), rel=1e-6)
 
     # the plotted distances give the outlier share the metrics report
-    data = figures.mahalanobis_data(case_run)
+    data = case_figures.mahalanobis_data(case_run)
     floor = 1e-3 * min(cutoff for *_, cutoff in data.values())
     for label, (time, distance, dimension, cutoff) in data.items():
         run = case_run.runs[label]
@@ -166,7 +166,7 @@ def test_mahalanobis_cutoff_lines(result):
 
 def test_sideslip_figure_plots_degrees_and_errors(result):
     case_run = _case_run(result, "sine-80kph")
-    figure = figures.sideslip_figure(result, case_run)
+    figure = case_figures.sideslip_figure(result, case_run)
     beta_ax, error_ax = figure.axes
     truth = np.degrees(case_run.truth[cols.SIDESLIP].to_numpy())
     np.testing.assert_allclose(_lines(beta_ax, "truth")[0].get_ydata(), truth)
@@ -176,13 +176,13 @@ def test_sideslip_figure_plots_degrees_and_errors(result):
         np.testing.assert_allclose(_lines(error_ax, label)[0].get_ydata(), estimate - truth)
     assert "[deg]" in beta_ax.get_ylabel() and "[deg]" in error_ax.get_ylabel()
     # the 7-DOF truth adds the yaw-rate panel (the paper's Fig. 11)
-    seven = figures.sideslip_figure(result, _case_run(result, "step-7dof"))
+    seven = case_figures.sideslip_figure(result, _case_run(result, "step-7dof"))
     assert len(seven.axes) == 3 and "[deg/s]" in seven.axes[2].get_ylabel()
 
 
 def test_stiffness_figure_bands_and_truth(result):
     case_run = _case_run(result, "step-50kph")
-    figure = figures.stiffness_figure(result, case_run)
+    figure = case_figures.stiffness_figure(result, case_run)
     front_ax, rear_ax = figure.axes
     run = case_run.runs["adaptive-ekf"]
     i = run.state_names.index(cols.CORNERING_STIFFNESS_FRONT)
@@ -200,13 +200,13 @@ def test_stiffness_figure_bands_and_truth(result):
 
     seven = _case_run(result, "step-7dof")
     if "cornering_stiffness_front_secant [N/rad]" in seven.truth.columns:
-        front = figures.stiffness_figure(result, seven).axes[0]
+        front = case_figures.stiffness_figure(result, seven).axes[0]
         assert len(_lines(front, "instantaneous")) == 2
 
 
 def test_measurements_figure_filtered_lateral_acceleration(result):
     case_run = _case_run(result, "step-50kph")
-    figure = figures.measurements_figure(result, case_run)
+    figure = case_figures.measurements_figure(result, case_run)
     r_ax, ay_ax = figure.axes
     np.testing.assert_allclose(
         _lines(ay_ax, "measured")[0].get_ydata(), case_run.log[cols.LATERAL_ACCELERATION]
@@ -227,9 +227,9 @@ def test_measurements_figure_filtered_lateral_acceleration(result):
 
 
 def test_path_figure_only_for_closed_loop(result):
-    assert figures.path_figure(result, _case_run(result, "step-50kph")) is None
+    assert case_figures.path_figure(result, _case_run(result, "step-50kph")) is None
     case_run = _case_run(result, "lane-change")
-    figure = figures.path_figure(result, case_run)
+    figure = case_figures.path_figure(result, case_run)
     true_ax, stretched_ax = figure.axes
     assert true_ax.get_aspect() == 1.0
     cones = case_run.maneuver.cones
@@ -241,9 +241,9 @@ def test_path_figure_only_for_closed_loop(result):
 
 
 def test_tyre_curves_only_on_the_seven_dof_truth(result):
-    assert figures.tyre_curves_figure(result, _case_run(result, "step-50kph")) is None
+    assert case_figures.tyre_curves_figure(result, _case_run(result, "step-50kph")) is None
     case_run = _case_run(result, "step-7dof")
-    figure = figures.tyre_curves_figure(result, case_run)
+    figure = case_figures.tyre_curves_figure(result, case_run)
     assert figure is not None
     front_ax = figure.axes[0]
     truth = case_run.truth
@@ -259,7 +259,7 @@ def test_tyre_curves_only_on_the_seven_dof_truth(result):
 
 
 def test_stiffness_sweep_one_line_per_step_case(result):
-    figure = figures.stiffness_sweep_figure(result)
+    figure = suite_figures.stiffness_sweep_figure(result)
     for ax, name in zip(figure.axes, ("front", "rear"), strict=True):
         plotted = [line.get_label() for line in ax.get_lines() if line.get_label() in STEP_LABELS]
         assert sorted(plotted) == sorted(STEP_LABELS), name
@@ -273,7 +273,7 @@ def test_stiffness_sweep_one_line_per_step_case(result):
 
 
 def test_mean_error_table_has_ours_and_the_papers(result):
-    table = figures.mean_error_table(result)
+    table = suite_figures.mean_error_table(result)
     frame = result.results_frame()
     means = frame.groupby(["case", "observer"])["cf_mean_rel_error_pct"].mean()
     rows = {(c, o, s): v for c, o, s, v in table["cf_mean_rel_error_pct"]}
@@ -283,7 +283,7 @@ def test_mean_error_table_has_ours_and_the_papers(result):
     )
     assert ("step-50kph", "fixed-ekf", "ours") not in rows  # NaN: no stiffness state
     assert table["beta_rmse_deg"].count(("sine-80kph", "fixed-ekf", "paper", 0.9)) == 1
-    figure = figures.mean_errors_figure(result)
+    figure = suite_figures.mean_errors_figure(result)
     cf_ax = figure.axes[3]
     heights = sorted(p.get_height() for c in cf_ax.containers for p in c.patches)
     assert heights == pytest.approx(sorted(rows.values()))
@@ -318,18 +318,18 @@ def test_missing_data_means_no_figure(result, tmp_path):
 
 def test_same_result_same_bytes(result, tmp_path):
     case_run = _case_run(result, "sine-80kph")
-    first = figures.save_figure(
-        figures.stiffness_figure(result, case_run), tmp_path / "a.png", TEST_DPI
+    first = plotting.save_figure(
+        case_figures.stiffness_figure(result, case_run), tmp_path / "a.png", TEST_DPI
     )
-    second = figures.save_figure(
-        figures.stiffness_figure(result, case_run), tmp_path / "b.png", TEST_DPI
+    second = plotting.save_figure(
+        case_figures.stiffness_figure(result, case_run), tmp_path / "b.png", TEST_DPI
     )
     assert first.read_bytes() == second.read_bytes()
 
 
 def test_regime_figure_plots_errors_against_peak_lateral_acceleration(tmp_path):
     """The linear-vs-nonlinear study: one point per case at its peak a_y, sorted."""
-    from truthsim.output.figures import regime_data, regime_figure
+    from truthsim.output.suite_figures import regime_data, regime_figure
     from truthsim.pipeline.runner import run_suite
     from truthsim.pipeline.suite import load_suite
 

@@ -24,15 +24,15 @@ from observers import log as cols
 from observers.consistency import EXCITATION_SLIP, MIN_SEGMENT, WINDOW, Consistency
 from observers.plausibility import findings_markdown
 from observers.resample import GAP
-from truthsim.output.files import atomic_write, inside, write_frame, write_text
+from truthsim.output.files import inside, write_frame, write_text
+from truthsim.output.plotting import new_figure, plot_series, save_figure
 from truthsim.pipeline.estimate import EstimateResult
 from truthsim.pipeline.metrics import OBSERVER_METRICS
 
 #: segments listed in the consistency report (the rest are counted)
 LISTED_SEGMENTS = 20
-#: samples drawn per line of the NIS figure at most (a longer log is drawn every k-th sample)
-MAX_POINTS = 4_000  # about four a pixel across the 1100-pixel-wide figure
-FIGURE_DPI = 110  # as truthsim.output.figures
+#: points of the shading of the inconsistent segments at most (every k-th sample)
+SEGMENT_MASK_POINTS = 20_000
 
 
 def metric_lines(result: EstimateResult) -> list[str]:
@@ -149,53 +149,55 @@ def _median(values: np.ndarray) -> float:
 
 def save_nis_figure(c: Consistency, observer: str, path: Path) -> Path:
     """NIS (single values and 1-s mean) with its bands and the inconsistent segments; below,
-    the axle slip angles against the excitation threshold."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    every = max(1, c.time.size // MAX_POINTS)  # every k-th sample: a figure, not the data
-    shown = slice(None, None, every)
-    figure = Figure(figsize=(10, 6.5))
-    FigureCanvasAgg(figure)
+    the axle slip angles against the excitation threshold. A long log's lines are drawn as
+    their envelope per pixel column (:func:`truthsim.output.plotting.plot_series`: the same
+    picture from a few thousand points)."""
+    figure = new_figure(10, 6.5)
     top, bottom = figure.subplots(2, 1, sharex=True)
+    figure.subplots_adjust(left=0.08, right=0.98, bottom=0.08, top=0.95, hspace=0.1)
     if c.measurements == 0:  # no measurement update (learned-sideslip): no NIS to draw
         top.text(0.5, 0.5, f"{observer} makes no measurement update: no NIS",
                  ha="center", va="center", transform=top.transAxes)  # fmt: skip
         top.set_yticks([])
     else:
-        _nis_panel(top, c, observer, shown)
-    bottom.plot(c.time[shown], np.degrees(c.slip_front[shown]), lw=0.6,
-                label="front slip angle α_F")  # fmt: skip
-    bottom.plot(c.time[shown], np.degrees(c.slip_rear[shown]), lw=0.6,
-                label="rear slip angle α_R")  # fmt: skip
+        _nis_panel(top, c, observer)
+    plot_series(bottom, c.time, np.degrees(c.slip_front), lw=0.6, label="front slip angle α_F")
+    plot_series(bottom, c.time, np.degrees(c.slip_rear), lw=0.6, label="rear slip angle α_R")
     threshold = math.degrees(EXCITATION_SLIP)
     bottom.axhspan(-threshold, threshold, color="0.85", label="not excited (|α| < 0.5 deg)")
     bottom.set_ylabel("slip angle [deg]")
     bottom.set_xlabel("t [s]")
     bottom.legend(loc="upper right", fontsize=8)
-    figure.subplots_adjust(left=0.08, right=0.98, bottom=0.08, top=0.95, hspace=0.1)
-    atomic_write(path, lambda tmp: figure.savefig(tmp, format="png", dpi=FIGURE_DPI,
-                                                   metadata={"Software": None}))  # fmt: skip
-    figure.clear()
-    return path
+    return save_figure(figure, path)
 
 
-def _nis_panel(top, c: Consistency, observer: str, shown: slice) -> None:
+def _nis_panel(top, c: Consistency, observer: str) -> None:
     """The NIS panel of :func:`save_nis_figure`."""
-    top.plot(c.time[shown], c.nis[shown], lw=0.4, color="0.7", label="NIS")
-    top.plot(c.time[shown], c.nis_window_mean[shown], lw=1.2, color="C0",
-             label=f"{WINDOW:g}-s mean NIS")  # fmt: skip
+    plot_series(top, c.time, c.nis, lw=0.4, color="0.7", label="NIS")
+    plot_series(top, c.time, c.nis_window_mean, lw=1.2, color="C0",
+                label=f"{WINDOW:g}-s mean NIS")  # fmt: skip
     top.axhspan(*c.window_band, color="C2", alpha=0.5, zorder=3,
                 label=f"95 % band of the {WINDOW:g}-s mean")  # fmt: skip
     top.axhline(c.single_band[1], color="C2", ls="--", lw=0.8, label="95 % bound of one NIS")
     if c.segments:  # one shaded artist for all segments (an hour-long log has hundreds)
-        inside_segment = np.zeros(c.time.size, dtype=bool)
-        for segment in c.segments:
-            inside_segment |= (c.time >= segment.start) & (c.time <= segment.end)
-        top.fill_between(c.time[shown], 0, 1, where=inside_segment[shown], color="C3",
+        time, inside_segment = _segment_mask(c)
+        top.fill_between(time, 0, 1, where=inside_segment, color="C3",
                          alpha=0.12, transform=top.get_xaxis_transform(), linewidth=0,
                          label="inconsistent (> 1 s above the band)")  # fmt: skip
     top.set_yscale("log")
     top.set_ylabel("NIS [-]")
     top.set_title(f"{observer}: normalised innovation squared against χ²({c.measurements})")
     top.legend(loc="lower left", ncol=3, fontsize=8)
+
+
+def _segment_mask(c: Consistency) -> tuple[np.ndarray, np.ndarray]:
+    """(time, inside an inconsistent segment) at :data:`SEGMENT_MASK_POINTS` points at most
+    (a sample of every k-th: the segments last a second or more)."""
+    starts = np.searchsorted(c.time, [s.start for s in c.segments], side="left")
+    stops = np.searchsorted(c.time, [s.end for s in c.segments], side="right")
+    depth = np.zeros(c.time.size + 1, dtype=int)
+    np.add.at(depth, starts, 1)
+    np.add.at(depth, stops, -1)
+    inside_segment = np.cumsum(depth[:-1]) > 0
+    every = max(1, c.time.size // SEGMENT_MASK_POINTS)
+    return c.time[::every], inside_segment[::every]

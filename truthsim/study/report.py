@@ -86,11 +86,11 @@ def write_report(
         write_text(study_markdown(result, breakdown, bands), inside(staging, "study.md"))
         written.append("study.md")
         if figures:
-            from truthsim.study import figures as study_figures
+            from truthsim.study import report_figures
 
             folder = inside(staging, "figures")
             folder.mkdir()
-            for name in study_figures.draw_all(result, breakdown, bands, folder):
+            for name in report_figures.draw_all(result, breakdown, bands, folder):
                 written.append(f"figures/{name}")
     return written
 

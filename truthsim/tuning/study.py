@@ -494,8 +494,8 @@ def _finish(
     job: _Job, goal: Objective, study: Any, source: str, from_s, to_s, command, on
 ) -> TuneResult:
     """Write best-settings.yaml, trials.csv and objective.png; the result."""
-    from truthsim.output.figures import save_figure
     from truthsim.output.files import write_frame, write_text
+    from truthsim.output.plotting import save_figure
 
     folder = Path(job.folder)
     trials = _trials(study)
@@ -549,11 +549,9 @@ def _command_line(job: _Job, on, from_s, to_s) -> str:
 def objective_figure(result: TuneResult, goal: Objective):
     """The objective of every trial (failed ones marked at the top), the best so far, and the
     defaults' value."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
+    from truthsim.output.plotting import new_figure
 
-    figure = Figure(figsize=(8, 4.5), layout="constrained")
-    FigureCanvasAgg(figure)
+    figure = new_figure(8, 4.5, layout="constrained")
     ax = figure.subplots()
     frame = result.frame()
     ok = frame[frame.state == "ok"]

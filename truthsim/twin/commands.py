@@ -21,8 +21,8 @@ from pathlib import Path
 
 from observers.channels import ChannelMap
 from truthsim.errors import ConfigError
-from truthsim.output.figures import save_figure
 from truthsim.output.files import atomic_write, output_folder, write_frame, write_text
+from truthsim.output.plotting import save_figure
 from truthsim.pipeline.inputs import estimate_inputs
 from truthsim.twin.calibrate import (
     CalibrationResult,

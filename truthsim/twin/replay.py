@@ -458,12 +458,10 @@ def fit_markdown(table: pd.DataFrame, title: str, lines: tuple[str, ...] = ()) -
 
 def overlay_figure(inputs: ReplayInputs, truth: pd.DataFrame, yaw_rate, lateral_acceleration):
     """Twin against measured: yaw rate, lateral acceleration, sideslip (when mapped)."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
+    from truthsim.output.plotting import new_figure
 
     rows = 3 if inputs.sideslip is not None else 2
-    figure = Figure(figsize=(11, 2.6 * rows + 0.6), layout="constrained")
-    FigureCanvasAgg(figure)
+    figure = new_figure(11, 2.6 * rows + 0.6, layout="constrained")
     axes = figure.subplots(rows, 1, sharex=True, squeeze=False).ravel()
     t = inputs.time
     panels = [

@@ -24,8 +24,8 @@ import pandas as pd
 from observers.channels import ChannelMap, load_channel_map
 from observers.registry import get_observer, observer_names
 from truthsim.errors import ConfigError
-from truthsim.output.figures import save_figure
 from truthsim.output.files import output_folder, write_frame, write_text
+from truthsim.output.plotting import save_figure
 from truthsim.pipeline.estimate import estimate_log
 from truthsim.pipeline.inputs import estimate_inputs
 from truthsim.twin.replay import TRUTH, run_replay, span_mask
@@ -146,11 +146,9 @@ def transfer_markdown(result: TransferResult, vehicle: str, log: str, span: str)
 
 def transfer_figure(result: TransferResult):
     """β RMSE real against twin, one point per observer, with the 0.67-1.5 band."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
+    from truthsim.output.plotting import new_figure
 
-    figure = Figure(figsize=(6, 5.5), layout="constrained")
-    FigureCanvasAgg(figure)
+    figure = new_figure(6, 5.5, layout="constrained")
     ax = figure.subplots()
     table = result.table
     real, twin = table.beta_rmse_real_deg.to_numpy(), table.beta_rmse_twin_deg.to_numpy()

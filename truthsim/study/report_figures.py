@@ -1,19 +1,18 @@
-"""A study's figures (:mod:`truthsim.study.report`): regime map, mismatch matrix, ANEES over
-time, main effects. matplotlib is imported here only, with the file-only Agg backend."""
+"""The figures of a study's report (:mod:`truthsim.study.report`): the regime map, the
+mismatch matrix, the main effects and ANEES over time, made and saved the one way of
+:mod:`truthsim.output.plotting` (no pyplot, no global backend, atomic files)."""
 
 from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import matplotlib
+import numpy as np
+import pandas as pd
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-
-from truthsim.study.analysis import (  # noqa: E402
+from truthsim.output.plotting import new_figure, save_figure
+from truthsim.study.analysis import (
     REGIME_X,
     RegimeBands,
     binned,
@@ -21,8 +20,11 @@ from truthsim.study.analysis import (  # noqa: E402
     mismatch_axes,
     mismatch_matrix,
 )
-from truthsim.study.consistency import chi2_interval  # noqa: E402
-from truthsim.study.execute import StudyResult  # noqa: E402
+from truthsim.study.consistency import chi2_interval
+from truthsim.study.execute import StudyResult
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 ROWS = (
     (("beta_rmse_deg",), "β RMSE [deg]"),
@@ -49,10 +51,15 @@ def draw_all(
     return names
 
 
-def _save(figure: plt.Figure, folder: Path, name: str) -> str:
-    figure.tight_layout()
-    figure.savefig(folder / name, dpi=110)
-    plt.close(figure)
+def _subplots(width: float, height: float, columns: int, rows: int = 1, **kwargs):
+    """A figure (tight layout, as the study's figures always had) and its axes (rows,
+    columns)."""
+    figure = new_figure(width, height, layout="tight")
+    return figure, figure.subplots(rows, columns, squeeze=False, **kwargs)
+
+
+def _save(figure: Figure, folder: Path, name: str) -> str:
+    save_figure(figure, folder / name)
     return name
 
 
@@ -64,10 +71,7 @@ def _regime_map(
     folder: Path,
 ) -> str:
     observers = list(dict.fromkeys(ok["observer"]))
-    figure, axes = plt.subplots(
-        len(ROWS), len(observers), figsize=(3.6 * len(observers), 8.0), sharex=True,
-        squeeze=False,
-    )  # fmt: skip
+    figure, axes = _subplots(3.6 * len(observers), 8.0, len(observers), len(ROWS), sharex=True)
     threshold = result.study.report.breakdown_beta_rmse_deg[0]
     for j, observer in enumerate(observers):
         part = ok[ok["observer"] == observer]
@@ -126,8 +130,7 @@ def _mismatch(result: StudyResult, rows: str, columns: str, metric: str, folder:
     observers = (
         [None] if "observer" in (rows, columns) else list(dict.fromkeys(result.results["observer"]))
     )
-    figure, axes = plt.subplots(1, len(observers), figsize=(4.0 * len(observers), 3.6),
-                                squeeze=False)  # fmt: skip
+    figure, axes = _subplots(4.0 * len(observers), 3.6, len(observers))
     matrices = [mismatch_matrix(result.results, rows, columns, metric, o) for o in observers]
     values = np.concatenate([m.to_numpy(float).ravel() for m in matrices])
     low, high = np.nanmin(values), np.nanmax(values)  # one colour scale for every observer
@@ -152,8 +155,7 @@ def _mismatch(result: StudyResult, rows: str, columns: str, metric: str, folder:
 def _main_effects(result: StudyResult, folder: Path) -> str:
     factors = result.study.varied_factors()
     effects = main_effects(result.results, factors, "beta_rmse_deg")
-    figure, axes = plt.subplots(1, len(factors), figsize=(3.2 * len(factors), 3.2), sharey=True,
-                                squeeze=False)  # fmt: skip
+    figure, axes = _subplots(3.2 * len(factors), 3.2, len(factors), sharey=True)
     for ax, factor in zip(axes[0], factors, strict=True):
         part = effects[effects["factor"] == factor]
         for observer, lines in part.groupby("observer", sort=False):
@@ -174,8 +176,7 @@ def _consistency(result: StudyResult, folder: Path) -> str:
     observers = list(dict.fromkeys(result.consistency["observer"]))
     picked = _picked_points(result)
     x = result.results.groupby("point")[REGIME_X].median()
-    figure, axes = plt.subplots(1, len(observers), figsize=(3.8 * len(observers), 3.4),
-                                sharey=True, squeeze=False)  # fmt: skip
+    figure, axes = _subplots(3.8 * len(observers), 3.4, len(observers), sharey=True)
     for ax, observer in zip(axes[0], observers, strict=True):
         for k, point in enumerate(picked):
             series = result.series.get(point, {}).get(observer)
