@@ -9,6 +9,11 @@ a check, and returns that sample, so that :func:`observers.rts.rts_backward_pass
 does that sample as the reference does and goes on, or raises the reference's error.
 P̃⁻ is solved by Cholesky (it is a covariance: symmetric positive definite wherever the
 numpy pass's LU solve succeeds with a meaningful gain).
+
+The matrix products run with the loop over a row's entries innermost: each entry is still
+the same sum in the same order (so the results are the same to the bit), but the m sums of a
+row are independent and the processor overlaps them, where the loop over the summation index
+innermost made every product one chain of dependent additions (about 3x the time).
 """
 
 from __future__ import annotations
@@ -39,17 +44,21 @@ def _cholesky_solve(A: np.ndarray, B: np.ndarray, L: np.ndarray, X: np.ndarray) 
             for k in range(j):
                 total -= L[i, k] * L[j, k]
             L[i, j] = total / L[j, j]
-    for c in range(B.shape[1]):
-        for i in range(m):  # L y = b
-            total = B[i, c]
-            for k in range(i):
-                total -= L[i, k] * X[k, c]
-            X[i, c] = total / L[i, i]
-        for i in range(m - 1, -1, -1):  # Lᵀ x = y
-            total = X[i, c]
-            for k in range(i + 1, m):
-                total -= L[k, i] * X[k, c]
-            X[i, c] = total / L[i, i]
+    n = B.shape[1]
+    for i in range(m):  # L Y = B, all columns at once (each sum in the same order)
+        for c in range(n):
+            X[i, c] = B[i, c]
+        for k in range(i):
+            for c in range(n):
+                X[i, c] -= L[i, k] * X[k, c]
+        for c in range(n):
+            X[i, c] /= L[i, i]
+    for i in range(m - 1, -1, -1):  # Lᵀ X = Y
+        for k in range(i + 1, m):
+            for c in range(n):
+                X[i, c] -= L[k, i] * X[k, c]
+        for c in range(n):
+            X[i, c] /= L[i, i]
     return True
 
 
@@ -71,7 +80,8 @@ def backward_pass(
     none. Returns (DONE, -1), or (code, k) for the sample k it stopped at."""
     m = filtered_states.shape[1]
     P_tilde, FP, gain_t, L = np.empty((m, m)), np.empty((m, m)), np.empty((m, m)), np.empty((m, m))
-    difference, D, GD = np.empty(m), np.empty((m, m)), np.empty((m, m))
+    difference, correction = np.empty(m), np.empty(m)
+    D, GD, GDG = np.empty((m, m)), np.empty((m, m)), np.empty((m, m))
     considered = declined_information.shape[0] > 0
     for k in range(start, -1, -1):
         F = transition_jacobians[k + 1]
@@ -81,10 +91,10 @@ def backward_pass(
                 P_tilde[i, j] = predicted_covariances[k + 1, i, j]
                 if considered:
                     P_tilde[i, j] += declined_information[k + 1, i, j]  # (C1)
-                total = 0.0
-                for s in range(m):
-                    total += F[i, s] * P[s, j]
-                FP[i, j] = total
+                FP[i, j] = 0.0
+            for s in range(m):  # the inner loop over j: m independent sums, each in s order
+                for j in range(m):
+                    FP[i, j] += F[i, s] * P[s, j]
         if not _cholesky_solve(P_tilde, FP, L, gain_t):  # gain_t = (P̃⁻)⁻¹ F P = Gᵀ
             return NOT_POSITIVE_DEFINITE, k
         for i in range(m):
@@ -93,26 +103,29 @@ def backward_pass(
                     return FAILED, k
             difference[i] = states[k + 1, i] - predicted_states[k + 1, i]
         for i in range(m):
-            total = 0.0
-            for j in range(m):
-                total += gain_t[j, i] * difference[j]
-            states[k, i] = filtered_states[k, i] + total
+            correction[i] = 0.0
+        for j in range(m):
+            for i in range(m):
+                correction[i] += gain_t[j, i] * difference[j]
+        for i in range(m):
+            states[k, i] = filtered_states[k, i] + correction[i]
             for j in range(m):
                 D[i, j] = covariances[k + 1, i, j] - P_tilde[i, j]
         for i in range(m):  # G D
             for j in range(m):
-                total = 0.0
-                for s in range(m):
-                    total += gain_t[s, i] * D[s, j]
-                GD[i, j] = total
+                GD[i, j] = 0.0
+            for s in range(m):
+                for j in range(m):
+                    GD[i, j] += gain_t[s, i] * D[s, j]
+        for i in range(m):  # G D Gᵀ
+            for j in range(m):
+                GDG[i, j] = 0.0
+            for s in range(m):
+                for j in range(m):
+                    GDG[i, j] += GD[i, s] * gain_t[s, j]
         for i in range(m):  # P + G D Gᵀ, symmetrised
             for j in range(i, m):
-                total_ij = 0.0
-                total_ji = 0.0
-                for s in range(m):
-                    total_ij += GD[i, s] * gain_t[s, j]
-                    total_ji += GD[j, s] * gain_t[s, i]
-                mean = 0.5 * ((P[i, j] + total_ij) + (P[j, i] + total_ji))
+                mean = 0.5 * ((P[i, j] + GDG[i, j]) + (P[j, i] + GDG[j, i]))
                 covariances[k, i, j] = mean
                 covariances[k, j, i] = mean
         for i in range(m):
