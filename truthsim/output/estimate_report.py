@@ -181,7 +181,7 @@ def _nis_panel(top, c: Consistency, observer: str) -> None:
     top.axhline(c.single_band[1], color="C2", ls="--", lw=0.8, label="95 % bound of one NIS")
     if c.segments:  # one shaded artist for all segments (an hour-long log has hundreds)
         time, inside_segment = _segment_mask(c)
-        top.fill_between(time, 0, 1, where=inside_segment, color="C3",
+        top.fill_between(time, 0, 1, where=inside_segment, color="C3", zorder=2.5,
                          alpha=0.12, transform=top.get_xaxis_transform(), linewidth=0,
                          label="inconsistent (> 1 s above the band)")  # fmt: skip
     top.set_yscale("log")
