@@ -1,5 +1,5 @@
-"""truthsim.output.plotting: envelopes keep what a pixel column shows, saves are atomic and
-give the bytes of a plain ``savefig``."""
+"""truthsim.output.plotting: the band of a long series keeps what a pixel column shows,
+saves are atomic and give the bytes of a plain ``savefig``."""
 
 from __future__ import annotations
 
@@ -9,38 +9,34 @@ import numpy as np
 import pytest
 
 from truthsim.output import plotting
-from truthsim.output.plotting import envelope, new_figure, save_figure
+from truthsim.output.plotting import column_extremes, new_figure, plot_series, save_figure
 
 
-def _runs(n: int, columns: int) -> np.ndarray:
-    return np.linspace(0, n, columns + 1).astype(int)
-
-
-def test_the_envelope_keeps_the_min_and_max_of_every_column():
+def test_the_band_keeps_the_min_and_max_of_every_column():
     rng = np.random.default_rng(5)
     n, columns = 100_003, 250
     y = np.cumsum(rng.normal(size=n))
     y[rng.integers(0, n, 500)] = np.nan  # NaN samples are ignored for the extremes
-    y[1000:1500] = np.nan  # and a column of NaN only stays a break
+    y[1000:1500] = np.nan  # and a column of NaN only stays a gap
     x = np.arange(n) * 0.01
-    xs, ys = envelope(x, y, columns)
-    assert xs.size <= 4 * columns and np.all(np.diff(xs) > 0)  # in time order, no repeats
-    assert xs[0] == x[0] and xs[-1] == x[-1]
-    bounds = _runs(n, columns)
-    for start, stop in zip(bounds[:-1], bounds[1:], strict=True):
-        column = y[start:stop]
-        kept = ys[(xs >= x[start]) & (xs <= x[stop - 1])]
+    start, low, high = column_extremes(x, y, columns)
+    bounds = np.linspace(0, n, columns + 1).astype(int)
+    assert np.array_equal(start, x[bounds[:-1]])
+    for i, (first, stop) in enumerate(zip(bounds[:-1], bounds[1:], strict=True)):
+        column = y[first:stop]
         if np.all(np.isnan(column)):
-            assert np.all(np.isnan(kept))
+            assert np.isnan(low[i]) and np.isnan(high[i])
         else:
-            assert np.nanmin(kept) == np.nanmin(column)
-            assert np.nanmax(kept) == np.nanmax(column)
+            assert low[i] == np.nanmin(column) and high[i] == np.nanmax(column)
 
 
-def test_a_short_series_is_drawn_as_it_is():
-    x, y = np.arange(10.0), np.arange(10.0) ** 2
-    xs, ys = envelope(x, y, columns=100)
-    assert np.array_equal(xs, x) and np.array_equal(ys, y)
+def test_a_short_series_is_a_plain_line_a_long_one_its_band():
+    figure = new_figure(4, 3)
+    ax = figure.subplots()
+    plot_series(ax, np.arange(10.0), np.arange(10.0) ** 2, color="C0")
+    assert len(ax.lines) == 1 and np.array_equal(ax.lines[0].get_ydata(), np.arange(10.0) ** 2)
+    plot_series(ax, np.arange(100_000.0), np.sin(np.arange(100_000.0)), color="C1")
+    assert len(ax.lines) == 1 and len(ax.collections) == 1  # the band
 
 
 def _small_figure():

@@ -161,8 +161,10 @@ def save_nis_figure(c: Consistency, observer: str, path: Path) -> Path:
         top.set_yticks([])
     else:
         _nis_panel(top, c, observer)
-    plot_series(bottom, c.time, np.degrees(c.slip_front), lw=0.6, label="front slip angle α_F")
-    plot_series(bottom, c.time, np.degrees(c.slip_rear), lw=0.6, label="rear slip angle α_R")
+    plot_series(bottom, c.time, np.degrees(c.slip_front), color="C0", lw=0.6,
+                label="front slip angle α_F")  # fmt: skip
+    plot_series(bottom, c.time, np.degrees(c.slip_rear), color="C1", lw=0.6,
+                label="rear slip angle α_R")  # fmt: skip
     threshold = math.degrees(EXCITATION_SLIP)
     bottom.axhspan(-threshold, threshold, color="0.85", label="not excited (|α| < 0.5 deg)")
     bottom.set_ylabel("slip angle [deg]")

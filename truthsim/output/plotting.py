@@ -51,7 +51,7 @@ MEASURED_STYLE = {
     "linestyle": "none",
     "alpha": 0.6,
 }
-#: a series longer than this many points per pixel column is drawn as its envelope
+#: a series of more points than this per pixel column is drawn as its band (plot_series)
 ENVELOPE_POINTS_PER_COLUMN = 4
 
 
@@ -105,44 +105,33 @@ def save_figure(figure: Figure, path: Path, dpi: float = DPI) -> Path:
     return Path(path)
 
 
-def envelope(x: np.ndarray, y: np.ndarray, columns: int) -> tuple[np.ndarray, np.ndarray]:
-    """``(x, y)`` reduced for a plot ``columns`` pixels wide: the samples split into
-    ``columns`` runs of equal count, and of each run the first, smallest, largest and last
-    sample, in their order in time. A line through them covers the same pixels as the line
-    through every sample (each column keeps its extremes and its ends, so the joins between
-    columns are drawn too); NaN is ignored within a run, and a run of NaN only gives NaN (a
-    break in the line). A series of at most :data:`ENVELOPE_POINTS_PER_COLUMN` × columns
-    samples is returned as it is."""
+def column_extremes(
+    x: np.ndarray, y: np.ndarray, columns: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(x at the start of each column, smallest y, largest y) of ``columns`` runs of equal
+    count (NaN ignored; a run of NaN only gives NaN): the band a dense line fills."""
     x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
-    n = y.size
-    if n <= ENVELOPE_POINTS_PER_COLUMN * columns:
-        return x, y
-    bounds = np.linspace(0, n, columns + 1).astype(int)
-    starts, stops = bounds[:-1], bounds[1:]
-    above = np.where(np.isnan(y), np.inf, y)  # NaN never the smallest
-    below = np.where(np.isnan(y), -np.inf, y)  # nor the largest
-    low = np.minimum.reduceat(above, starts)
-    high = np.maximum.reduceat(below, starts)
-    run = np.repeat(np.arange(columns), stops - starts)
-    offset = np.arange(n) - starts[run]
-    low_at = _first_where(above == low[run], run, offset, columns)
-    high_at = _first_where(below == high[run], run, offset, columns)
-    picks = np.stack([starts, starts + np.minimum(low_at, high_at),
-                      starts + np.maximum(low_at, high_at), stops - 1], axis=1)  # fmt: skip
-    index = picks.ravel()
-    index = index[np.concatenate([[True], index[1:] != index[:-1]])]  # each sample once
-    return x[index], y[index]  # a run of NaN only: NaN (a break in the line)
+    starts = np.linspace(0, y.size, columns + 1).astype(int)[:-1]
+    with np.errstate(invalid="ignore"):
+        low = np.minimum.reduceat(np.where(np.isnan(y), np.inf, y), starts)
+        high = np.maximum.reduceat(np.where(np.isnan(y), -np.inf, y), starts)
+    empty = low > high  # NaN only
+    return x[starts], np.where(empty, np.nan, low), np.where(empty, np.nan, high)
 
 
-def _first_where(hit: np.ndarray, run: np.ndarray, offset: np.ndarray, columns: int) -> np.ndarray:
-    """Per run, the offset of its first ``hit`` sample (0 when it has none)."""
-    first = np.full(columns, np.iinfo(np.int64).max)
-    np.minimum.at(first, run[hit], offset[hit])
-    return np.where(first == np.iinfo(np.int64).max, 0, first)
-
-
-def plot_series(ax, x: np.ndarray, y: np.ndarray, **style) -> None:
-    """``ax.plot(x, y, **style)``, through :func:`envelope` for the axes' width in pixels
-    (a long log's line looks the same and costs a few thousand points)."""
-    width = ax.get_figure().get_figwidth() * DPI * ax.get_position().width
-    ax.plot(*envelope(x, y, max(1, int(width))), **style)
+def plot_series(
+    ax, x: np.ndarray, y: np.ndarray, *, color: str, lw: float = 1.0, **style
+) -> None:
+    """``ax.plot(x, y, color=color, lw=lw, **style)``; a series of more than
+    :data:`ENVELOPE_POINTS_PER_COLUMN` samples per pixel column of the axes is drawn as the
+    band between its smallest and largest value in each column (:func:`column_extremes`),
+    outlined with the line's width: the pixels the dense line covers, at the cost of a few
+    thousand points (a stroked zig-zag through 360 000 samples, or through their min and max
+    points, costs seconds in Agg)."""
+    columns = max(1, int(ax.get_figure().get_figwidth() * DPI * ax.get_position().width))
+    if np.size(y) <= ENVELOPE_POINTS_PER_COLUMN * columns:
+        ax.plot(x, y, color=color, lw=lw, **style)
+        return
+    start, low, high = column_extremes(x, y, columns)
+    ax.fill_between(start, low, high, facecolor=color, edgecolor=color, linewidth=lw,
+                    **style)  # fmt: skip
