@@ -28,7 +28,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.stats import chi2
+from scipy.special import gammaincinv
 
 from observers import log as cols
 from observers.base import ObserverRun
@@ -81,6 +81,14 @@ class Consistency:
     window_samples: int
 
 
+def chi2_quantile(probability: float, dof: float) -> float:
+    """The quantile of χ²(dof): x with P(χ² ≤ x) = probability, 2 P⁻¹(dof/2, probability)
+    through the inverse regularised lower incomplete gamma function (the formula, and so the
+    bits, of ``scipy.stats.chi2.ppf``, without importing scipy.stats, which takes about a
+    second)."""
+    return float(2.0 * gammaincinv(dof / 2, probability))
+
+
 def nis_band(
     measurements: int, samples: int, confidence: float = CONFIDENCE
 ) -> tuple[float, float]:
@@ -88,8 +96,8 @@ def nis_band(
     alpha = 1.0 - confidence
     dof = measurements * samples
     return (
-        float(chi2.ppf(alpha / 2, dof) / samples),
-        float(chi2.ppf(1 - alpha / 2, dof) / samples),
+        chi2_quantile(alpha / 2, dof) / samples,
+        chi2_quantile(1 - alpha / 2, dof) / samples,
     )
 
 

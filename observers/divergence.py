@@ -250,7 +250,7 @@ def _bad_covariance_in(P: np.ndarray, m: int) -> tuple[int, str] | None:
 
 
 def _nis_far_above_band(run: ObserverRun) -> tuple[int, str] | None:
-    from observers.consistency import nis_band  # scipy.stats: imported when first needed
+    from observers.consistency import nis_band  # scipy.special: imported when first needed
 
     n = run.time.size
     if n < 2 or run.innovations.shape[1] == 0:

@@ -18,10 +18,15 @@ import math
 from pathlib import Path
 
 import numpy as np
-from scipy.stats import chi2
 
 from observers import log as cols
-from observers.consistency import EXCITATION_SLIP, MIN_SEGMENT, WINDOW, Consistency
+from observers.consistency import (
+    EXCITATION_SLIP,
+    MIN_SEGMENT,
+    WINDOW,
+    Consistency,
+    chi2_quantile,
+)
 from observers.plausibility import findings_markdown
 from observers.resample import GAP
 from truthsim.output.files import inside, write_frame, write_text
@@ -91,7 +96,7 @@ def consistency_markdown(result: EstimateResult, figure: Path | None) -> str:
             f"inside [{c.window_band[0]:.3g}, {c.window_band[1]:.3g}].",
             "",
             f"- median NIS: {_median(c.nis):.3g} (χ²({c.measurements}) median "
-            f"{chi2.median(c.measurements):.3g})",
+            f"{chi2_quantile(0.5, c.measurements):.3g})",
             f"- single NIS inside its 95 % band: {_pct(c.share_in_band)} of the updates",
             f"- {WINDOW:g}-s mean above its band: {_pct(c.share_window_above)} of the updates",
             f"- inconsistent segments (mean above the band for more than {MIN_SEGMENT:g} s): "

@@ -233,10 +233,10 @@ def mahalanobis_distance(
 
 
 def chi2_quantile(dimension: int, confidence: float = 0.99) -> float:
-    """χ²_{m, confidence} (imported on first use: scipy.stats is slow to import)."""
-    from scipy.stats import chi2
+    """χ²_{m, confidence} (:func:`observers.consistency.chi2_quantile`)."""
+    from observers.consistency import chi2_quantile as quantile
 
-    return float(chi2.ppf(confidence, dimension))
+    return quantile(confidence, dimension)
 
 
 def mahalanobis_cutoff(dimension: int, confidence: float = 0.99) -> float:
