@@ -215,14 +215,19 @@ def _bad_covariance_in(P: np.ndarray, m: int) -> tuple[int, str] | None:
     the eigenvalues are computed only to report a block that fails.
     """
     finite = np.isfinite(P).all(axis=(1, 2))
-    P = np.where(finite[:, None, None], P, 0.0)
+    if not finite.all():  # (the copies are skipped when they would change nothing)
+        P = np.where(finite[:, None, None], P, 0.0)
     variance = np.diagonal(P, axis1=1, axis2=2)
     held = variance == 0.0
     negative = (variance < 0.0).any(axis=1)
-    held_not_zero = (held & (np.abs(P).max(axis=2) > 0.0)).any(axis=1)
+    held_not_zero = np.zeros(len(P), dtype=bool)
+    if held.any():
+        held_not_zero = (held & (np.abs(P).max(axis=2) > 0.0)).any(axis=1)
     checkable = finite & ~negative & ~held_not_zero
     spread = np.sqrt(np.where(checkable[:, None] & ~held, variance, 1.0))
-    C = np.where(checkable[:, None, None], P, 0.0) / spread[:, :, None] / spread[:, None, :]
+    if not checkable.all():
+        P = np.where(checkable[:, None, None], P, 0.0)
+    C = P / spread[:, :, None] / spread[:, None, :]
     index = np.arange(m)
     C[:, index, index] = np.where(held | ~checkable[:, None], 1.0, C[:, index, index])
     shift = m * m * np.finfo(float).eps
