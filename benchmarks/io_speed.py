@@ -30,7 +30,7 @@ import pandas as pd
 from _figures import at_most, report
 
 import truthsim
-from observers.log import with_truth
+from observers.logs.tables import with_truth
 from truthsim.output.files import write_frame
 
 HOUR_ROWS = 360_000

@@ -15,16 +15,19 @@ the outputs, is printed beside it, and so is our Python loop. The result is a ra
 Targets: ratio ≥ 20 for adaptive-ekf, fixed-ekf, adaptive-ekf-zoh and track-ekf; ≥ 10 for
 dugoff-ekf. track-ekf runs with its excitation band opened to every |a_y| (settings below),
 so that its update holds no state (filterpy has no Schmidt update); its prediction, with the
-projection and the gated random walks, is its :meth:`~observers.track_ekf.TrackEKF.prediction`.
+projection and the gated random walks, is its
+:meth:`~observers.estimators.track_ekf.TrackEKF.prediction`.
 
-UKF: ``ukf`` (:mod:`observers.adaptive_ukf`) against filterpy's UnscentedKalmanFilter on the
+UKF: ``ukf`` (:mod:`observers.estimators.adaptive_ukf`) against filterpy's UnscentedKalmanFilter on
+the
 same model and log: filterpy's ``fx`` and ``hx`` are our filter's f and h, its Q our Qd at the
 mean, its sigma points MerweScaledSigmaPoints with our α, β, κ; after filterpy's predict the
 sigma points are redrawn from (x⁻, P⁻), as our cycle does (observers.ukf), so that both run
 the same filter; the estimates are checked to agree, and ours against our Python loop. Target:
 ratio ≥ 10.
 
-Batch: :func:`observers.batch.run_many` runs adaptive-ekf over ``--logs`` logs (the same
+Batch: :func:`observers.estimators.many_logs.run_many` runs adaptive-ekf over ``--logs`` logs (the
+same
 truth, a different sensor-noise seed and front-stiffness prior per log), best of
 ``--batch-repeats``. Throughput = observer steps / wall time of the whole ``run_many`` call,
 from the logs (DataFrames) to the ObserverRuns; the kernel's own rate (the parallel loop alone)
@@ -55,15 +58,15 @@ from filterpy.kalman import ExtendedKalmanFilter as FilterpyEKF
 from filterpy.kalman import MerweScaledSigmaPoints
 from filterpy.kalman import UnscentedKalmanFilter as FilterpyUKF
 
-from observers import log as cols
-from observers.adaptive_ekf import AdaptiveEKF
-from observers.adaptive_ekf_zoh import AdaptiveEKFZOH
-from observers.adaptive_ukf import AdaptiveUKF
-from observers.batch import run_many
-from observers.dugoff_ekf import DugoffEKF
 from observers.ekf import ExtendedKalmanFilter
-from observers.fixed_ekf import FixedStiffnessEKF
-from observers.track_ekf import TrackEKF, TrackEKFSettings
+from observers.estimators.adaptive_ekf import AdaptiveEKF
+from observers.estimators.adaptive_ekf_zoh import AdaptiveEKFZOH
+from observers.estimators.adaptive_ukf import AdaptiveUKF
+from observers.estimators.dugoff_ekf import DugoffEKF
+from observers.estimators.fixed_ekf import FixedStiffnessEKF
+from observers.estimators.many_logs import run_many
+from observers.estimators.track_ekf import TrackEKF, TrackEKFSettings
+from observers.logs.tables import log_signals
 from truthsim.models.single_track import LinearSingleTrack
 from truthsim.pipeline.runner import build_maneuver
 from truthsim.pipeline.sensors import SensorSettings, measure
@@ -172,7 +175,7 @@ def paper_sine_truth() -> tuple[pd.DataFrame, object]:
 
 def compare_with_filterpy(log: pd.DataFrame, vehicle, repeats: int) -> bool:
     """The per-filter table; True if every filter agrees and meets its ratio target."""
-    rows = cols.log_signals(log).tolist()
+    rows = log_signals(log).tolist()
     ok = True
     best = {}
     for observer_class in RATIO_TARGETS:
@@ -259,7 +262,7 @@ def run_filterpy_ukf(model: AdaptiveUKF, rows: list[list[float]]) -> tuple[np.nd
 
 def compare_ukf_with_filterpy(log: pd.DataFrame, vehicle, repeats: int) -> bool:
     """The ukf row; True if it agrees with filterpy and meets its ratio target."""
-    rows = cols.log_signals(log).tolist()
+    rows = log_signals(log).tolist()
     observer = AdaptiveUKF(vehicle)
     compiled_run = observer.run(log)  # warm-up: compiles or loads the kernel
     python_run = observer.run(log, reference=True)

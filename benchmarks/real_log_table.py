@@ -19,8 +19,8 @@ import sys
 from pathlib import Path
 
 import truthsim
-from observers import log as cols
-from observers.fixed_ekf import FixedEKFSettings
+from observers.estimators.fixed_ekf import FixedEKFSettings
+from truthsim.core import signal_names as cols
 
 HERE = Path(__file__).resolve().parents[1] / "examples" / "real-log"
 LOG = HERE / "data" / "stanford_track_20140222_part1.csv"

@@ -29,7 +29,7 @@ from _figures import Figure, at_most, report
 from io_speed import HOUR_ROWS, timed, truthsim_command
 
 import truthsim
-from observers import log as cols
+from truthsim.core import signal_names as cols
 from truthsim.output.files import write_frame
 
 T0 = 1_700_000_000_000_000_000  # the bag's clock at t = 0 [ns]

@@ -35,7 +35,7 @@ import time
 import numpy as np
 
 from maneuvers import DoubleLaneChange, Maneuver, Overtaking, SinePassing
-from observers import log as cols
+from truthsim.core import signal_names as cols
 from truthsim.models.base import SolverSettings
 from truthsim.models.two_track import TwoTrackModel
 from truthsim.pipeline.simulate import SimulationSettings, simulate

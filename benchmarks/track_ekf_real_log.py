@@ -23,17 +23,17 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from observers import log as cols
-from observers.adaptive_ekf import AdaptiveEKF, AdaptiveEKFSettings
-from observers.adaptive_ekf_zoh import AdaptiveEKFZOH
-from observers.channels import load_channel_map
-from observers.dugoff_ekf import DugoffEKF
-from observers.fixed_ekf import FixedStiffnessEKF
+from observers.estimators.adaptive_ekf import AdaptiveEKF, AdaptiveEKFSettings
+from observers.estimators.adaptive_ekf_zoh import AdaptiveEKFZOH
+from observers.estimators.dugoff_ekf import DugoffEKF
+from observers.estimators.fixed_ekf import FixedStiffnessEKF
+from observers.estimators.rts import SmoothingError, smooth
+from observers.estimators.track_ekf import TrackEKF, TrackEKFSettings
+from observers.logs.channels import load_channel_map
+from observers.logs.resample import prepare_log
+from observers.logs.sources import read_source
 from observers.model import SingleTrackParameters
-from observers.resample import prepare_log
-from observers.rts import SmoothingError, smooth
-from observers.sources import read_source
-from observers.track_ekf import TrackEKF, TrackEKFSettings
+from truthsim.core import signal_names as cols
 
 DEFAULT_LOG = (
     Path(__file__).resolve().parents[1]

@@ -70,7 +70,7 @@ from vehiclemodels.parameters_vehicle2 import parameters_vehicle2
 from vehiclemodels.vehicle_dynamics_mb import vehicle_dynamics_mb
 
 from maneuvers import SinePassing, StepSteer
-from observers import log as cols
+from truthsim.core import signal_names as cols
 from truthsim.models.base import SolverSettings
 from truthsim.models.two_track import TwoTrackModel
 from truthsim.pipeline.batch import Run, simulate_many

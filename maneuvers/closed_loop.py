@@ -31,7 +31,7 @@ lateral acceleration (0.6 g) takes passenger-car tyres well into their nonlinear
 
 from __future__ import annotations
 
-from checks import positive
+from truthsim.core.checks import positive
 
 from .base import ConstantSpeedManeuver, ReferencePath, VehiclePose
 from .driver import DriverSettings, PathFollowingDriver

@@ -50,7 +50,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from checks import non_negative, positive
+from truthsim.core.checks import non_negative, positive
 
 from .base import ReferencePath, VehiclePose
 from .paths import path_curvature, point_at_station, project_onto_path

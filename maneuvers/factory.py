@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from checks import near_miss, non_negative, number, positive
+from truthsim.core.checks import near_miss, non_negative, number, positive
 
 from .base import Maneuver
 from .closed_loop import DoubleLaneChange, Overtaking

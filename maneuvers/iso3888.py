@@ -47,7 +47,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike
 
-from checks import non_negative, number, positive
+from truthsim.core.checks import non_negative, number, positive
 
 from .base import ReferencePath
 

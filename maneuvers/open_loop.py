@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from checks import non_negative, number, positive
+from truthsim.core.checks import non_negative, number, positive
 
 from .base import ConstantSpeedManeuver, Maneuver, VehiclePose
 

@@ -4,7 +4,7 @@
 time step and the bookkeeping, and calls the subclass's :meth:`Observer._step`, which holds
 only the estimator's maths. :meth:`Observer.run` applies ``step`` to every row of a log.
 Observers know no simulator code: they take plain parameters
-(:class:`~observers.model.SingleTrackParameters`) and the signals of :mod:`observers.log`.
+(:class:`~observers.model.SingleTrackParameters`) and the signals of :mod:`observers.logs.tables`.
 
 Settings: every observer has a frozen ``Settings`` dataclass; :meth:`Observer.from_settings`
 builds one from a plain mapping (a suite file's ``settings:``), rejecting unknown keys.
@@ -23,9 +23,10 @@ from typing import Any, ClassVar, NamedTuple
 import numpy as np
 import pandas as pd
 
-from checks import near_miss
-from observers import log as cols
+from observers.logs.tables import log_signals
 from observers.model import SingleTrackParameters
+from truthsim.core import signal_names as cols
+from truthsim.core.checks import near_miss
 
 
 class ObserverSettingsError(ValueError):
@@ -413,7 +414,7 @@ class Observer(ABC):
         reference: bool = False,
         measured: np.ndarray | None = None,
     ) -> ObserverRun:
-        """Reset, then step through every row of a validated log (see :mod:`observers.log`).
+        """Reset, then step through every row of a validated log (see :mod:`observers.logs.tables`).
 
         The EKFs that declare a compiled model run the whole log in a compiled loop with the
         same results (:mod:`observers.kernels`, through :meth:`_run_compiled`);
@@ -421,13 +422,13 @@ class Observer(ABC):
         other observer takes anyway.
 
         measured: (n,) bools, False at samples that carry no measurement (the grid points of a
-        short gap, :mod:`observers.resample`): there the steer angle and speed are still the
+        short gap, :mod:`observers.logs.resample`): there the steer angle and speed are still the
         inputs, the yaw-rate and lateral-acceleration values are ignored (they may be NaN),
         and the observer only predicts — ``updated`` is False. A subclass sees such a sample
         with NaN measurements.
         """
         if measured is None:
-            signals = cols.log_signals(log)
+            signals = log_signals(log)
         else:
             signals = _without_measurements(log, measured)
         self.reset()
@@ -449,7 +450,7 @@ class Observer(ABC):
             except (ArithmeticError, np.linalg.LinAlgError):
                 # the arithmetic gave out (an overflow in a diverged filter): the rest of the
                 # run is NaN, as the compiled loop's IEEE arithmetic leaves it, and
-                # observers.divergence reports where it went wrong
+                # observers.truth_free.divergence reports where it went wrong
                 _fill_from(k, states, covariances, innovations, innovation_covariances, updated)
                 break
             states[k] = estimate.state
@@ -473,7 +474,7 @@ class Observer(ABC):
     def _run_compiled(self, signals: np.ndarray) -> ObserverRun | None:
         """The whole log in compiled code, or None (the default) for the Python loop.
 
-        ``signals`` is the checked (n, 5) array of :func:`observers.log.log_signals`; the
+        ``signals`` is the checked (n, 5) array of :func:`observers.logs.tables.log_signals`; the
         observer has just been reset. The EKF template implements it
         (:meth:`observers.ekf.ExtendedKalmanFilter._run_compiled`).
         """
@@ -500,7 +501,7 @@ def _without_measurements(log: pd.DataFrame | np.ndarray, measured: np.ndarray) 
         )
     columns = [cols.LOG_COLUMNS.index(c) for c in (cols.YAW_RATE, cols.LATERAL_ACCELERATION)]
     signals[np.ix_(~measured, columns)] = 0.0  # placeholders, so the checks pass
-    signals = cols.log_signals(signals)
+    signals = log_signals(signals)
     signals[np.ix_(~measured, columns)] = np.nan
     return signals
 

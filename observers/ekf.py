@@ -49,7 +49,8 @@ class ExtendedKalmanFilter(Observer):
 
     #: below this forward speed [m/s] the filter holds its estimate (module docstring)
     min_speed: float = 3.0
-    #: keep each sample's prediction for the RTS smoother (:func:`observers.rts.smooth` sets it)
+    #: keep each sample's prediction for the RTS smoother (:func:`observers.estimators.rts.smooth`
+    # sets it)
     record_predictions: bool = False
     #: samples the record holds before it grows (the smoother sets the log's length)
     prediction_capacity: int = 1024
@@ -103,7 +104,8 @@ class ExtendedKalmanFilter(Observer):
         self._last_input: tuple[float, float] | None = None
         self._nan_innovation = np.full(len(self.measurement_names), np.nan)
         self._nan_innovation_cov = np.full((len(self.measurement_names),) * 2, np.nan)
-        #: per sample (F, x⁻, P⁻) while ``record_predictions`` is set (:mod:`observers.rts`)
+        #: per sample (F, x⁻, P⁻) while ``record_predictions`` is set
+        # (:mod:`observers.estimators.rts`)
         self.prediction_record: PredictionRecord | None = (
             PredictionRecord(self.x.size, self.prediction_capacity)
             if self.record_predictions
@@ -209,7 +211,7 @@ class ExtendedKalmanFilter(Observer):
         variance (a Schmidt update, Schmidt 1966; the Joseph form stays valid for any gain).
         While smoothing, the information the held states declined is recorded
         (:meth:`PredictionRecord.decline`, the consider-parameter smoother of
-        :mod:`observers.rts`)."""
+        :mod:`observers.estimators.rts`)."""
         z = np.array((sample.yaw_rate, sample.lateral_acceleration))
         z_predicted, H = self.measurement(self.x, sample.steer_angle, sample.speed)
         innovation = z - z_predicted
@@ -302,7 +304,7 @@ class PredictionRecord:
         """The last recorded sample's update held the states ``held`` (a Schmidt update):
         ``information`` = K̄_c S K̄_cᵀ, the covariance reduction the optimal gain K̄ would have
         given those states, which the consider-parameter smoother adds back to P⁻ of that
-        sample (:mod:`observers.rts`)."""
+        sample (:mod:`observers.estimators.rts`)."""
         self.declined[self.count - 1][np.ix_(held, held)] = information
 
     def __len__(self) -> int:

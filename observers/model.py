@@ -12,7 +12,7 @@ from typing import Protocol
 
 import numpy as np
 
-from checks import positive
+from truthsim.core.checks import positive
 
 
 @dataclass(frozen=True)
@@ -218,7 +218,7 @@ KINEMATIC_PRIOR_BOUNDS = (1e-4, 180.0, "deg, deg/s, deg/s or deg/s^2")
 STIFFNESS_NOISE_BOUNDS = (1e-9, 1e7, "N/rad/sqrt(s)")
 #: an axle cornering stiffness (a prior or a fixed value) as a fraction of the vehicle's
 #: nominal one: a tenth to five times (inside the divergence envelope's ten times,
-#: observers.divergence)
+#: observers.truth_free.divergence)
 STIFFNESS_FRACTION_BOUNDS = (0.1, 5.0, "of nominal")
 #: prior σ of the stiffness as a fraction of the nominal one: from 1e-9, a stiffness given
 #: as known, to ten times

@@ -30,7 +30,8 @@ P = L Lᵀ by Cholesky. A state with exactly zero variance and a zero row in P (
 hold, as ``track-ekf``'s offsets with ``estimate_*`` off) gets a zero column of L: its sigma
 points do not spread. Any other P that is not positive definite is a numerical failure:
 :class:`numpy.linalg.LinAlgError`, which :meth:`Observer.run` turns into NaN from that sample
-on, and :mod:`observers.divergence` reports the run as diverged (so does the compiled loop).
+on, and :mod:`observers.truth_free.divergence` reports the run as diverged (so does the compiled
+loop).
 
 The cycle's rules are those of :mod:`observers.ekf`: the first sample is an update of the
 prior only, below ``min_speed`` the estimate is held (``updated`` False, the next prediction

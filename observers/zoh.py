@@ -1,6 +1,7 @@
 """The exact zero-order-hold step of the linear single-track model (docs/models/observers.md
 equations) and
-the φ1 function it needs, for ``adaptive-ekf-zoh`` (:mod:`observers.adaptive_ekf_zoh`, whose
+the φ1 function it needs, for ``adaptive-ekf-zoh`` (:mod:`observers.estimators.adaptive_ekf_zoh`,
+whose
 module docstring derives them: (Z1), φ1 by Cayley–Hamilton algebra, complex steps).
 
 Plain, complex-step-safe arithmetic on floats, so the compiled kernels

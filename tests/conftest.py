@@ -9,7 +9,7 @@ import pytest
 
 import truthsim
 from maneuvers.base import Maneuver, VehiclePose
-from observers import log as cols
+from observers.logs.tables import with_truth
 from observers.model import SingleTrackParameters
 
 PAPER_VEHICLE = SingleTrackParameters(
@@ -54,7 +54,7 @@ def paper_vehicle() -> SingleTrackParameters:
 def clean_log(tmp_path_factory) -> Path:
     """A simulated sine-passing log at 80 km/h (linear truth, 10 s, 100 Hz) with its truth."""
     truth = truthsim.simulate("sine-passing", speed_kph=80, seed=1)
-    log = cols.with_truth(truthsim.measure(truth, seed=1), truth)
+    log = with_truth(truthsim.measure(truth, seed=1), truth)
     path = tmp_path_factory.mktemp("clean") / "log.csv"
     log.to_csv(path, index=False)
     return path

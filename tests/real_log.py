@@ -11,10 +11,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from observers.channels import load_channel_map
+from observers.logs.channels import load_channel_map
+from observers.logs.resample import prepare_log
+from observers.logs.sources import read_source
 from observers.model import SingleTrackParameters
-from observers.resample import prepare_log
-from observers.sources import read_source
 
 REAL_LOG = (
     Path(__file__).resolve().parents[1]

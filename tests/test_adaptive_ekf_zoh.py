@@ -10,13 +10,13 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.linalg import expm
 
-from observers import log as cols
-from observers.adaptive_ekf import AdaptiveEKF
-from observers.adaptive_ekf_zoh import AdaptiveEKFZOH
+from observers.estimators.adaptive_ekf import AdaptiveEKF
+from observers.estimators.adaptive_ekf_zoh import AdaptiveEKFZOH
+from observers.installed import describe_observers, get_observer
 from observers.model import single_track_derivatives
-from observers.registry import describe_observers, get_observer
 from observers.zoh import phi1_2x2, system_matrix
 from tests.conftest import PAPER_VEHICLE, SineSteer
+from truthsim.core import signal_names as cols
 from truthsim.models.single_track import LinearSingleTrack
 from truthsim.pipeline.metrics import mahalanobis_cutoff, mahalanobis_distance
 from truthsim.pipeline.sensors import SensorSettings, measure

@@ -60,7 +60,7 @@ def test_score_reads_a_log_with_true_columns_like_the_truth_frame(tmp_path):
                               duration_s=3)  # fmt: skip
     log = truthsim.measure(truth)
     run = truthsim.run_observer("fixed-ekf", log)
-    from observers.log import with_truth
+    from observers.logs.tables import with_truth
 
     from_frame = truthsim.score(run, truth)
     from_log = truthsim.score(run, with_truth(log, truth))

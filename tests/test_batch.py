@@ -12,7 +12,7 @@ import pytest
 from scipy.integrate import DOP853, RK23, RK45
 
 from maneuvers import DoubleLaneChange, SinePassing, StepSteer
-from observers import log as cols
+from truthsim.core import signal_names as cols
 from truthsim.errors import ConfigError
 from truthsim.models.base import POSITION_Y, SolverSettings
 from truthsim.models.single_track import DiscreteLinearSingleTrack

@@ -13,8 +13,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from observers import log as cols
 from tests.cli_runner import run_truthsim
+from truthsim.core import signal_names as cols
 from truthsim.pipeline.metrics import RESULT_COLUMNS
 from truthsim.pipeline.runner import run_suite
 from truthsim.pipeline.suite import load_suite

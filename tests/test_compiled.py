@@ -1,4 +1,5 @@
-"""The compiled fast path (observers.kernels, observers.batch) against the Python reference.
+"""The compiled fast path (observers.kernels, observers.estimators.many_logs) against the Python
+reference.
 
 The Python loop (``run(log, reference=True)``) is the tested reference; every built-in EKF's
 kernel must give the same estimates, covariances and innovations to 1e-9 of each quantity's
@@ -16,16 +17,17 @@ import pandas as pd
 import pytest
 from numba import njit
 
-from observers import batch
-from observers import log as cols
-from observers.adaptive_ekf import AdaptiveEKF, AdaptiveEKFSettings
-from observers.adaptive_ekf_zoh import AdaptiveEKFZOH
 from observers.base import Sample
-from observers.dugoff_ekf import DugoffEKF
-from observers.fixed_ekf import FixedEKFSettings, FixedStiffnessEKF
+from observers.estimators.adaptive_ekf import AdaptiveEKF, AdaptiveEKFSettings
+from observers.estimators.adaptive_ekf_zoh import AdaptiveEKFZOH
+from observers.estimators.dugoff_ekf import DugoffEKF
+from observers.estimators.fixed_ekf import FixedEKFSettings, FixedStiffnessEKF
+from observers.estimators.many_logs import run_many
+from observers.estimators.track_ekf import TrackEKF
 from observers.kernels import cycle
-from observers.track_ekf import TrackEKF
+from observers.logs.tables import LogError, log_signals, truth_columns, validate_log
 from tests.test_tyres import DUGOFF_SCALAR_CASES
+from truthsim.core import signal_names as cols
 from truthsim.models.single_track import LinearSingleTrack
 from truthsim.models.two_track import TwoTrackModel
 from truthsim.pipeline.metrics import score
@@ -48,7 +50,7 @@ def compiled_model_of(observer_class: type) -> object | None:
 
 def _linear_log(spec: dict, seed: int = 1) -> pd.DataFrame:
     """A sensor log of the linear single-track truth on the manoeuvre ``spec``, with the true
-    sideslip and yaw rate as truth columns (observers.log)."""
+    sideslip and yaw rate as truth columns (observers.logs.tables)."""
     maneuver = build_maneuver(spec, VEHICLE, None)
     plant = LinearSingleTrack(VEHICLE.single_track())
     truth = simulate(plant, maneuver, VEHICLE.steering_ratio, SimulationSettings(seed=seed))
@@ -332,7 +334,7 @@ FIELDS = ("time", "states", "covariances", "innovations", "innovation_covariance
 def test_run_many_is_bitwise_each_log_alone(observer_class, logs):
     """Per-log vehicles and settings, logs of different lengths, DataFrames and arrays."""
     chosen = [logs["sine 80 km/h"], logs["below 3 m/s mid-log"], logs["step 50 km/h 30 deg"]]
-    chosen = [chosen[0].iloc[:301], chosen[1], cols.log_signals(chosen[2])]
+    chosen = [chosen[0].iloc[:301], chosen[1], log_signals(chosen[2])]
     base = VEHICLE.single_track()
     vehicles = [
         dataclasses.replace(base, cornering_stiffness_front=f * base.cornering_stiffness_front)
@@ -340,7 +342,7 @@ def test_run_many_is_bitwise_each_log_alone(observer_class, logs):
     ]
     other = {"accelerometer_noise_std": 0.4}  # a setting every built-in EKF has
     settings = [None, other, observer_class.Settings()]
-    runs = batch.run_many(observer_class, vehicles, settings, chosen)
+    runs = run_many(observer_class, vehicles, settings, chosen)
     assert len(runs) == 3
     for run, vehicle, setting, log in zip(runs, vehicles, settings, chosen, strict=True):
         observer = (
@@ -356,25 +358,25 @@ def test_run_many_is_bitwise_each_log_alone(observer_class, logs):
 
 def test_run_many_one_vehicle_and_settings_for_all_and_a_plugin_fallback(logs):
     log = logs["step 100 km/h 50 deg"]
-    runs = batch.run_many(AdaptiveEKF, VEHICLE.single_track(), AdaptiveEKFSettings(), [log] * 2)
+    runs = run_many(AdaptiveEKF, VEHICLE.single_track(), AdaptiveEKFSettings(), [log] * 2)
     np.testing.assert_array_equal(runs[0].states, runs[1].states)
     # a class without a kernel runs log by log through its own run()
-    plugin_runs = batch.run_many(StifferModelEKF, VEHICLE.single_track(), None, [log])
+    plugin_runs = run_many(StifferModelEKF, VEHICLE.single_track(), None, [log])
     expected = StifferModelEKF(VEHICLE.single_track()).run(log)
     np.testing.assert_array_equal(plugin_runs[0].states, expected.states)
-    assert batch.run_many(AdaptiveEKF, VEHICLE.single_track(), None, []) == []
+    assert run_many(AdaptiveEKF, VEHICLE.single_track(), None, []) == []
     with pytest.raises(ValueError, match="2 vehicles for 1 logs"):
-        batch.run_many(AdaptiveEKF, [VEHICLE.single_track()] * 2, None, [log])
-    with pytest.raises(cols.LogError, match="log 1: .*time"):
+        run_many(AdaptiveEKF, [VEHICLE.single_track()] * 2, None, [log])
+    with pytest.raises(LogError, match="log 1: .*time"):
         bad = log.copy()
         bad.loc[5, cols.TIME] = bad.loc[4, cols.TIME]
-        batch.run_many(AdaptiveEKF, VEHICLE.single_track(), None, [log, bad])
+        run_many(AdaptiveEKF, VEHICLE.single_track(), None, [log, bad])
 
 
 def test_run_many_without_covariances_keeps_everything_else(logs):
     log = logs["below 3 m/s mid-log"]
     full, lean = (
-        batch.run_many(AdaptiveEKF, VEHICLE.single_track(), None, [log], keep_covariances=keep)[0]
+        run_many(AdaptiveEKF, VEHICLE.single_track(), None, [log], keep_covariances=keep)[0]
         for keep in (True, False)
     )
     for field in FIELDS:
@@ -383,7 +385,7 @@ def test_run_many_without_covariances_keeps_everything_else(logs):
     assert lean.covariances.shape == full.covariances.shape
     assert np.isnan(lean.covariances).all() and lean.covariances.strides[0] == 0  # no memory
     assert not lean.covariances.flags.writeable
-    truth = cols.truth_columns(log, AdaptiveEKF.state_names)
+    truth = truth_columns(log, AdaptiveEKF.state_names)
     assert set(truth) == {cols.SIDESLIP, cols.YAW_RATE}
     scores = {name: score(run, truth) for name, run in (("full", full), ("lean", lean))}
     assert math.isnan(scores["lean"]["mahalanobis_outlier_share"])
@@ -399,22 +401,22 @@ def _frame(signals: np.ndarray) -> pd.DataFrame:
 # --- the pieces -------------------------------------------------------------------------------
 def test_log_signals_checks_as_validate_log(logs):
     log = logs["sine 80 km/h"]
-    expected = cols.validate_log(log)
-    signals = cols.log_signals(log)
+    expected = validate_log(log)
+    signals = log_signals(log)
     np.testing.assert_array_equal(signals, expected[list(cols.LOG_COLUMNS)].to_numpy())
-    np.testing.assert_array_equal(cols.log_signals(signals), signals)
+    np.testing.assert_array_equal(log_signals(signals), signals)
     broken = log.copy()
     broken.loc[7, cols.YAW_RATE] = math.nan
-    with pytest.raises(cols.LogError, match=r"yaw_rate \[rad/s\].*row 7"):
-        cols.log_signals(broken)
-    with pytest.raises(cols.LogError, match="missing column"):
-        cols.log_signals(log.drop(columns=[cols.SPEED]))
-    with pytest.raises(cols.LogError, match="row 3"):
+    with pytest.raises(LogError, match=r"yaw_rate \[rad/s\].*row 7"):
+        log_signals(broken)
+    with pytest.raises(LogError, match="missing column"):
+        log_signals(log.drop(columns=[cols.SPEED]))
+    with pytest.raises(LogError, match="row 3"):
         backwards = signals.copy()
         backwards[3, 0] = backwards[2, 0]
-        cols.log_signals(backwards)
-    with pytest.raises(cols.LogError, match=r"\(n, 5\) array"):
-        cols.log_signals(signals[:, :4])
+        log_signals(backwards)
+    with pytest.raises(LogError, match=r"\(n, 5\) array"):
+        log_signals(signals[:, :4])
 
 
 @njit

@@ -1,5 +1,6 @@
-"""Divergence (observers/divergence.py), the settings' physical bounds (observers.base.setting)
-and the consider-parameter smoother (observers/rts.py): issue 18, parts 4 and 8."""
+"""Divergence (observers/truth_free/divergence.py), the settings' physical bounds
+(observers.base.setting)
+and the consider-parameter smoother (observers/estimators/rts.py): issue 18, parts 4 and 8."""
 
 from __future__ import annotations
 
@@ -11,19 +12,19 @@ import pandas as pd
 import pytest
 
 import truthsim
-from observers import log as cols
 from observers.base import ObserverRun, ObserverSettingsError, setting_bounds
-from observers.divergence import (
+from observers.estimators.rts import rts_backward_pass, smooth
+from observers.installed import get_observer
+from observers.truth_free.divergence import (
     NIS_FACTOR,
     NIS_WINDOW,
     DivergenceError,
     find_divergence,
 )
-from observers.registry import get_observer
-from observers.rts import rts_backward_pass, smooth
 from tests.conftest import PAPER_VEHICLE
 from tests.real_log import CHANNEL_MAP, REAL_LOG, STANFORD_TRACK_CAR, read_real_log
 from tests.test_cli import truthsim as run_cli
+from truthsim.core import signal_names as cols
 
 EKFS = ("adaptive-ekf", "fixed-ekf", "adaptive-ekf-zoh", "dugoff-ekf", "track-ekf")
 COMPILED_EKFS = ("adaptive-ekf", "fixed-ekf", "adaptive-ekf-zoh", "dugoff-ekf")
@@ -216,7 +217,7 @@ def test_a_log_shorter_than_the_nis_window_has_no_nis_rule():
     run = _run(n=int(NIS_WINDOW / 0.01) - 1)
     run = dataclasses.replace(run, innovations=run.innovations * 1e3)
     assert find_divergence(run, PAPER_VEHICLE) is None
-    from observers.consistency import nis_band
+    from observers.truth_free.consistency import nis_band
 
     assert NIS_FACTOR * nis_band(2, 500)[1] == pytest.approx(_THRESHOLD, rel=1e-3)
 

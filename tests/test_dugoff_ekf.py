@@ -1,4 +1,4 @@
-"""Tests of the Dugoff-tyre EKF (observers/dugoff_ekf.py, docs/models/observers.md)."""
+"""Tests of the Dugoff-tyre EKF (observers/estimators/dugoff_ekf.py, docs/models/observers.md)."""
 
 from __future__ import annotations
 
@@ -8,13 +8,13 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from observers import log as cols
-from observers.adaptive_ekf import AdaptiveEKF
 from observers.base import ObserverSettingsError
-from observers.dugoff_ekf import GRAVITY, DugoffEKF, DugoffEKFSettings
+from observers.estimators.adaptive_ekf import AdaptiveEKF
+from observers.estimators.dugoff_ekf import GRAVITY, DugoffEKF, DugoffEKFSettings
+from observers.installed import get_observer
 from observers.model import single_track_derivatives
-from observers.registry import get_observer
 from tests.conftest import PAPER_VEHICLE as PAPER_CAR  # Reina & Messina 2019, Table 1
+from truthsim.core import signal_names as cols
 from tyres.dugoff import dugoff_lateral_force
 
 TIME_STEP = 0.01  # s, 100 Hz sensors

@@ -8,12 +8,13 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from observers import log as cols
-from observers.adaptive_ekf import AdaptiveEKF
 from observers.base import ObserverSettingsError
-from observers.fixed_ekf import FixedStiffnessEKF
-from observers.registry import UnknownObserverError, get_observer, observer_names
+from observers.estimators.adaptive_ekf import AdaptiveEKF
+from observers.estimators.fixed_ekf import FixedStiffnessEKF
+from observers.installed import UnknownObserverError, get_observer, observer_names
+from observers.logs.tables import LogError
 from tests.conftest import PAPER_VEHICLE, SineSteer
+from truthsim.core import signal_names as cols
 from truthsim.models.single_track import DiscreteLinearSingleTrack, LinearSingleTrack
 from truthsim.pipeline.sensors import SensorSettings, measure
 from truthsim.pipeline.simulate import SimulationSettings, simulate
@@ -318,5 +319,5 @@ def test_samples_without_a_measurement_are_predicted_to(observer_class, referenc
         x, _, _ = observer.transition(x, signals[k - 1, 1], signals[k - 1, 2], 0.01)
         np.testing.assert_allclose(run.states[k], x, rtol=1e-12, atol=1e-15)
     assert not np.allclose(run.states[205], full.states[205])  # the gap changed something
-    with pytest.raises(cols.LogError, match="not a finite number"):
+    with pytest.raises(LogError, match="not a finite number"):
         observer.run(gapped)  # NaN without the mask is still an error

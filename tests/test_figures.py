@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from observers import log as cols
+from truthsim.core import signal_names as cols
 from truthsim.output import figures
 from truthsim.pipeline import runner as bench
 from truthsim.pipeline.metrics import mahalanobis_cutoff

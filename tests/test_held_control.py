@@ -10,7 +10,7 @@ import pytest
 
 from maneuvers import SinePassing, StepSteer
 from maneuvers.base import VehiclePose
-from observers import log as cols
+from truthsim.core import signal_names as cols
 from truthsim.errors import SimulationError
 from truthsim.models.base import (
     COMMON_TRUTH_COLUMNS,

@@ -17,18 +17,18 @@ import pandas as pd
 import pytest
 
 import truthsim
-from checks.yaml_files import parse_yaml
 from maneuvers import SteeringTrace
-from observers import log as cols
 from observers.base import ObserverSettingsError
-from observers.channels import ChannelMapError, channel_map_from_mapping, load_channel_map
-from observers.log import LogError
-from observers.plausibility import OK, WARNING, PlausibilityError
-from observers.registry import get_observer
-from observers.sources import read_source
+from observers.installed import get_observer
+from observers.logs.channels import ChannelMapError, channel_map_from_mapping, load_channel_map
+from observers.logs.plausibility import OK, WARNING, PlausibilityError
+from observers.logs.sources import read_source
+from observers.logs.tables import LogError
 from tests.cli_runner import run_truthsim
 from truthsim import cli
 from truthsim.config import read_yaml
+from truthsim.core import signal_names as cols
+from truthsim.core.yaml_files import parse_yaml
 from truthsim.errors import ConfigError
 from truthsim.pipeline.suite import ObserverEntry, load_suite, parse_seeds, sampling_warnings
 from truthsim.pipeline.truth_checks import aliasing_warning, share_above

@@ -9,10 +9,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from observers import log as cols
 from observers.base import ObserverSettingsError, Sample
-from observers.consistency import consistency
-from observers.learned_sideslip import (
+from observers.estimators.learned_sideslip import (
     FEATURES,
     MODEL_FORMAT,
     LearnedSideslip,
@@ -20,6 +18,8 @@ from observers.learned_sideslip import (
     window_features,
 )
 from observers.model import SingleTrackParameters
+from observers.truth_free.consistency import consistency
+from truthsim.core import signal_names as cols
 from truthsim.errors import ConfigError
 from truthsim.pipeline.metrics import score
 from truthsim.study.training import LabelledRun, TrainingData, fit, mirrored, write_model

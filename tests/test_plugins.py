@@ -20,7 +20,7 @@ from truthsim.vehicle import load_vehicle
 PLUGIN_MODULE = '''
 from dataclasses import dataclass, replace
 
-from observers.fixed_ekf import FixedEKFSettings, FixedStiffnessEKF
+from observers.estimators.fixed_ekf import FixedEKFSettings, FixedStiffnessEKF
 from truthsim.models.base import COMMON_TRUTH_COLUMNS, TruthSignals
 from truthsim.models.single_track import LinearSingleTrack
 

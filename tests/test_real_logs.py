@@ -15,14 +15,14 @@ import pandas as pd
 import pytest
 
 import truthsim
-from observers import log as cols
-from observers.adaptive_ekf import AdaptiveEKF
-from observers.channels import ChannelMapError, channel_map_from_mapping
-from observers.consistency import nis_band, window_mean
-from observers.log import LogError
-from observers.plausibility import ERROR, OK, WARNING, PlausibilityError
-from observers.resample import GAP, PREDICTED, REINITIALISED
+from observers.estimators.adaptive_ekf import AdaptiveEKF
+from observers.logs.channels import ChannelMapError, channel_map_from_mapping
+from observers.logs.plausibility import ERROR, OK, WARNING, PlausibilityError
+from observers.logs.resample import GAP, PREDICTED, REINITIALISED
+from observers.logs.tables import LogError
+from observers.truth_free.consistency import nis_band, window_mean
 from tests.cli_runner import run_truthsim
+from truthsim.core import signal_names as cols
 from truthsim.vehicle import load_vehicle
 
 ROOT = Path(__file__).resolve().parents[1]

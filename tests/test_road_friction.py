@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 
 from maneuvers import StepSteer
-from observers import log as cols
+from truthsim.core import signal_names as cols
 from truthsim.errors import ConfigError, SimulationError
 from truthsim.models.base import ControlInput
 from truthsim.models.registry import make_truth_model

@@ -14,12 +14,12 @@ import pandas as pd
 import pytest
 
 import truthsim
-from observers import log as cols
-from observers.channels import ChannelMapError, channel_map_from_mapping
-from observers.log import LogError
-from observers.resample import PREDICTED, REINITIALISED
-from observers.sources import read_source
+from observers.logs.channels import ChannelMapError, channel_map_from_mapping
+from observers.logs.resample import PREDICTED, REINITIALISED
+from observers.logs.sources import read_source
+from observers.logs.tables import LogError
 from tests.cli_runner import run_truthsim
+from truthsim.core import signal_names as cols
 
 rosbag2 = pytest.importorskip("rosbags.rosbag2")
 typesys = pytest.importorskip("rosbags.typesys")
@@ -208,7 +208,7 @@ def test_a_gap_in_a_topic_is_predicted_through_or_reinitialises(tmp_path, clean_
 def test_the_vectorised_reading_equals_rosbags_deserialiser_on_odometry(bags):
     """Odometry has two strings of varying length (frame ids) and 36-element arrays before
     the field: every message's value equals rosbags' own deserialisation."""
-    from observers.ros_bags import _field_values, _raw_messages
+    from observers.logs.ros_bags import _field_values, _raw_messages
 
     reader = rosbag2.Reader(bags["sqlite3"])
     reader.open()
@@ -317,7 +317,7 @@ def test_a_missing_rosbags_names_the_extra(tmp_path, monkeypatch):
 def test_the_direct_storage_readers_equal_rosbags_message_iterator(bags, storage):
     """The MCAP record walk and the SQLite3 query find the same messages, bytes and receive
     times as rosbags' own reader."""
-    from observers.ros_bags import _raw_messages, _read_direct
+    from observers.logs.ros_bags import _raw_messages, _read_direct
 
     topics = ["/imu/data", "/steering", "/vehicle/twist", "/ins/odometry"]
     direct = _read_direct(bags[storage], topics)

@@ -1,4 +1,5 @@
-"""The RTS smoother (observers/rts.py): a batch least-squares closed form on a linear model,
+"""The RTS smoother (observers/estimators/rts.py): a batch least-squares closed form on a linear
+model,
 covariances below the filter's, the real log, errors and the CLI flag."""
 
 from __future__ import annotations
@@ -10,14 +11,14 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from observers import log as cols
 from observers.base import Estimate, Observer
 from observers.ekf import ExtendedKalmanFilter
-from observers.rts import SmoothingError, smooth
-from observers.track_ekf import TrackEKF, TrackEKFSettings
+from observers.estimators.rts import SmoothingError, smooth
+from observers.estimators.track_ekf import TrackEKF, TrackEKFSettings
 from tests.conftest import PAPER_VEHICLE
 from tests.real_log import STANFORD_TRACK_CAR, read_real_log, sideslip_rmse_deg
 from tests.test_cli import truthsim
+from truthsim.core import signal_names as cols
 
 DT = 0.01
 TRANSITION = np.array([[1.0, DT], [-0.2 * DT, 1.0 - 0.5 * DT]])  # a damped oscillator
@@ -184,7 +185,8 @@ def test_estimate_smooth_flag_writes_the_smoothed_run(tmp_path):
 def test_a_schmidt_gate_with_an_upper_limit_is_smoothed_with_posterior_bounds():
     """CF, CR held by a Schmidt gate above 5 m/s² as well as below 1 m/s²: the plain RTS
     refused this run ("backward pass is unstable at sample"); the consider-parameter pass
-    (observers/rts.py, (C1)) smooths it with every smoothed variance at most the filter's."""
+    (observers/estimators/rts.py, (C1)) smooths it with every smoothed variance at most the
+    filter's."""
     log = read_real_log()
     observer = TrackEKF(STANFORD_TRACK_CAR, TrackEKFSettings(stiffness_excitation_band=(1.0, 5.0)))
     smoothed = smooth(observer, log)
@@ -199,7 +201,7 @@ def test_a_schmidt_gate_with_an_upper_limit_is_smoothed_with_posterior_bounds():
 @pytest.mark.slow
 def test_smoothing_the_paper_filter_on_the_real_log():
     """Any EKF can be smoothed: adaptive-ekf (0.7 × published) 0.837 deg causal, 0.500 smoothed."""
-    from observers.adaptive_ekf import AdaptiveEKF
+    from observers.estimators.adaptive_ekf import AdaptiveEKF
 
     log = read_real_log()
     time, truth = log[cols.TIME].to_numpy(), log["true_sideslip [rad]"].to_numpy()
@@ -238,7 +240,7 @@ def test_api_run_observer_smooth_equals_the_smoother():
 def test_the_compiled_backward_pass_agrees_with_the_numpy_reference():
     """rts_backward_pass_compiled (Cholesky, loops) against rts_backward_pass (LU, numpy) on
     a track-ekf run with Schmidt holds (its declined information) on the real log's start."""
-    from observers.rts import rts_backward_pass, rts_backward_pass_compiled
+    from observers.estimators.rts import rts_backward_pass, rts_backward_pass_compiled
     from tests.real_log import STANFORD_TRACK_CAR, read_real_log
 
     log = read_real_log().iloc[:1500].reset_index(drop=True)

@@ -16,8 +16,8 @@ import pytest
 
 import truthsim
 from maneuvers import SinePassing, StepSteer
-from observers import log as cols
 from truthsim.cli import main
+from truthsim.core import signal_names as cols
 from truthsim.errors import ConfigError
 from truthsim.models.base import ROAD_BANK_ANGLE, ROLL_ANGLE, ControlInput, RoadBank
 from truthsim.models.registry import make_truth_model

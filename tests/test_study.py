@@ -13,8 +13,8 @@ from observers.base import ObserverRun
 from truthsim.errors import ConfigError
 from truthsim.models.registry import make_truth_model
 from truthsim.study.analysis import binned, breakdown_point, breakdown_with_interval
-from truthsim.study.consistency import chi2_interval, monte_carlo_consistency
 from truthsim.study.design import Range, design_points, load_study, study_from_mapping
+from truthsim.study.monte_carlo_consistency import chi2_interval, monte_carlo_consistency
 from truthsim.study.run import PointResult
 from truthsim.study.steering import steering_for_lateral_acceleration
 from truthsim.study.store import RunStore

@@ -1,4 +1,5 @@
-"""track-ekf (observers/track_ekf.py): its model's Jacobians, limits, gating and the real log."""
+"""track-ekf (observers/estimators/track_ekf.py): its model's Jacobians, limits, gating and the
+real log."""
 
 from __future__ import annotations
 
@@ -8,9 +9,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from observers import log as cols
 from observers.base import ObserverSettingsError
-from observers.track_ekf import (
+from observers.estimators.track_ekf import (
     STIFFNESS_FRONT,
     STIFFNESS_REAR,
     TrackEKF,
@@ -19,6 +19,7 @@ from observers.track_ekf import (
     tanh_axle_force,
 )
 from tests.real_log import HALF_SPLIT, STANFORD_TRACK_CAR, read_real_log, sideslip_rmse_deg
+from truthsim.core import signal_names as cols
 
 #: a state at the limit: β 3 deg, r 0.5 rad/s, CF, CR near nominal, μ 1.4, offsets
 STATE_AT_THE_LIMIT = np.array([0.05, 0.5, 65000.0, 110000.0, 1.4, 0.07, 0.0003])

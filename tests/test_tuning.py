@@ -14,7 +14,6 @@ import pandas as pd
 import pytest
 
 import truthsim
-from observers import log as cols
 from observers.base import (
     ObserverRun,
     ObserverSettingsError,
@@ -23,10 +22,12 @@ from observers.base import (
     setting,
     settings_with,
 )
-from observers.divergence import Divergence
-from observers.registry import get_observer
+from observers.installed import get_observer
+from observers.logs.tables import with_truth
+from observers.truth_free.divergence import Divergence
 from truthsim.cli import held_settings, main
 from truthsim.config import read_settings_file
+from truthsim.core import signal_names as cols
 from truthsim.errors import ConfigError
 from truthsim.pipeline.metrics import MetricSettings
 from truthsim.pipeline.suite import suite_from_mapping
@@ -168,7 +169,7 @@ def test_unknown_objective_suggests_the_near_one():
 def short_log(tmp_path_factory) -> Path:
     """10 s of the paper's sine passing at 80 km/h (linear truth) with its truth."""
     truth = truthsim.simulate("sine-passing", speed_kph=80, seed=1)
-    log = cols.with_truth(truthsim.measure(truth, seed=1), truth)
+    log = with_truth(truthsim.measure(truth, seed=1), truth)
     path = tmp_path_factory.mktemp("tune-log") / "log.csv"
     log.to_csv(path, index=False)
     return path

@@ -13,9 +13,9 @@ import pytest
 import truthsim
 from maneuvers.base import VehiclePose
 from maneuvers.open_loop import SinePassing, SteeringTrace
-from observers import log as cols
-from observers.log import with_truth
+from observers.logs.tables import with_truth
 from truthsim.cli import main
+from truthsim.core import signal_names as cols
 from truthsim.errors import ConfigError
 from truthsim.models.base import STEER_ANGLE_COMMAND
 from truthsim.models.two_track import TwoTrackModel

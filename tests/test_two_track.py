@@ -18,7 +18,7 @@ import pytest
 
 from maneuvers import DoubleLaneChange, Maneuver, SinePassing, StepSteer
 from maneuvers.base import VehiclePose
-from observers import log as cols
+from truthsim.core import signal_names as cols
 from truthsim.errors import ConfigError, SimulationError
 from truthsim.models.base import POSITION_X, POSITION_Y, YAW_ANGLE, ControlInput, SolverSettings
 from truthsim.models.single_track import LinearSingleTrack

@@ -617,10 +617,12 @@ def test_dugoff_input_checks():
 
 
 def test_tyres_imports_nothing_else_of_the_project():
+    """Only the bottom layer (truthsim.core, and the lazy package __init__ it sits in)."""
     code = (
         "import sys, tyres; "
         "bad = [m for m in sys.modules if m.split('.')[0] in "
-        "('truthsim', 'observers', 'maneuvers', 'benchmarks')]; "
+        "('truthsim', 'observers', 'maneuvers', 'benchmarks') "
+        "and m != 'truthsim' and not m.startswith('truthsim.core')]; "
         "print(','.join(bad))"
     )
     root = Path(tyres.__file__).resolve().parent.parent

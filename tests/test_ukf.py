@@ -1,4 +1,5 @@
-"""The unscented Kalman filters (observers.ukf, observers.adaptive_ukf, observers.track_ukf).
+"""The unscented Kalman filters (observers.ukf, observers.estimators.adaptive_ukf,
+observers.estimators.track_ukf).
 
 On a linear model the unscented transform is exact, so the UKF is the Kalman filter: its
 estimates and covariances equal those of a Kalman filter written out here, to round-off,
@@ -16,18 +17,18 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from observers import log as cols
-from observers.adaptive_ekf import AdaptiveEKF
-from observers.adaptive_ukf import AdaptiveUKF
 from observers.base import ObserverRun, ObserverSettingsError
-from observers.divergence import find_divergence
+from observers.estimators.adaptive_ekf import AdaptiveEKF
+from observers.estimators.adaptive_ukf import AdaptiveUKF
+from observers.estimators.track_ekf import TrackEKF
+from observers.estimators.track_ukf import TrackUKF
 from observers.kernels.track import ACC_OFFSET as TRACK_ACC_OFFSET
 from observers.kernels.track import FRICTION as TRACK_FRICTION
 from observers.kernels.track import STEER_OFFSET as TRACK_STEER_OFFSET
 from observers.kernels.track import STIFFNESS_FRONT as TRACK_STIFFNESS_FRONT
+from observers.logs.tables import log_signals
 from observers.model import single_track_derivatives
-from observers.track_ekf import TrackEKF
-from observers.track_ukf import TrackUKF
+from observers.truth_free.divergence import find_divergence
 from observers.ukf import (
     UnscentedKalmanFilter,
     UnscentedSettings,
@@ -36,6 +37,7 @@ from observers.ukf import (
     sigma_points,
 )
 from tests.conftest import PAPER_VEHICLE
+from truthsim.core import signal_names as cols
 
 # --- a linear model and the Kalman filter it must equal --------------------------------------
 #: x = [p, q, s]: f(x) = A(u, Δt) x + B(Δt) δ, h = C x; constants chosen dense and coupled
@@ -414,7 +416,7 @@ def test_track_ukf_settings_are_track_ekfs_plus_the_transforms():
 
 
 def test_both_are_registered_observers_with_stiffness_states():
-    from observers.registry import get_observer
+    from observers.installed import get_observer
 
     assert get_observer("ukf") is AdaptiveUKF
     assert get_observer("track-ukf") is TrackUKF
@@ -440,7 +442,7 @@ def test_ukf_equals_filterpys_unscented_filter_on_the_same_model(sine_log):
         points,
     )  # fmt: skip
     theirs.x, theirs.P, theirs.R = ours.initial_state(), ours.initial_covariance(), ours._R
-    signals = cols.log_signals(log)
+    signals = log_signals(log)
     states, covariances = [], []
     for k, (t, steer, speed, yaw_rate, lateral) in enumerate(signals):
         if k > 0:

@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from observers import log as cols
 from observers.model import steady_state_yaw_rate_gain
 from tests.conftest import PAPER_VEHICLE, SineSteer
+from truthsim.core import signal_names as cols
 from truthsim.errors import ConfigError, SimulationError
 from truthsim.models.base import SolverSettings
 from truthsim.models.single_track import DiscreteLinearSingleTrack, LinearSingleTrack

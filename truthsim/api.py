@@ -31,23 +31,22 @@ from typing import Any
 import pandas as pd
 
 from maneuvers import Maneuver
-from observers import rts
 from observers.base import Observer, ObserverRun
-from observers.channels import ChannelMap, channel_map_from_mapping, load_channel_map
-from observers.divergence import DivergenceError, find_divergence
-from observers.log import (
+from observers.estimators import rts
+from observers.installed import get_observer
+from observers.logs.channels import ChannelMap, channel_map_from_mapping, load_channel_map
+from observers.logs.plausibility import Finding
+from observers.logs.tables import read_log, truth_columns
+from observers.model import SingleTrackParameters
+from observers.truth_free.divergence import DivergenceError, find_divergence
+from truthsim.core.signal_names import (
     LATERAL_ACCELERATION,
     SPEED,
     STEER_ANGLE,
     TIME,
     TRUE_PREFIX,
     YAW_RATE,
-    read_log,
-    truth_columns,
 )
-from observers.model import SingleTrackParameters
-from observers.plausibility import Finding
-from observers.registry import get_observer
 from truthsim.errors import ConfigError
 from truthsim.models.base import STEER_ANGLE_COMMAND
 from truthsim.models.registry import make_truth_model
@@ -346,7 +345,7 @@ def measure(
 ) -> pd.DataFrame:
     """Sample the virtual sensors (docs/models/sensors.md) from a truth frame: a log in the format
     of
-    :mod:`observers.log`. sensor_keys: those of a suite's ``sensors`` mapping
+    :mod:`observers.logs.tables`. sensor_keys: those of a suite's ``sensors`` mapping
     (``gyro_noise_std_deg_s=1.0``, ``accelerometer_noise_std_m_s2=0.5``, ``gyro_bias_deg_s``,
     ``accelerometer_bias_m_s2``, ``steer_angle_noise_std_deg``, ``speed_noise_std_m_s``,
     ``steer_angle_offset_deg``, ``accelerometer_position_x_m``, ``gyro_latency_s``, ...:
@@ -389,17 +388,19 @@ def run_observer(
     smooth: bool = False,
     **settings: Any,
 ) -> ObserverRun:
-    """Run the registered observer ``name`` on a log (:mod:`observers.log` format).
+    """Run the registered observer ``name`` on a log (:mod:`observers.logs.tables` format).
 
     vehicle: what the observer is told — a built-in name, a vehicle file, VehicleParameters
     (its nominal axle stiffness) or SingleTrackParameters as they are; truth_model: tell it
     that truth model's reference stiffness instead, as the benchmark does (e.g. the 7-DOF
     truth's "actual" axle stiffness). settings: the observer's settings
     (``initial_stiffness_fraction=0.7``); smooth: the offline RTS smoother over the whole
-    log instead of the causal filter (:func:`observers.rts.smooth`, EKF-type observers only).
+    log instead of the causal filter (:func:`observers.estimators.rts.smooth`, EKF-type observers
+    only).
     Returns the frozen :class:`ObserverRun` (``.to_frame()`` for a DataFrame of estimates and
     3σ bounds). log: a DataFrame, or the path of a CSV/Parquet file in that format (read
-    strictly by :func:`observers.log.read_log`; a foreign log goes through :func:`estimate`).
+    strictly by :func:`observers.logs.tables.read_log`; a foreign log goes through
+    :func:`estimate`).
     """
     _require("run_observer", "name", name, (str,), "a registered observer name (str)")
     if isinstance(log, _PATH):
@@ -409,7 +410,7 @@ def run_observer(
         "log",
         log,
         (pd.DataFrame,),
-        "a log DataFrame (observers.log format) or the path of such a CSV/Parquet file",
+        "a log DataFrame (observers.logs.tables format) or the path of such a CSV/Parquet file",
     )
     _check_vehicle("run_observer", vehicle, single_track=True)
     if truth_model is not None:
@@ -438,9 +439,10 @@ def score(
 ) -> pd.Series:
     """The metrics of one observer run (:data:`truthsim.pipeline.metrics.METRICS`, those of
     kind ``"observer"``), by name; NaN where a metric does not apply. A run that diverged
-    (:func:`observers.divergence.find_divergence`; with ``vehicle``, the observer's vehicle,
+    (:func:`observers.truth_free.divergence.find_divergence`; with ``vehicle``, the observer's
+    vehicle,
     its stiffness is judged against that vehicle's nominal one too) is not scored: a
-    :class:`~observers.divergence.DivergenceError` says where and why.
+    :class:`~observers.truth_free.divergence.DivergenceError` says where and why.
 
     truth: the truth frame of :func:`simulate`, or a log whose truth columns carry the
     observer's state names or the ``true_`` prefix (as ``truthsim simulate`` writes);
@@ -616,7 +618,7 @@ def run_study(
     if out is None:
         return run_loaded_study(loaded, workers=workers, dask=dask, yes=yes, note=note)
     from truthsim.study.design import find_study
-    from truthsim.study.report import write_report
+    from truthsim.study.report_files import write_report
 
     source = [find_study(study)] if isinstance(study, (str, Path)) else []
     result = run_loaded_study(
@@ -643,10 +645,11 @@ def check_log(
     channels: ChannelMap | Mapping[str, Any] | str | Path | None = None,
     strict: bool = False,
 ) -> list[Finding]:
-    """The plausibility checks of a measurement file (:mod:`observers.plausibility`) for an
+    """The plausibility checks of a measurement file (:mod:`observers.logs.plausibility`) for an
     observer (its time step and minimum speed) on a vehicle (its wheelbase), without running
     it. channels: a channel map — a YAML file, a mapping in that format or a
-    :class:`~observers.channels.ChannelMap` (:mod:`observers.channels`); None when the file's
+    :class:`~observers.logs.channels.ChannelMap` (:mod:`observers.logs.channels`); None when the
+    file's
     channels carry our names and units. Raises PlausibilityError on an error (or a warning
     with ``strict``); returns every finding otherwise."""
     _check_log_file("check_log", log)
@@ -676,8 +679,10 @@ def estimate(
     """``truthsim estimate`` as a function: read a CSV/Parquet/MDF4 log through a channel map
     (see :func:`check_log`), check it, put it on the observer's grid, run the observer
     through the gaps, score it against the truth the map names, and summarise its NIS and
-    excitation (:mod:`observers.consistency`). smooth: the offline RTS smoother's estimates
-    (:mod:`observers.rts`, EKF-type observers) instead of the causal filter's. out: write the
+    excitation (:mod:`observers.truth_free.consistency`). smooth: the offline RTS smoother's
+    estimates
+    (:mod:`observers.estimators.rts`, EKF-type observers) instead of the causal filter's. out:
+    write the
     estimate folder there
     (:mod:`truthsim.output.estimate_report`). settings: the observer's settings. Returns the
     :class:`~truthsim.pipeline.estimate.EstimateResult` (``.metrics``, ``.findings``,
@@ -811,7 +816,8 @@ def train(
     suite or study name, a suite or study file, or a log with a sideslip truth channel (then
     ``vehicle`` is required, ``channels`` its map, ``from_s``/``to_s`` its span in the log's
     own time) — and write the model file ``out`` (``.joblib``; needs the extra ``learn``).
-    Returns the :class:`observers.learned_sideslip.LearnedModel` (``.metadata``). Use it as
+    Returns the :class:`observers.estimators.learned_sideslip.LearnedModel` (``.metadata``). Use it
+    as
     ``estimate(log, "learned-sideslip", vehicle, model=out)``
     (:mod:`truthsim.study.training`)."""
     from truthsim.study.training import train as train_model

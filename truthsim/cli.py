@@ -20,7 +20,8 @@
 
 Errors the user can fix (a bad file, an unknown name, a malformed log) print one line naming
 what is wrong and exit with status 2; nothing half-written is left behind. An observer whose
-run diverged (``truthsim estimate``; observers/divergence.py) is one line naming the sample and
+run diverged (``truthsim estimate``; observers/truth_free/divergence.py) is one line naming the
+sample and
 the reason, exit status 3, nothing scored or written.
 """
 
@@ -33,15 +34,15 @@ from collections.abc import Callable
 from pathlib import Path
 
 EXIT_USAGE = 2
-#: the observer's run diverged (observers/divergence.py): nothing was scored or written
+#: the observer's run diverged (observers/truth_free/divergence.py): nothing was scored or written
 EXIT_DIVERGED = 3
 
 
 def _user_errors() -> tuple[type[BaseException], ...]:
     from observers.base import ObserverSettingsError
-    from observers.log import LogError
-    from observers.registry import UnknownObserverError
-    from observers.rts import SmoothingError
+    from observers.estimators.rts import SmoothingError
+    from observers.installed import UnknownObserverError
+    from observers.logs.tables import LogError
     from truthsim.errors import TruthsimError
 
     errors: list[type[BaseException]] = [
@@ -172,7 +173,7 @@ def _print_names(rows: list[tuple[str, str]]) -> None:
 
 
 def cmd_observers(args: argparse.Namespace) -> int:
-    from observers.registry import describe_observers, get_observer
+    from observers.installed import describe_observers, get_observer
 
     if args.settings is None:
         _print_names(describe_observers())
@@ -262,8 +263,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def cmd_estimate(args: argparse.Namespace) -> int:
-    from observers.registry import get_observer
-    from observers.rts import check_smoothable
+    from observers.estimators.rts import check_smoothable
+    from observers.installed import get_observer
     from truthsim.output.estimate_report import metric_lines, write_estimate
     from truthsim.output.files import output_folder
     from truthsim.output.progress import Progress
@@ -455,7 +456,7 @@ def _valid_names(kind: str) -> list[str]:
 
         return truth_model_names()
     if kind == "observers":
-        from observers.registry import observer_names
+        from observers.installed import observer_names
 
         return observer_names()
     from truthsim.vehicle import builtin_vehicles
@@ -585,12 +586,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--log",
         required=True,
         help="CSV, .csv.gz, Parquet or MDF4 (.mf4) log, or a ROS 2 bag (.mcap, .db3 or its "
-        "folder; observers/log.py, observers/sources.py, observers/ros_bags.py)",
+        "folder; observers/logs/tables.py, observers/logs/sources.py, observers/logs/ros_bags.py)",
     )
     estimate.add_argument(
         "--channels",
-        help="channel map YAML: the log's channel names, units, signs (observers/channels.py); "
-        "not needed when the channels carry our names and units",
+        help="channel map YAML: the log's channel names, units, signs "
+        "(observers/logs/channels.py); not needed when the channels carry our names and units",
     )
     estimate.add_argument(
         "--strict", action="store_true", help="plausibility warnings are errors too"
@@ -617,7 +618,8 @@ def build_parser() -> argparse.ArgumentParser:
     estimate.add_argument(
         "--smooth",
         action="store_true",
-        help="offline RTS smoother over the whole log (EKF-type observers; observers/rts.py)",
+        help="offline RTS smoother over the whole log (EKF-type observers; "
+        "observers/estimators/rts.py)",
     )
     estimate.set_defaults(func=cmd_estimate)
 
@@ -635,7 +637,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="built-in suite or study name, a suite or study YAML file, or a log with a "
         "sideslip truth channel",
     )  # fmt: skip
-    train.add_argument("--channels", help="channel map YAML of a log (observers/channels.py)")
+    train.add_argument("--channels", help="channel map YAML of a log (observers/logs/channels.py)")
     train.add_argument(
         "--vehicle", help="built-in name or YAML file (a log's; a suite's or study's instead of "
         "its own)",
@@ -681,7 +683,7 @@ EXIT_INTERRUPTED = 130
 
 
 def _divergence_error() -> type[BaseException]:
-    from observers.divergence import DivergenceError
+    from observers.truth_free.divergence import DivergenceError
 
     return DivergenceError
 

@@ -1,6 +1,6 @@
 """Reading YAML (vehicle, suite, study, manoeuvre and observer-settings files; ``-p`` /
 ``--set`` values) with the numbers users write and no key given twice:
-:mod:`checks.yaml_files`, the one loader of the project, with truthsim's
+:mod:`truthsim.core.yaml_files`, the one loader of the project, with truthsim's
 :class:`~truthsim.errors.ConfigError`.
 """
 
@@ -9,7 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from checks import yaml_files
+from truthsim.core import yaml_files
 from truthsim.errors import ConfigError
 
 

@@ -15,7 +15,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, fields
 from typing import Any
 
-from checks import near_miss, non_negative, number
+from truthsim.core.checks import near_miss, non_negative, number
 from truthsim.errors import ConfigError
 
 

@@ -24,9 +24,9 @@ from pathlib import Path
 from typing import Any
 
 import tyres
-from checks import near_miss, non_negative, number, positive
 from observers.model import SingleTrackParameters
 from truthsim.config import read_yaml
+from truthsim.core.checks import near_miss, non_negative, number, positive
 from truthsim.errors import ConfigError
 from truthsim.sensor_settings import checked_sensor_mapping
 

@@ -39,7 +39,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike
 
-from checks import positive
+from truthsim.core.checks import positive
 
 from .base import TyreModel
 

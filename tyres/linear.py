@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from checks import positive
+from truthsim.core.checks import positive
 
 from .base import TyreModel
 

@@ -1,6 +1,6 @@
 # Channel map of the real track log in examples/real-log/data/stanford_track_20140222_part1.csv
 # (MBDS sideslip-angle-vehicle-estimation, dataset 20140222_01_01_03_250lm): which of its
-# columns is which of our signals, in which unit and sign (observers/channels.py).
+# columns is which of our signals, in which unit and sign (observers/logs/channels.py).
 # The source is already in SI units with ISO 8855 signs (+ left; a_y ≈ vx·r and r follows δ,
 # correlation 0.98 each), and its `delta` is the road-wheel angle (mean of the front wheels).
 time: {channel: t, unit: s}

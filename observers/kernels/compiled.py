@@ -11,7 +11,8 @@ is not here: these kernels call the functions of :mod:`observers.kernels.single_
 :mod:`observers.kernels.dugoff` and :mod:`observers.kernels.track`, which the Python filters
 call too.
 
-Many logs at once (:func:`observers.batch.run_many`): one ``prange`` loop per filter, over
+Many logs at once (:func:`observers.estimators.many_logs.run_many`): one ``prange`` loop per
+filter, over
 logs: log i is rows starts[i]:starts[i + 1] of the stacked signals and outputs, with its own
 prior, R and parameter row. Each log runs the same compiled single-log kernel as alone, so the
 results are bitwise those of the single-log kernel.

@@ -4,8 +4,9 @@ compiled model (:attr:`observers.ekf.ExtendedKalmanFilter.compiled_model`).
 :meth:`Observer.run <observers.base.Observer.run>` sends a log here when the filter's class
 declares a compiled model and changes none of the model in Python
 (:meth:`~observers.ekf.ExtendedKalmanFilter.compiled`); ``run(log, reference=True)`` runs the
-Python loop, which stays the tested reference. :func:`observers.batch.run_many` runs the same
-kernels over many logs at once, and :func:`observers.rts.smooth` uses the recorded
+Python loop, which stays the tested reference. :func:`observers.estimators.many_logs.run_many` runs
+the same
+kernels over many logs at once, and :func:`observers.estimators.rts.smooth` uses the recorded
 predictions of a compiled run.
 
 The cycle, written once in :func:`ekf_log` and driven by a filter's model functions
@@ -50,14 +51,16 @@ from numba import njit
 from observers.base import ObserverRun
 from observers.ekf import CycleEnd, ExtendedKalmanFilter, PredictionRecord
 
-#: columns of the (n, 5) signal array a kernel reads, in the order of observers.log.LOG_COLUMNS
+#: columns of the (n, 5) signal array a kernel reads, in the order of
+# truthsim.core.signal_names.LOG_COLUMNS
 TIME, STEER_ANGLE, SPEED, YAW_RATE, LATERAL_ACCELERATION = 0, 1, 2, 3, 4
 
 
 class EKFOutputs(NamedTuple):
     """The output arrays a kernel fills, one row per sample: states (n, m), covariances
     (n, m, m) (or (0, m, m): not kept), innovations (n, 2), innovation_covariances (n, 2, 2),
-    updated (n,) bool; and, for the RTS smoother (:mod:`observers.rts`), the prediction into
+    updated (n,) bool; and, for the RTS smoother (:mod:`observers.estimators.rts`), the prediction
+    into
     each sample: jacobians F_k (n, m, m), predicted_states x⁻_k (n, m), predicted_covariances
     P⁻_k (n, m, m) and the information a Schmidt update declined, declined (n, m, m) (each
     with 0 rows: not recorded)."""
@@ -399,7 +402,7 @@ class CompiledModel:
         self, observer: ExtendedKalmanFilter, signals: np.ndarray, record_predictions: bool = False
     ) -> ObserverRun:
         """Run a just-reset observer over a checked log (the (n, 5) columns of
-        :func:`observers.log.log_signals`); hand the end state back to it
+        :func:`observers.logs.tables.log_signals`); hand the end state back to it
         (:meth:`~observers.ekf.ExtendedKalmanFilter.resume_from`), so that ``step`` continues
         from there. ``seconds_per_step``: the wall-clock time of the kernel call over n.
         record_predictions: also fill the smoother's record, left as the observer's
@@ -433,7 +436,8 @@ class CompiledModel:
         keep_covariances: bool = True,
     ) -> list[ObserverRun]:
         """Each just-reset observer over its checked log, all in one parallel loop
-        (:func:`observers.batch.run_many`); ``seconds_per_step`` is the whole loop's time over
+        (:func:`observers.estimators.many_logs.run_many`); ``seconds_per_step`` is the whole loop's
+        time over
         all samples. Without ``keep_covariances`` each run's covariances are a read-only NaN
         array of the usual shape that takes no memory."""
         lengths = np.array([len(s) for s in signals])

@@ -1,4 +1,5 @@
-"""``dugoff-ekf``'s model as a scalar function (:mod:`observers.dugoff_ekf` derives it: (D1),
+"""``dugoff-ekf``'s model as a scalar function (:mod:`observers.estimators.dugoff_ekf` derives it:
+(D1),
 (D2), the positivity guard), one copy for the Python filter and the compiled loop
 (:mod:`observers.kernels`; the calling convention of :mod:`observers.kernels.single_track`,
 whose :func:`~observers.kernels.single_track.rate_state_measurement` is its measurement).
@@ -38,7 +39,8 @@ def dugoff_ekf_transition(
     Qd: np.ndarray,
 ) -> None:
     """x = [β, r, β̇, ṙ, CF, CR, μ]: (D1)-(D2) with the positivity guard, the chain-rule rows of
-    F and Qd = Δt Bx Q Bxᵀ (:meth:`observers.dugoff_ekf.DugoffEKF.transition` derives them)."""
+    F and Qd = Δt Bx Q Bxᵀ (:meth:`observers.estimators.dugoff_ekf.DugoffEKF.transition` derives
+    them)."""
     m, i_z = parameters[MASS], parameters[YAW_INERTIA]
     a, b = parameters[CG_TO_FRONT_AXLE], parameters[CG_TO_REAR_AXLE]
     u, delta, dt = speed, steer_angle, time_step

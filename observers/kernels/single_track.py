@@ -78,7 +78,8 @@ def vehicle_record(vehicle: SingleTrackParameters, steer_noise_std_deg: float) -
     return [v.mass, v.yaw_inertia, v.cg_to_front_axle, v.cg_to_rear_axle, steer_noise_variance]
 
 
-# --- adaptive-ekf (observers.adaptive_ekf) -----------------------------------------------------
+# --- adaptive-ekf (observers.estimators.adaptive_ekf)
+# -----------------------------------------------------
 def adaptive_ekf_transition(
     x: np.ndarray,
     steer_angle: float,
@@ -132,7 +133,8 @@ def rate_state_measurement(
     H[1, 2] = speed
 
 
-# --- fixed-ekf (observers.fixed_ekf) -----------------------------------------------------------
+# --- fixed-ekf (observers.estimators.fixed_ekf)
+# -----------------------------------------------------------
 def fixed_ekf_transition(
     x: np.ndarray,
     steer_angle: float,
@@ -167,7 +169,8 @@ def fixed_ekf_transition(
     Qd[3, 3] = steer_variance * to_r_dot**2
 
 
-# --- adaptive-ekf-zoh (observers.adaptive_ekf_zoh) ---------------------------------------------
+# --- adaptive-ekf-zoh (observers.estimators.adaptive_ekf_zoh)
+# ---------------------------------------------
 def zoh_transition(
     x: np.ndarray,
     steer_angle: float,
@@ -180,7 +183,7 @@ def zoh_transition(
     Qd: np.ndarray,
 ) -> None:
     """x = [β, r, CF, CR]: (Z1) with δ, u held, F by e^{AΔt} and complex steps, Qd with Bx's
-    steer column Ψ b (:mod:`observers.adaptive_ekf_zoh` derives them)."""
+    steer column Ψ b (:mod:`observers.estimators.adaptive_ekf_zoh` derives them)."""
     vehicle = vehicle_of(parameters)
     beta, r, cf, cr = x[0], x[1], x[2], x[3]
     dt = time_step

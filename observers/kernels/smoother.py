@@ -1,11 +1,14 @@
-"""The RTS backward pass of :mod:`observers.rts`, compiled: the same recursion, (RTS) with
+"""The RTS backward pass of :mod:`observers.estimators.rts`, compiled: the same recursion, (RTS)
+with
 (C1), over plain loops, for the long logs a smoother is run on after a drive (an hour at
-100 Hz is 360 000 samples: the numpy loop of :func:`observers.rts.rts_backward_pass` spends
+100 Hz is 360 000 samples: the numpy loop of :func:`observers.estimators.rts.rts_backward_pass`
+spends
 about 30 µs a sample in numpy's per-call overhead).
 
 :func:`backward_pass` stops at the first sample it cannot smooth on its own (P̃⁻ not
 positive definite: the numpy pass then inverts it in the least-squares sense) or that fails
-a check, and returns that sample, so that :func:`observers.rts.rts_backward_pass_compiled`
+a check, and returns that sample, so that
+:func:`observers.estimators.rts.rts_backward_pass_compiled`
 does that sample as the reference does and goes on, or raises the reference's error.
 P̃⁻ is solved by Cholesky (it is a covariance: symmetric positive definite wherever the
 numpy pass's LU solve succeeds with a meaningful gain).

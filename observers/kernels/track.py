@@ -1,4 +1,5 @@
-"""``track-ekf``'s model as scalar functions (:mod:`observers.track_ekf` derives it: (T1), (T1b),
+"""``track-ekf``'s model as scalar functions (:mod:`observers.estimators.track_ekf` derives it:
+(T1), (T1b),
 (T2), (T3), the projection and the excitation gating), one copy for the Python filter and the
 compiled loop (:mod:`observers.kernels`; the calling convention is that of
 :mod:`observers.kernels.single_track`).
@@ -34,7 +35,8 @@ AXLE_FORCE_NOISE_VARIANCE, STIFFNESS_NOISE_VARIANCE, FRICTION_NOISE_VARIANCE = 4
 ACC_OFFSET_NOISE_VARIANCE, STEER_OFFSET_NOISE_VARIANCE = 7, 8
 #: static axle loads FzF = M g b/L, FzR = M g a/L [N]
 AXLE_LOAD_FRONT, AXLE_LOAD_REAR = 9, 10
-#: the projection (module 5 of observers.track_ekf): stiffness floors [N/rad], μ floor [-],
+#: the projection (module 5 of observers.estimators.track_ekf): stiffness floors [N/rad], μ floor
+# [-],
 #: friction margin [-]
 STIFFNESS_FLOOR_FRONT, STIFFNESS_FLOOR_REAR, FRICTION_COEFFICIENT_FLOOR, FRICTION_MARGIN = (
     11, 12, 13, 14
@@ -136,7 +138,8 @@ def axle_forces(
 def track_ekf_project(
     x: np.ndarray, lateral_acceleration: float, parameters: np.ndarray, out: np.ndarray
 ) -> None:
-    """The parameters the model may use (observers.track_ekf, 5): ``out`` = x with CF, CR above
+    """The parameters the model may use (observers.estimators.track_ekf, 5): ``out`` = x with CF,
+    CR above
     their floors and (saturating curves) μ above its floor and above the friction margin
     times |a_y|/g, a_y [m/s²] the last measured lateral acceleration."""
     for i in range(STATE_SIZE):
@@ -163,7 +166,7 @@ def track_ekf_euler_step(
     Qd: np.ndarray,
 ) -> None:
     """Euler step of (T2) over Δt from a projected x, its exact Jacobian F = I + Δt ∂f/∂x
-    (:meth:`observers.track_ekf.TrackEKF.transition` lists the partials), and Qd of the
+    (:meth:`observers.estimators.track_ekf.TrackEKF.transition` lists the partials), and Qd of the
     axle-force disturbance and the offsets' random walks (the gated ones:
     :func:`track_ekf_gate_process_noise`); previous_lateral_acceleration is unused here (the
     calling convention of :mod:`observers.kernels.single_track`)."""
@@ -226,7 +229,8 @@ def track_ekf_gate_process_noise(
     parameters: np.ndarray,
     Qd: np.ndarray,
 ) -> None:
-    """The gated random walks (observers.track_ekf, 4): σ_C on CF, CR while the last measured
+    """The gated random walks (observers.estimators.track_ekf, 4): σ_C on CF, CR while the last
+    measured
     a_y excites them, σ_μ on μ likewise; zero otherwise."""
     stiffness = stiffness_excited(previous_lateral_acceleration, parameters)
     stiffness_variance = time_step * parameters[STIFFNESS_NOISE_VARIANCE] if stiffness else 0.0
@@ -294,7 +298,8 @@ def track_ekf_measurement(
 def track_ekf_held(
     x: np.ndarray, lateral_acceleration: float, parameters: np.ndarray, held: np.ndarray
 ) -> bool:
-    """The update's Schmidt gating (observers.track_ekf, 4) at the measured a_y [m/s²] and the
+    """The update's Schmidt gating (observers.estimators.track_ekf, 4) at the measured a_y [m/s²]
+    and the
     predicted x: held[i] is set True for each state that gets no gain (CF, CR outside the
     excitation band; μ not excited), False for the others; returns whether any is held."""
     for i in range(STATE_SIZE):

@@ -354,7 +354,7 @@ class CompiledUnscentedModel:
 
     def run(self, observer: UnscentedKalmanFilter, signals: np.ndarray) -> ObserverRun:
         """Run a just-reset observer over a checked log (the (n, 5) columns of
-        :func:`observers.log.log_signals`) and hand the end state back to it
+        :func:`observers.logs.tables.log_signals`) and hand the end state back to it
         (:meth:`~observers.ukf.UnscentedKalmanFilter.resume_from`). ``seconds_per_step``: the
         wall-clock time of the kernel call over n."""
         outputs = allocate_outputs(len(signals), len(observer.state_names))

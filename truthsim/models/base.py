@@ -7,7 +7,8 @@ A truth model is a continuous-time ODE ``dx/dt = f(t, x, control)`` that the loo
 holding the control constant (zero-order hold), or — for the discrete reference truth — a map
 ``x_{k+1} = F(x_k, control_k)``. After the run, the model turns the sampled states into the
 ground-truth DataFrame. Its column names are shared: the observers' state names (``"sideslip
-[rad]"`` …, :mod:`observers.log`) so metrics match estimate to truth by name, the pose and input
+[rad]"`` …, :mod:`observers.logs.tables`) so metrics match estimate to truth by name, the pose and
+input
 columns below (every truth frame has them), and the model's own further columns, which it declares
 in :attr:`TruthModel.signals`.
 
@@ -27,10 +28,10 @@ from typing import TYPE_CHECKING, ClassVar
 import numpy as np
 import pandas as pd
 
-from checks import positive
 from maneuvers.base import VehiclePose
-from observers import log as cols
 from observers.model import SingleTrackParameters
+from truthsim.core import signal_names as cols
+from truthsim.core.checks import positive
 from truthsim.errors import ConfigError
 
 if TYPE_CHECKING:

@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING
 
-from observers.registry import EntryPointRegistry
+from truthsim.core.plugins import EntryPointRegistry
 from truthsim.errors import ConfigError
 from truthsim.models.base import RoadBank, TruthModel
 

@@ -21,8 +21,8 @@ import numpy as np
 import pandas as pd
 
 from maneuvers.base import VehiclePose
-from observers import log as cols
 from observers.model import SingleTrackParameters, single_track_derivatives
+from truthsim.core import signal_names as cols
 from truthsim.models.base import (
     POSITION_X,
     POSITION_Y,

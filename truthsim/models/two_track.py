@@ -154,10 +154,10 @@ import numpy as np
 import pandas as pd
 from scipy.optimize import brentq
 
-from checks import non_negative, positive
 from maneuvers.base import VehiclePose
-from observers import log as cols
 from observers.model import SingleTrackParameters
+from truthsim.core import signal_names as cols
+from truthsim.core.checks import non_negative, positive
 from truthsim.errors import ConfigError
 from truthsim.models.base import (
     POSITION_X,
@@ -661,7 +661,8 @@ class TwoTrackModel(TruthModel):
         ``steer_angle_difference``: δ_FL − δ_FR [rad] per sample (:class:`ControlInput`),
         None for none.
 
-        Core columns (:data:`observers.log.CORE_TRUTH_COLUMNS`): sideslip β = atan2(v_y, v_x)
+        Core columns (:data:`truthsim.core.signal_names.CORE_TRUTH_COLUMNS`): sideslip β =
+        atan2(v_y, v_x)
         (= atan(v_y/v_x) when driving forward); yaw_rate; lateral_acceleration
         a_y = v̇_y + v_x r; sideslip_rate β̇ = (v_x v̇_y − v_y v̇_x) / max(v_x² + v_y², v_low²);
         yaw_acceleration ṙ; steer_angle = mean road-wheel angle of the front wheels;

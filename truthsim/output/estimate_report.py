@@ -2,11 +2,11 @@
 
     OBSERVER.csv               the estimates (ObserverRun.columns), then ``gap [-]``
                                (0; 1 predicted through a gap before this sample; 2 the
-                               observer re-initialised here — observers.resample)
+                               observer re-initialised here — observers.logs.resample)
     OBSERVER_metrics.txt       the metrics that apply (NaN ones left out)
-    checks.md                  the plausibility checks (observers.plausibility)
+    checks.md                  the plausibility checks (observers.logs.plausibility)
     OBSERVER_consistency.md    NIS against its χ² band, excitation, inconsistent segments
-                               (observers.consistency): what the run says without truth
+                               (observers.truth_free.consistency): what the run says without truth
     OBSERVER_nis.png           NIS over time with its band, and the axle slip angles
 
 matplotlib is imported only when a figure is drawn (``truthsim --help`` stays fast).
@@ -20,10 +20,10 @@ from pathlib import Path
 import numpy as np
 from scipy.stats import chi2
 
-from observers import log as cols
-from observers.consistency import EXCITATION_SLIP, MIN_SEGMENT, WINDOW, Consistency
-from observers.plausibility import findings_markdown
-from observers.resample import GAP
+from observers.logs.plausibility import findings_markdown
+from observers.logs.resample import GAP
+from observers.truth_free.consistency import EXCITATION_SLIP, MIN_SEGMENT, WINDOW, Consistency
+from truthsim.core import signal_names as cols
 from truthsim.output.files import atomic_write, inside, write_frame, write_text
 from truthsim.pipeline.estimate import EstimateResult
 from truthsim.pipeline.metrics import OBSERVER_METRICS
@@ -63,7 +63,7 @@ def write_estimate(result: EstimateResult, folder: Path, *, figures: bool = True
 
 
 def consistency_markdown(result: EstimateResult, figure: Path | None) -> str:
-    """The no-truth report (observers.consistency) as markdown."""
+    """The no-truth report (observers.truth_free.consistency) as markdown."""
     c = result.consistency
     time, updated = c.time, result.estimates[cols.UPDATED]
     duration = float(time[-1] - time[0]) if time.size > 1 else 0.0

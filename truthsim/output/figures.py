@@ -54,9 +54,9 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from maneuvers import StepSteer
-from observers import log as cols
 from observers.base import ObserverRun
-from observers.divergence import DIVERGED
+from observers.truth_free.divergence import DIVERGED
+from truthsim.core import signal_names as cols
 from truthsim.models.base import POSITION_X, POSITION_Y, AxleSignals
 from truthsim.output.files import atomic_write
 from truthsim.pipeline.metrics import (
@@ -249,7 +249,8 @@ def _column(frame, name: str) -> np.ndarray | None:
 
 def _aligned_runs(case_run: CaseRun) -> dict[str, ObserverRun]:
     """The observer runs that have one sample per truth row (all of them, from the runner)
-    and did not diverge (a diverged run is not drawn as an estimate: observers/divergence.py)."""
+    and did not diverge (a diverged run is not drawn as an estimate:
+    observers/truth_free/divergence.py)."""
     n = len(case_run.truth)
     return {
         label: run

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from observers.divergence import DIVERGED
+from observers.truth_free.divergence import DIVERGED
 from truthsim.output.files import inside, write_frame, write_text
 from truthsim.pipeline import metrics
 from truthsim.pipeline.metrics import METRICS, mean_over_seeds

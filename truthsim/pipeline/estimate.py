@@ -6,9 +6,10 @@
 Every step but the wiring lives in :mod:`observers` (channels, sources, resample,
 plausibility, consistency): it runs on a real car's log without any simulator code. This is
 what ``truthsim estimate`` and :func:`truthsim.api.estimate` call. A plausibility error (or a
-warning with ``strict``) raises :class:`observers.plausibility.PlausibilityError` before the
-observer runs, so nothing is written; a run that diverged (:mod:`observers.divergence`) raises
-:class:`observers.divergence.DivergenceError` before anything is scored or written.
+warning with ``strict``) raises :class:`observers.logs.plausibility.PlausibilityError` before the
+observer runs, so nothing is written; a run that diverged (:mod:`observers.truth_free.divergence`)
+raises
+:class:`observers.truth_free.divergence.DivergenceError` before anything is scored or written.
 """
 
 from __future__ import annotations
@@ -20,18 +21,19 @@ from pathlib import Path
 import numpy as np
 
 from observers.base import Observer, ObserverRun
-from observers.channels import ChannelMap, load_channel_map
-from observers.consistency import Consistency, consistency
-from observers.divergence import require_no_divergence
-from observers.plausibility import (
+from observers.estimators.gapped_runs import run_with_gaps
+from observers.logs.channels import ChannelMap, load_channel_map
+from observers.logs.plausibility import (
     Finding,
     check_signals,
     check_source,
     check_truth,
     raise_on_errors,
 )
-from observers.resample import GAP, GapSettings, PreparedLog, prepare_log, run_with_gaps
-from observers.sources import read_source
+from observers.logs.resample import GAP, GapSettings, PreparedLog, prepare_log
+from observers.logs.sources import read_source
+from observers.truth_free.consistency import Consistency, consistency
+from observers.truth_free.divergence import require_no_divergence
 from truthsim.pipeline.metrics import MetricSettings, RunContext, score
 
 DEFAULT_GAPS = GapSettings()
@@ -93,7 +95,7 @@ def estimate_log(
     keep_run: bool = True,
 ) -> EstimateResult:
     """Check, run and score ``observer`` on the log at ``path`` (module docstring);
-    ``smooth``: the RTS-smoothed run (:mod:`observers.rts`) instead of the causal one;
+    ``smooth``: the RTS-smoothed run (:mod:`observers.estimators.rts`) instead of the causal one;
     ``keep_run=False`` lets the run (and its covariances) go once the estimates, metrics and
     consistency summary are made."""
     say = progress or (lambda message: None)

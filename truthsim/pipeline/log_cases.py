@@ -1,13 +1,15 @@
 """A suite's log cases: every observer on a recorded log, scored against its truth channels.
 
 A log case (:class:`~truthsim.pipeline.suite.LogCase`) is read through its channel map once
-(:func:`observers.sources.read_source`), cut to its span, and put on each observer's grid as
-``truthsim estimate`` does (:func:`observers.resample.prepare_log`, plausibility checks,
-:func:`observers.resample.run_with_gaps`). Scored: the map's truth channels, except a truth
+(:func:`observers.logs.sources.read_source`), cut to its span, and put on each observer's grid as
+``truthsim estimate`` does (:func:`observers.logs.resample.prepare_log`, plausibility checks,
+:func:`observers.estimators.gapped_runs.run_with_gaps`). Scored: the map's truth channels, except a
+truth
 channel that reads the same file channel as a measured signal — a map's ``truth: yaw_rate``
 naming the gyro is the measurement itself, and an observer's filtered r would be scored
 against its own input (:func:`scored_truth_columns`). A run that diverged is not scored
-(:mod:`observers.divergence`), as in a simulated case. The case values of its row: ``truth``
+(:mod:`observers.truth_free.divergence`), as in a simulated case. The case values of its row:
+``truth``
 is ``log``, the peak lateral acceleration is the measured one, the columns of a simulated
 road and tyres (cone hits, road friction, friction use) are empty, ``outcome`` is
 ``completed``.
@@ -24,14 +26,15 @@ import numpy as np
 import pandas as pd
 
 import maneuvers
-from observers import log as cols
 from observers.base import Observer
-from observers.channels import ChannelMap, load_channel_map
-from observers.divergence import find_divergence, status_columns
+from observers.estimators.gapped_runs import run_with_gaps
+from observers.logs.channels import ChannelMap, load_channel_map
+from observers.logs.plausibility import check_signals, check_source, raise_on_errors
+from observers.logs.resample import GapSettings, median_interval, prepare_log
+from observers.logs.sources import SourceLog, read_source
 from observers.model import SingleTrackParameters
-from observers.plausibility import check_signals, check_source, raise_on_errors
-from observers.resample import GapSettings, median_interval, prepare_log, run_with_gaps
-from observers.sources import SourceLog, read_source
+from observers.truth_free.divergence import find_divergence, status_columns
+from truthsim.core import signal_names as cols
 from truthsim.errors import ConfigError
 from truthsim.models.base import TruthSignals
 from truthsim.pipeline.metrics import MetricSettings, RunContext, result_values

@@ -29,7 +29,8 @@ the filter made an update — the *scored* samples):
   its static reference value.
 
 A metric that does not apply (no truth for it, a state the observer does not estimate) is NaN.
-A run that diverged (:mod:`observers.divergence`) is not scored: its row's ``observer_status``
+A run that diverged (:mod:`observers.truth_free.divergence`) is not scored: its row's
+``observer_status``
 is ``diverged``, ``divergence`` says where and why, and its observer metrics are NaN.
 A run that lost control (the ``outcome`` column, :mod:`truthsim.pipeline.simulate`) is scored on
 its truth up to the loss of control.
@@ -44,9 +45,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from checks import near_miss, non_negative
-from observers import log as cols
 from observers.base import ObserverRun
+from truthsim.core import signal_names as cols
+from truthsim.core.checks import near_miss, non_negative
 from truthsim.errors import ConfigError
 from truthsim.models.base import TruthSignals
 
@@ -261,7 +262,8 @@ def mahalanobis_outlier_share(context: RunContext) -> float:
     if not np.any(with_truth):
         return math.nan
     distances = distance[with_truth]
-    if not np.all(np.isfinite(distances)):  # no covariances (observers.batch) or broken
+    # no covariances (observers.estimators.many_logs) or broken
+    if not np.all(np.isfinite(distances)):
         return math.nan
     cutoff = mahalanobis_cutoff(dimension, context.settings.confidence)
     return float(np.mean(distances > cutoff))
@@ -383,8 +385,9 @@ METRICS: tuple[Metric, ...] = (
            _case_value("outcome"), "every observer (a case value)", summary="first",
            kind="case", in_markdown=False),
     Metric("observer_status", "observer status",
-           "ok, or diverged (observers/divergence.py): then this row's observer metrics are "
-           "empty", "-", 0, _case_value("observer_status"), "every observer (set by the runner)",
+           "ok, or diverged (observers/truth_free/divergence.py): then this row's observer "
+           "metrics are empty", "-", 0, _case_value("observer_status"),
+           "every observer (set by the runner)",
            summary="first", kind="case", in_markdown=False),
     Metric("divergence", "divergence",
            "where and why the observer diverged: sample, time and rule (empty: ok)", "-", 0,
@@ -412,7 +415,7 @@ def metric(name: str) -> Metric:
 def result_values(context: RunContext, diverged: bool) -> dict[str, float | str]:
     """Every :data:`METRICS` column of one run, by name; a diverged run's observer metrics
     are NaN (empty in results.csv): a diverged run is not an estimate to score
-    (:mod:`observers.divergence`). Its case values are kept, ``observer_status`` and
+    (:mod:`observers.truth_free.divergence`). Its case values are kept, ``observer_status`` and
     ``divergence`` among them."""
     return {
         m.name: (math.nan if diverged and m.kind == "observer" else m.compute(context))

@@ -19,11 +19,11 @@ import numpy as np
 import pandas as pd
 
 import maneuvers
-from observers import log as cols
 from observers.base import Observer, ObserverRun
-from observers.batch import run_many
-from observers.divergence import find_divergence, status_columns
-from observers.registry import get_observer
+from observers.estimators.many_logs import run_many
+from observers.installed import get_observer
+from observers.truth_free.divergence import find_divergence, status_columns
+from truthsim.core import signal_names as cols
 from truthsim.errors import ConfigError, SimulationError
 from truthsim.models.base import POSITION_X, POSITION_Y, YAW_ANGLE, RoadBank, TruthModel
 from truthsim.models.registry import make_truth_model
@@ -122,12 +122,14 @@ def run_suite(
     warn(message) for each truth warning (:mod:`truthsim.pipeline.truth_checks`), which also
     goes in results.csv, for each run that lost control (the ``outcome`` column; the
     metrics of such a run are computed on its truth up to the loss of control), and for each
-    observer run that diverged (:mod:`observers.divergence`; its row's ``observer_status`` is
+    observer run that diverged (:mod:`observers.truth_free.divergence`; its row's
+    ``observer_status`` is
     ``diverged`` and its observer metrics are empty).
 
     batched: evaluate the (case, seed) runs together — the truths of each truth model that
     can be integrated as a batch in one :func:`~truthsim.pipeline.batch.simulate_many` call,
-    each observer over all logs in one :func:`~observers.batch.run_many` call. The noise
+    each observer over all logs in one :func:`~observers.estimators.many_logs.run_many` call. The
+    noise
     draws and the observers' arithmetic are the same as run by run; a batched 7-DOF truth
     differs from its single run within the integration tolerance (one step size for the
     batch, :mod:`truthsim.pipeline.batch`), so the scores do too, at that level.

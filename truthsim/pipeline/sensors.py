@@ -3,7 +3,7 @@ errors.
 
 Yaw-rate gyro and lateral accelerometer with white Gaussian noise (σ = 1 deg/s and
 0.5 m/s² by default), optional noise on the steering-angle sensor and on the speed signal.
-The output is a measurement log in the format of :mod:`observers.log` — exactly what a real
+The output is a measurement log in the format of :mod:`observers.logs.tables` — exactly what a real
 car's logger would give an observer. The error model (:class:`SensorSettings`, every error
 but the two noise levels off by default; equations, units and keys on the docs page
 ``docs/models/sensor-errors.md``), channel by channel, with t the sample time::
@@ -53,8 +53,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from observers import log as cols
-from observers.log import with_truth
+from observers.logs.tables import with_truth
+from truthsim.core import signal_names as cols
 from truthsim.models.base import ROAD_BANK_ANGLE, ROLL_ANGLE, STEER_ANGLE_COMMAND
 from truthsim.sensor_settings import (
     SENSOR_KEYS,
@@ -83,7 +83,7 @@ EXACT_SIDESLIP = "exact_sideslip [rad]"
 
 
 def measure(truth: pd.DataFrame, settings: SensorSettings, seed: int | tuple) -> pd.DataFrame:
-    """Sample the sensors from a truth frame; returns a log (``observers.log`` format).
+    """Sample the sensors from a truth frame; returns a log (``observers.logs.tables`` format).
 
     The steering-angle sensor reads the commanded road-wheel angle (the process noise of
     docs/models/truth-models.md is unknown to the car's sensors); the accelerometer the lateral
@@ -203,7 +203,7 @@ def log_with_reference(
 ) -> pd.DataFrame:
     """A log as ``truthsim simulate`` and the suites' time series write it: the sensor
     columns, then every column of the scoring ``reference`` prefixed ``true_``
-    (:func:`observers.log.with_truth`) — so ``true_sideslip`` is what the observers are
+    (:func:`observers.logs.tables.with_truth`) — so ``true_sideslip`` is what the observers are
     scored against, as a real log's INS channel is — and, when the reference is not the truth
     itself, the true sideslip as :data:`EXACT_SIDESLIP` (not read as truth by any scoring)."""
     written = with_truth(log, reference)

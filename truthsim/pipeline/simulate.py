@@ -29,8 +29,8 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from checks import non_negative, positive
 from maneuvers.base import Maneuver
+from truthsim.core.checks import non_negative, positive
 from truthsim.errors import ConfigError, SimulationError
 from truthsim.models.base import (
     STEER_ANGLE_COMMAND,

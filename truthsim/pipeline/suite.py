@@ -76,8 +76,8 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from checks import near_miss, number
 from truthsim.config import read_yaml
+from truthsim.core.checks import near_miss, number
 from truthsim.errors import ConfigError
 from truthsim.models.base import RoadBank
 from truthsim.models.registry import get_truth_model, truth_model_names
@@ -363,11 +363,11 @@ def sampling_warnings(
     sample_rate: float, observers: Sequence[ObserverEntry], where: str
 ) -> list[str]:
     """The warning ``truthsim estimate`` gives a log sampled far coarser than its observer's
-    time step (:func:`observers.plausibility.check_source`: an interval above
+    time step (:func:`observers.logs.plausibility.check_source`: an interval above
     ``COARSE_INTERVAL_FACTOR`` × the step), given before a suite or study simulates logs at
     ``sample_rate`` [Hz]; one sentence per time step, naming the observers."""
-    from observers.plausibility import COARSE_INTERVAL_FACTOR
-    from observers.registry import get_observer
+    from observers.installed import get_observer
+    from observers.logs.plausibility import COARSE_INTERVAL_FACTOR
 
     interval = 1.0 / sample_rate
     by_step: dict[float, list[str]] = {}
@@ -485,7 +485,7 @@ def with_resolved_paths(observers: list[ObserverEntry], base_dir: Path) -> list[
     """The entries with each relative file setting (an observer's ``path_settings``, e.g.
     ``learned-sideslip``'s ``model``) made a path from ``base_dir``, the suite file's folder;
     an unregistered or broken observer is left as it is (the run names it)."""
-    from observers.registry import get_observer
+    from observers.installed import get_observer
 
     resolved = []
     for entry in observers:

@@ -25,7 +25,7 @@ import numpy as np
 import pandas as pd
 
 from maneuvers import Maneuver, SteeringTrace
-from observers import log as cols
+from truthsim.core import signal_names as cols
 from truthsim.models.base import TARGET_SPEED, TruthModel
 from truthsim.vehicle import GRAVITY
 

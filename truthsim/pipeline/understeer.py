@@ -27,9 +27,9 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from checks import number, positive
 from maneuvers import RampSteer
-from observers import log as cols
+from truthsim.core import signal_names as cols
+from truthsim.core.checks import number, positive
 from truthsim.errors import ConfigError
 from truthsim.models.base import TruthModel
 from truthsim.pipeline.simulate import SimulationSettings, simulate

@@ -6,9 +6,10 @@ noise and bias, observer-model mismatch), as a full grid or a seeded random / La
 sample. Each point runs several seeds (:mod:`truthsim.study.run`); the points run in worker
 processes or on Dask (:mod:`truthsim.study.execute`) and are kept durably as they finish, so
 a study resumes after a kill (:mod:`truthsim.study.store`). The report
-(:mod:`truthsim.study.report`) answers "up to which a_y / (μ g) can this observer be
+(:mod:`truthsim.study.report_files`) answers "up to which a_y / (μ g) can this observer be
 trusted?" with the regime map and breakdown points (:mod:`truthsim.study.analysis`), checks
-the filters' covariances by Monte Carlo (:mod:`truthsim.study.consistency`), and shows the
+the filters' covariances by Monte Carlo (:mod:`truthsim.study.monte_carlo_consistency`), and shows
+the
 mismatch matrix and factor effects.
 
     from truthsim.study import load_study, run_study, write_report
@@ -17,7 +18,7 @@ mismatch matrix and factor effects.
 
 from truthsim.study.design import Study, builtin_studies, load_study, study_from_mapping
 from truthsim.study.execute import StudyResult, run_study
-from truthsim.study.report import write_report
+from truthsim.study.report_files import write_report
 
 __all__ = [
     "Study",

@@ -54,8 +54,8 @@ from typing import Any
 
 import numpy as np
 
-from checks import near_miss, number
 from truthsim.config import read_yaml
+from truthsim.core.checks import near_miss, number
 from truthsim.errors import ConfigError
 from truthsim.pipeline.budget import MAX_DESIGN_POINTS, MAX_SEEDS
 from truthsim.pipeline.metrics import METRICS_BY_NAME

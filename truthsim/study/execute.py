@@ -54,7 +54,7 @@ from truthsim.study.run import (
 from truthsim.study.store import STORE_FILES, STORE_NAME, RunStore, StoreLock
 from truthsim.worker_process import start_worker
 
-#: the report files of a study folder besides its store and figures (truthsim.study.report)
+#: the report files of a study folder besides its store and figures (truthsim.study.report_files)
 REPORT_FILES = ("results.csv", "results.parquet", "consistency.csv", "breakdown.csv", "study.md")
 #: how long joining a Dask scheduler may take [s]
 DASK_CONNECT_TIMEOUT_S = 10.0
@@ -75,7 +75,8 @@ class StudyInterrupted(KeyboardInterrupt):
 class StudyResult:
     """A finished study: ``results`` (one row per point, observer and seed),
     ``consistency`` (one row per point and observer: ANEES/ANIS), ``series`` (point label ->
-    observer label -> (5, k) array, :meth:`~truthsim.study.consistency.Consistency.series`), and
+    observer label -> (5, k) array,
+    :meth:`~truthsim.study.monte_carlo_consistency.Consistency.series`), and
     how it ran."""
 
     study: Study

@@ -1,4 +1,4 @@
-"""A study's figures (:mod:`truthsim.study.report`): regime map, mismatch matrix, ANEES over
+"""A study's figures (:mod:`truthsim.study.report_files`): regime map, mismatch matrix, ANEES over
 time, main effects. matplotlib is imported here only, with the file-only Agg backend."""
 
 from __future__ import annotations
@@ -21,8 +21,8 @@ from truthsim.study.analysis import (  # noqa: E402
     mismatch_axes,
     mismatch_matrix,
 )
-from truthsim.study.consistency import chi2_interval  # noqa: E402
 from truthsim.study.execute import StudyResult  # noqa: E402
+from truthsim.study.monte_carlo_consistency import chi2_interval  # noqa: E402
 
 ROWS = (
     (("beta_rmse_deg",), "β RMSE [deg]"),

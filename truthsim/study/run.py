@@ -7,7 +7,8 @@ the point's key), as a suite case's come from its name
 (:func:`truthsim.pipeline.runner.case_seeds`).
 
 A run that fails — the truth's solver gives up, an observer raises or diverges
-(:mod:`observers.divergence`: its metrics are then empty and it is left out of the consistency
+(:mod:`observers.truth_free.divergence`: its metrics are then empty and it is left out of the
+consistency
 summary) — is a row with ``status`` ``failed`` or ``diverged`` and its ``reason``, not the end
 of the study; a
 truth that lost control (low friction, a spin) is scored on the part before, with its outcome
@@ -29,10 +30,10 @@ import numpy as np
 
 from maneuvers import Maneuver
 from observers.base import ObserverRun
-from observers.batch import run_many
-from observers.divergence import find_divergence, status_columns
+from observers.estimators.many_logs import run_many
+from observers.installed import get_observer
 from observers.model import SingleTrackParameters
-from observers.registry import get_observer
+from observers.truth_free.divergence import find_divergence, status_columns
 from truthsim.errors import ConfigError
 from truthsim.models.base import TruthModel
 from truthsim.models.registry import make_truth_model
@@ -47,8 +48,8 @@ from truthsim.pipeline.sensors import (
 )
 from truthsim.pipeline.simulate import SimulationResult, SimulationSettings, simulate_with_outcome
 from truthsim.pipeline.truth_checks import truth_warnings
-from truthsim.study.consistency import monte_carlo_consistency
 from truthsim.study.design import SENSOR_KEY_FACTORS, Point, Study
+from truthsim.study.monte_carlo_consistency import monte_carlo_consistency
 from truthsim.study.steering import steering_for_lateral_acceleration
 from truthsim.vehicle import (
     GRAVITY,

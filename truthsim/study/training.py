@@ -6,12 +6,12 @@ study`` makes them: a domain-randomised design over road friction, sensor errors
 amplitudes) or a real log with a sideslip truth channel. The label is the sideslip the
 observers would be scored against (:func:`~truthsim.pipeline.sensors.scoring_reference`: the
 truth, or its INS-like copy), the inputs the sensor log. Each run becomes the causal window
-features of :func:`observers.learned_sideslip.window_features`; samples below the minimum
+features of :func:`observers.estimators.learned_sideslip.window_features`; samples below the minimum
 speed, without a label, or within the first window (the padded start) are left out; every
 simulated run is also learned mirrored (δ, r, a_y, β negated), so left and right turns count
 alike (a recorded log is not: its car's asymmetries are its own).
 
-The regressor is :class:`observers.learned_sideslip.ResidualBoosting`: a ridge regression
+The regressor is :class:`observers.estimators.learned_sideslip.ResidualBoosting`: a ridge regression
 on the standardised features plus scikit-learn's ``HistGradientBoostingRegressor`` on its
 residual (fixed hyper-parameters :data:`RIDGE_ALPHA`, :data:`BOOSTING_SETTINGS`, seeded). The
 linear part carries the single-track physics the features encode and extrapolates with it;
@@ -29,9 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from observers import log as cols
-from observers.channels import ChannelMap, load_channel_map
-from observers.learned_sideslip import (
+from observers.estimators.learned_sideslip import (
     FEATURES,
     MODEL_FORMAT,
     SIGNALS,
@@ -41,8 +39,10 @@ from observers.learned_sideslip import (
     window_features,
     window_samples,
 )
-from observers.resample import median_interval, prepare_log
-from observers.sources import read_source
+from observers.logs.channels import ChannelMap, load_channel_map
+from observers.logs.resample import median_interval, prepare_log
+from observers.logs.sources import read_source
+from truthsim.core import signal_names as cols
 from truthsim.errors import ConfigError
 from truthsim.output.files import atomic_write
 from truthsim.pipeline.log_cases import span_rows
@@ -104,7 +104,7 @@ def log_run(
     to_s: float | None = None,
 ) -> LabelledRun:
     """A real log as a labelled run: read through the map, on its own median sample interval
-    (short gaps interpolated, :mod:`observers.resample`), cut to the span; ConfigError when the
+    (short gaps interpolated, :mod:`observers.logs.resample`), cut to the span; ConfigError when the
     map names no sideslip truth channel."""
     channel_map = (
         load_channel_map(channels) if isinstance(channels, str | Path) else channels

@@ -20,7 +20,7 @@ def add_command(
     p.add_argument("observer", help="registered observer name")
     p.add_argument("--on", required=True, help="a log file (CSV, Parquet, MDF4, ROS 2 bag) or "
                    "a suite (built-in name or YAML file)")  # fmt: skip
-    p.add_argument("--channels", help="channel map YAML of the log (observers/channels.py)")
+    p.add_argument("--channels", help="channel map YAML of the log (observers/logs/channels.py)")
     p.add_argument("--vehicle", help="built-in name or YAML file (required with a log)")
     p.add_argument("--trials", type=whole_number(1), default=100, help="trials in all")
     p.add_argument("--seed", type=whole_number(0), default=0, help="seed of the sampler")

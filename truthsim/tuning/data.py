@@ -20,11 +20,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from observers import log as cols
 from observers.base import Observer, ObserverRun
-from observers.channels import ChannelMap
+from observers.estimators.gapped_runs import run_with_gaps
+from observers.logs.channels import ChannelMap
+from observers.logs.resample import PreparedLog
 from observers.model import SingleTrackParameters
-from observers.resample import PreparedLog, run_with_gaps
+from truthsim.core import signal_names as cols
 from truthsim.errors import ConfigError
 from truthsim.pipeline.estimate import check_log
 from truthsim.pipeline.suite import Suite

@@ -34,9 +34,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from checks import near_miss
-from observers import log as cols
 from observers.base import ObserverRun
+from truthsim.core import signal_names as cols
+from truthsim.core.checks import near_miss
 from truthsim.errors import ConfigError
 from truthsim.pipeline.metrics import MetricSettings, RunContext, rmse_deg
 

@@ -14,7 +14,8 @@ on every case (:mod:`truthsim.tuning.data`) and scores it with the objective
 (:mod:`truthsim.tuning.objectives`); on a suite the trial's value is the mean over its
 (case, seed) runs. A trial is *failed* (recorded, with its reason, never a crash) when the
 settings are refused (a constraint between them), a run diverges
-(:func:`observers.divergence.find_divergence`) or the objective is not finite; the sampler
+(:func:`observers.truth_free.divergence.find_divergence`) or the objective is not finite; the
+sampler
 is told +inf for it, so TPE counts it among the worst trials and draws away from its
 settings (a trial ignored instead would leave TPE drawing there again: on the real log most
 of the paper filter's random first trials diverge).
@@ -55,8 +56,8 @@ from observers.base import (
     search_space,
     settings_with,
 )
-from observers.divergence import find_divergence
-from observers.registry import get_observer
+from observers.installed import get_observer
+from observers.truth_free.divergence import find_divergence
 from truthsim.errors import ConfigError
 from truthsim.pipeline.metrics import MetricSettings
 from truthsim.tuning.data import (

@@ -25,7 +25,7 @@ def add_commands(sub, finite_number) -> None:
     ):
         p = sub.add_parser(command, help=help_text, names=("vehicles",))
         p.add_argument("--log", required=True, help="CSV, Parquet or MDF4 log")
-        p.add_argument("--channels", help="channel map YAML (observers/channels.py)")
+        p.add_argument("--channels", help="channel map YAML (observers/logs/channels.py)")
         p.add_argument("--vehicle", required=True, help="built-in name or YAML file")
         p.add_argument("--from-s", type=finite_number, help="span start [s, log time]")
         p.add_argument("--to-s", type=finite_number, help="span end [s, log time]")

@@ -52,7 +52,7 @@ import numpy as np
 import pandas as pd
 from scipy.optimize import least_squares
 
-from checks import near_miss
+from truthsim.core.checks import near_miss
 from truthsim.errors import ConfigError
 from truthsim.models.two_track_kernel import TwoTrackKernel, integrate_held_controls
 from truthsim.twin.replay import (

@@ -19,7 +19,7 @@ import shlex
 import sys
 from pathlib import Path
 
-from observers.channels import ChannelMap
+from observers.logs.channels import ChannelMap
 from truthsim.errors import ConfigError
 from truthsim.output.figures import save_figure
 from truthsim.output.files import atomic_write, output_folder, write_frame, write_text

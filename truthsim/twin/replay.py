@@ -1,7 +1,7 @@
 """Replay a real car's log on the 7-DOF truth: the twin driven by the measured steer and speed.
 
-Inputs taken from the log (through its channel map, :mod:`observers.channels`), on the log's
-own time grid (:func:`observers.resample.prepare_log`):
+Inputs taken from the log (through its channel map, :mod:`observers.logs.channels`), on the log's
+own time grid (:func:`observers.logs.resample.prepare_log`):
 
 * the road-wheel steer angle: the mean of the two front wheels' angles when the map names
   them (``inputs: steer_angle_front_left / _right``), with their difference δ_FL − δ_FR
@@ -45,10 +45,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from observers import log as cols
-from observers.channels import ChannelMap, load_channel_map
-from observers.resample import median_interval, prepare_log
-from observers.sources import read_source
+from observers.logs.channels import ChannelMap, load_channel_map
+from observers.logs.resample import median_interval, prepare_log
+from observers.logs.sources import read_source
+from truthsim.core import signal_names as cols
 from truthsim.errors import ConfigError, SimulationError
 from truthsim.models.base import (
     STEER_ANGLE_COMMAND,

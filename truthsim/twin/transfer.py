@@ -21,8 +21,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from observers.channels import ChannelMap, load_channel_map
-from observers.registry import get_observer, observer_names
+from observers.installed import get_observer, observer_names
+from observers.logs.channels import ChannelMap, load_channel_map
 from truthsim.errors import ConfigError
 from truthsim.output.figures import save_figure
 from truthsim.output.files import output_folder, write_frame, write_text

@@ -2,7 +2,7 @@
 (docs/models/observers.md).
 
 State x = [β, r, β̇, ṙ] with the same Euler model, measurements and noise as ``adaptive-ekf``
-(:mod:`observers.adaptive_ekf`), but CF and CR are constants — by default 20 % below the
+(:mod:`observers.estimators.adaptive_ekf`), but CF and CR are constants — by default 20 % below the
 nominal values, as in the paper's comparison.
 """
 
@@ -12,7 +12,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from observers import log as cols
 from observers.base import check_setting_bounds, setting
 from observers.ekf import ExtendedKalmanFilter
 from observers.kernels.single_track import (
@@ -28,6 +27,7 @@ from observers.model import (
     STIFFNESS_FRACTION_BOUNDS,
     sensor_noise_covariance,
 )
+from truthsim.core import signal_names as cols
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,4 @@
-"""Signal names and the measurement-log format observers read (also a real car's log).
+"""The measurement-log format observers read (also a real car's log), and its checks.
 
 A log is a table, one row per sample, with these columns (SI units in brackets)::
 
@@ -23,40 +23,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-TIME = "t [s]"
-STEER_ANGLE = "steer_angle [rad]"
-SPEED = "speed [m/s]"
-YAW_RATE = "yaw_rate [rad/s]"
-LATERAL_ACCELERATION = "lateral_acceleration [m/s^2]"
-SIDESLIP = "sideslip [rad]"
-SIDESLIP_RATE = "sideslip_rate [rad/s]"
-YAW_ACCELERATION = "yaw_acceleration [rad/s^2]"
-CORNERING_STIFFNESS_FRONT = "cornering_stiffness_front [N/rad]"
-CORNERING_STIFFNESS_REAR = "cornering_stiffness_rear [N/rad]"
-FRICTION_COEFFICIENT = "friction_coefficient [-]"
-#: track-ekf's sensor-offset states (observers.track_ekf)
-ACCELEROMETER_OFFSET = "accelerometer_offset [m/s^2]"
-STEER_OFFSET = "steer_offset [rad]"
-
-#: the columns every log must have, in this order
-LOG_COLUMNS = (TIME, STEER_ANGLE, SPEED, YAW_RATE, LATERAL_ACCELERATION)
-#: the ground-truth columns every truth model produces
-CORE_TRUTH_COLUMNS = (
-    TIME,
-    SIDESLIP,
-    YAW_RATE,
-    LATERAL_ACCELERATION,
-    SIDESLIP_RATE,
-    YAW_ACCELERATION,
-    STEER_ANGLE,
-    SPEED,
-    CORNERING_STIFFNESS_FRONT,
-    CORNERING_STIFFNESS_REAR,
-)
-TRUE_PREFIX = "true_"
-#: columns of an observer's estimate table besides ``t [s]`` and the states (ObserverRun.to_frame)
-NIS = "nis [-]"
-UPDATED = "updated [-]"
+from truthsim.core.signal_names import LOG_COLUMNS, TIME, TRUE_PREFIX
 
 
 class LogError(ValueError):
@@ -158,7 +125,7 @@ def _required_columns(log: pd.DataFrame) -> np.ndarray | None:
 
 def read_log(path: str | Path, state_names: tuple[str, ...] | None = None) -> pd.DataFrame:
     """Read a CSV (also ``.csv.gz``) or Parquet log in this format and validate it strictly (a
-    NaN is an error here; ``truthsim estimate`` reads through :mod:`observers.sources`, where a
+    NaN is an error here; ``truthsim estimate`` reads through :mod:`observers.logs.sources`, where a
     NaN is a gap); returns its columns, the checked ones as float — all of them, or with
     ``state_names`` only the required ones and the truth columns of those states
     (:func:`truth_columns`; an hour-long log with every truth column then needs a fraction of

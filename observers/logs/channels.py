@@ -1,6 +1,6 @@
 """Channel maps: a foreign log's channel names, units and signs, read into our signals.
 
-Real logs do not use the column names and units of :mod:`observers.log`: a yaw rate called
+Real logs do not use the column names and units of :mod:`observers.logs.tables`: a yaw rate called
 ``yawRate`` in deg/s, a speed ``speedo_obd`` in km/h, a steering-wheel angle in degrees, time
 in milliseconds. A channel map says, for each signal, where it is and how to convert it; a
 map file (YAML) looks like this::
@@ -17,7 +17,7 @@ map file (YAML) looks like this::
       steer_angle_front_left: {channel: deltaFL, unit: rad}
       steer_angle_front_right: {channel: deltaFR, unit: rad}
 
-A ROS 2 bag (:mod:`observers.sources`) has topics of messages instead of channels: an entry
+A ROS 2 bag (:mod:`observers.logs.sources`) has topics of messages instead of channels: an entry
 names the topic and the field path inside its message, and ``time`` says which clock to use —
 each message's ``header.stamp`` (``source: header``) or the time the recorder received it
 (``source: receive``)::
@@ -42,7 +42,7 @@ value in SI units is ``sign * factor * raw / steering_ratio``; the factors are i
 :data:`UNITS` (exact: 1 deg = π/180 rad, 1 km/h = 1/3.6 m/s, 1 g = 9.80665 m/s², ISO 80000).
 
 A log whose channels already carry our names needs no map: ``yaw_rate [rad/s]`` (a column of
-:mod:`observers.log`), or ``yaw_rate`` with the unit ``rad/s`` stored beside it (an MDF4
+:mod:`observers.logs.tables`), or ``yaw_rate`` with the unit ``rad/s`` stored beside it (an MDF4
 channel's unit) — :func:`map_from_units` builds the map from the names and units it finds.
 """
 
@@ -54,9 +54,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from checks import near_miss, positive
-from observers import log as cols
-from observers.log import LogError
+from observers.logs.tables import LogError
+from truthsim.core import signal_names as cols
+from truthsim.core.checks import near_miss, positive
 
 #: factor to SI for each unit a quantity may be given in, by the kind of quantity
 UNITS: dict[str, dict[str, float]] = {
@@ -215,9 +215,9 @@ def _kind_of(name: str, column: str) -> str:
 
 def load_channel_map(path: str | Path) -> ChannelMap:
     """A channel map from a YAML file (module docstring), read by the project's one loader
-    (:mod:`checks.yaml_files`: ``1e1`` is a number, a key given twice is an error);
+    (:mod:`truthsim.core.yaml_files`: ``1e1`` is a number, a key given twice is an error);
     ChannelMapError naming the entry."""
-    from checks.yaml_files import read_yaml
+    from truthsim.core.yaml_files import read_yaml
 
     path = Path(path)
     if not path.is_file():

@@ -1,7 +1,8 @@
 """``ukf``: the unscented Kalman filter on the augmented single-track model of ``adaptive-ekf``
 (Reina & Messina 2019; docs/models/ukf.md).
 
-The model is that of :class:`~observers.adaptive_ekf.AdaptiveEKF`, not a copy of it: state
+The model is that of :class:`~observers.estimators.adaptive_ekf.AdaptiveEKF`, not a copy of it:
+state
 x = [β, r, β̇, ṙ, CF, CR], the paper's Euler step (Eq. 8) as f, Qd = Δt Bx Q Bxᵀ at the mean,
 h = [r, u β̇ + u r], R = diag(σ_gyro², σ_acc²), the same prior; the functions are those of
 :mod:`observers.kernels.single_track` (``adaptive_ekf_transition``, whose Jacobian the UKF
@@ -22,15 +23,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from observers.adaptive_ekf import AdaptiveEKF, AdaptiveEKFSettings
 from observers.base import check_setting_bounds
+from observers.estimators.adaptive_ekf import AdaptiveEKF, AdaptiveEKFSettings
 from observers.ukf import UKFOnEKFModel, UnscentedSettings
 
 
 @dataclass(frozen=True)
 class AdaptiveUKFSettings(UnscentedSettings, AdaptiveEKFSettings):
     """Settings of ``ukf``: every setting of ``adaptive-ekf``
-    (:class:`~observers.adaptive_ekf.AdaptiveEKFSettings`, same defaults and ranges), then
+    (:class:`~observers.estimators.adaptive_ekf.AdaptiveEKFSettings`, same defaults and ranges),
+    then
     the unscented transform's (:class:`~observers.ukf.UnscentedSettings`)."""
 
     def __post_init__(self) -> None:

@@ -30,9 +30,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.stats import chi2
 
-from observers import log as cols
 from observers.base import ObserverRun
 from observers.model import SingleTrackParameters
+from truthsim.core import signal_names as cols
 
 WINDOW = 1.0  # s
 CONFIDENCE = 0.95

@@ -1,6 +1,7 @@
 """``track-ukf``: the unscented Kalman filter on ``track-ekf``'s model (docs/models/ukf.md).
 
-The model is that of :class:`~observers.track_ekf.TrackEKF` (saturating axle curves with a
+The model is that of :class:`~observers.estimators.track_ekf.TrackEKF` (saturating axle curves with
+a
 friction state, a_y from the axle forces, accelerometer and steer offsets, stiffness and
 friction adapted only while excited; its module docstring derives it), not a copy of it: the
 functions of :mod:`observers.kernels.track`, called here from Python and compiled into
@@ -34,15 +35,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from observers.base import ObserverSettingsError
+from observers.estimators.track_ekf import TrackEKF, TrackEKFSettings
 from observers.kernels import track, unscented_models
-from observers.track_ekf import TrackEKF, TrackEKFSettings
 from observers.ukf import UKFOnEKFModel, UnscentedSettings
 
 
 @dataclass(frozen=True)
 class TrackUKFSettings(UnscentedSettings, TrackEKFSettings):
     """Settings of ``track-ukf``: every setting of ``track-ekf``
-    (:class:`~observers.track_ekf.TrackEKFSettings`, same defaults, ranges and constraints),
+    (:class:`~observers.estimators.track_ekf.TrackEKFSettings`, same defaults, ranges and
+    constraints),
     then the unscented transform's (:class:`~observers.ukf.UnscentedSettings`)."""
 
     def __post_init__(self) -> None:

@@ -3,10 +3,10 @@
 A ROS 2 bag (a folder with ``metadata.yaml``, or a single ``.mcap`` / ``.db3`` file) holds
 topics of serialised messages. A channel-map entry names a topic and the path of a numeric
 field inside its message (``{topic: /imu/data, field: angular_velocity.z, unit: rad/s}``,
-:mod:`observers.channels`); the map's ``time: {source: header}`` takes each message's
+:mod:`observers.logs.channels`); the map's ``time: {source: header}`` takes each message's
 ``header.stamp``, ``time: {source: receive}`` the time the recorder received it. Each entry
 becomes one channel with its own time (topics come at their own rates; putting them on one
-grid is :mod:`observers.resample`'s job), in seconds since the bag's first message.
+grid is :mod:`observers.logs.resample`'s job), in seconds since the bag's first message.
 
 Message types: the standard ROS 2 messages (``sensor_msgs/msg/Imu``,
 ``geometry_msgs/msg/TwistStamped``, ``std_msgs/msg/Float64``, ``nav_msgs/msg/Odometry``, …,
@@ -34,10 +34,10 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from checks import near_miss
-from observers import log as cols
-from observers.channels import ChannelMap, ChannelMapError, ChannelSpec
-from observers.log import LogError
+from observers.logs.channels import ChannelMap, ChannelMapError, ChannelSpec
+from observers.logs.tables import LogError
+from truthsim.core import signal_names as cols
+from truthsim.core.checks import near_miss
 
 #: file name endings of a ROS 2 bag stored as one file
 ROS_SUFFIXES = (".mcap", ".db3")
@@ -67,7 +67,7 @@ class _Unsupported(Exception):
 def read_bag(path: Path, channel_map: ChannelMap | None):
     """The map's topics and fields of the bag at ``path`` as SourceChannels (module
     docstring): (signals, truth, time description, inputs), each channel as (column,
-    channel, time [s], values [SI]) — :class:`observers.sources.SourceChannel`'s fields;
+    channel, time [s], values [SI]) — :class:`observers.logs.sources.SourceChannel`'s fields;
     inputs: the map's ``inputs:`` entries (a replay's per-wheel steer, a_x)."""
     try:
         from rosbags.rosbag2 import Reader

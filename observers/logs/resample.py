@@ -27,8 +27,8 @@ merged; no measurement is interpolated across a gap. Then:
   interpolated measurements there too, for the plausibility checks; the observer is not
   given them.)
 * a longer gap re-initialises the observer: grid points inside it are left out, and it starts
-  again from its prior at the first sample after the gap, marked 2 (:func:`run_with_gaps`
-  runs it segment by segment).
+  again from its prior at the first sample after the gap, marked 2
+  (:func:`observers.estimators.gapped_runs.run_with_gaps` runs it segment by segment).
 """
 
 from __future__ import annotations
@@ -38,11 +38,10 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from checks import positive
-from observers import log as cols
-from observers.base import Observer, ObserverRun
-from observers.log import LogError
-from observers.sources import SourceChannel, SourceLog
+from observers.logs.sources import SourceChannel, SourceLog
+from observers.logs.tables import LogError
+from truthsim.core import signal_names as cols
+from truthsim.core.checks import positive
 
 #: the column of the estimates that marks samples after a gap (module docstring)
 GAP = "gap [-]"
@@ -96,7 +95,8 @@ class MissingRun:
 class PreparedLog:
     """A log on the observer's grid (module docstring).
 
-    frame: :data:`observers.log.LOG_COLUMNS` then the truth columns (``true_`` prefix), one
+    frame: :data:`truthsim.core.signal_names.LOG_COLUMNS` then the truth columns (``true_``
+    prefix), one
     row per sample the observer gets; gap_marks (n,): 0, 1 (inside a short gap: predicted,
     no measurement) or 2 (re-initialised here, after a long gap); gaps, missing: what was
     found; resampled: whether the values were interpolated; time_step: h [s] (the log's
@@ -119,7 +119,7 @@ class PreparedLog:
         return self.gap_marks != PREDICTED
 
     def signals(self) -> np.ndarray:
-        """The (n, 5) array of :data:`observers.log.LOG_COLUMNS`."""
+        """The (n, 5) array of :data:`truthsim.core.signal_names.LOG_COLUMNS`."""
         return self.frame[list(cols.LOG_COLUMNS)].to_numpy(dtype=float)
 
     def truth(self) -> dict[str, np.ndarray]:
@@ -270,35 +270,3 @@ def segments(gap_marks: np.ndarray) -> list[slice]:
     starts = [0, *[int(i) for i in np.flatnonzero(gap_marks == REINITIALISED) if i > 0]]
     ends = [*starts[1:], len(gap_marks)]
     return [slice(a, b) for a, b in zip(starts, ends, strict=True)]
-
-
-def run_with_gaps(
-    observer: Observer, prepared: PreparedLog, *, smooth: bool = False
-) -> ObserverRun:
-    """Run the observer on a prepared log: once over the whole log when it has no
-    re-initialisation, else once per stretch (each from the prior), the runs joined.
-    smooth: each stretch through the RTS smoother (:func:`observers.rts.smooth`) instead."""
-    from observers.rts import smooth as smoothed
-
-    signals, measured = prepared.signals(), prepared.measured
-
-    def run(part: slice) -> ObserverRun:
-        if smooth:
-            return smoothed(observer, signals[part], measured[part])
-        return observer.run(signals[part], measured=measured[part])
-
-    parts = [run(part) for part in segments(prepared.gap_marks)]
-    if len(parts) == 1:
-        return parts[0]
-    total = sum(part.time.size for part in parts)
-    return ObserverRun(
-        observer=parts[0].observer,
-        state_names=parts[0].state_names,
-        time=np.concatenate([p.time for p in parts]),
-        states=np.concatenate([p.states for p in parts]),
-        covariances=np.concatenate([p.covariances for p in parts]),
-        innovations=np.concatenate([p.innovations for p in parts]),
-        innovation_covariances=np.concatenate([p.innovation_covariances for p in parts]),
-        updated=np.concatenate([p.updated for p in parts]),
-        seconds_per_step=sum(p.seconds_per_step * p.time.size for p in parts) / total,
-    )

@@ -1,6 +1,7 @@
 """The paper's adaptive EKF with an exact zero-order-hold discretisation (not the paper's).
 
-``adaptive-ekf`` (:mod:`observers.adaptive_ekf`) is kept exactly as published. Its Euler model
+``adaptive-ekf`` (:mod:`observers.estimators.adaptive_ekf`) is kept exactly as published. Its Euler
+model
 lags a continuous-time truth: β_{k+1} = β_k + Δt β̇_k with a rate β̇_k = f3(x_{k−1}, δ_{k−1}) one
 sample old, and h2 = u (β̇ + r) uses that old rate. On the sine passing manoeuvre this leaves a
 β floor of about 0.1 deg and biases CF low (docs/models/observers.md, a known floor). This observer
@@ -61,7 +62,8 @@ smallest whose truncation bound ‖Z‖^{N+1}/(N+2)! is below 2^−56. The scali
 steps of φ1(2Y) = (I + e^Y) φ1(Y)/2, e^{2Y} = (e^Y)², with e^Y = I + Y φ1(Y). At 80 km/h
 ‖AΔt‖∞ ≈ 0.09, so s = 0 and N = 9.
 
-Settings: those of ``adaptive-ekf`` (:class:`~observers.adaptive_ekf.AdaptiveEKFSettings`), so
+Settings: those of ``adaptive-ekf``
+(:class:`~observers.estimators.adaptive_ekf.AdaptiveEKFSettings`), so
 a suite can swap the two observers. The β̇, ṙ entries of ``initial_std`` are unused here.
 Low speed and the first sample: as for every EKF here (:mod:`observers.ekf`).
 """
@@ -70,11 +72,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from observers import log as cols
-from observers.adaptive_ekf import AdaptiveEKFSettings
 from observers.ekf import ExtendedKalmanFilter
+from observers.estimators.adaptive_ekf import AdaptiveEKFSettings
 from observers.kernels.single_track import vehicle_record, zoh_measurement, zoh_transition
 from observers.model import sensor_noise_covariance, stiffness_prior
+from truthsim.core import signal_names as cols
 
 
 class AdaptiveEKFZOH(ExtendedKalmanFilter):

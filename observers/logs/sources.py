@@ -4,12 +4,12 @@
 arrays — the channels of a CSV or Parquet table share one time column, those of an MDF4 file
 (ASAM MDF 4, read with ``asammdf``: the optional extra ``truthsim[mdf]``) each have their own
 master time, often at different rates. Empty cells stay NaN (a missing sample, handled as a
-gap by :mod:`observers.resample`); a cell that is not a number is an error naming the column
-and the row. Putting the channels on one time grid is :mod:`observers.resample`'s job.
+gap by :mod:`observers.logs.resample`); a cell that is not a number is an error naming the column
+and the row. Putting the channels on one time grid is :mod:`observers.logs.resample`'s job.
 
 Formats by file name: ``.csv`` and ``.csv.gz`` (comma-separated, header first, as in
-:mod:`observers.log`), ``.parquet``, ``.mf4`` / ``.mdf`` (MDF4), and ROS 2 bags — ``.mcap``,
-``.db3`` or a bag folder with its ``metadata.yaml`` (:mod:`observers.ros_bags`, the extra
+:mod:`observers.logs.tables`), ``.parquet``, ``.mf4`` / ``.mdf`` (MDF4), and ROS 2 bags — ``.mcap``,
+``.db3`` or a bag folder with its ``metadata.yaml`` (:mod:`observers.logs.ros_bags`, the extra
 ``truthsim[ros]``), whose topics also come with their own times.
 """
 
@@ -24,9 +24,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from checks import near_miss
-from observers import log as cols
-from observers.channels import (
+from observers.logs.channels import (
     DATETIME,
     SIGNALS,
     TIME_UNITS,
@@ -36,8 +34,10 @@ from observers.channels import (
     ChannelSpec,
     map_from_units,
 )
-from observers.log import LogError, read_table
-from observers.ros_bags import is_ros_bag, read_bag
+from observers.logs.ros_bags import is_ros_bag, read_bag
+from observers.logs.tables import LogError, check_csv_header, read_table, require_parquet_engine
+from truthsim.core import signal_names as cols
+from truthsim.core.checks import near_miss
 
 MDF_SUFFIXES = (".mf4", ".mdf")
 
@@ -57,8 +57,8 @@ class SourceChannel:
 @dataclass(frozen=True)
 class SourceLog:
     """The channels of one file: path, the map used, the measured signals (in
-    :data:`observers.log.LOG_COLUMNS` order, without time), the truth channels and the
-    map's further inputs (:data:`observers.channels.INPUTS`, for a replay); shared_time: all
+    :data:`truthsim.core.signal_names.LOG_COLUMNS` order, without time), the truth channels and the
+    map's further inputs (:data:`observers.logs.channels.INPUTS`, for a replay); shared_time: all
     channels come on one time base (a table)."""
 
     path: str
@@ -109,9 +109,9 @@ def read_source(
 def _read_table(path: Path, channel_map: ChannelMap | None, state_names: tuple[str, ...]):
     parquet = path.suffix.lower() == ".parquet"
     if parquet:
-        cols.require_parquet_engine(path)
+        require_parquet_engine(path)
     else:
-        cols.check_csv_header(path)
+        check_csv_header(path)
     try:
         if parquet:
             header = list(pd.read_parquet(path).columns)

@@ -3,8 +3,8 @@
 For studies that run the same observer on hundreds or thousands of logs, each with its own
 vehicle parameters and settings (e.g. the observer's model mismatch varied run by run)::
 
-    from observers.adaptive_ekf import AdaptiveEKF
-    from observers.batch import run_many
+    from observers.estimators.adaptive_ekf import AdaptiveEKF
+    from observers.estimators.many_logs import run_many
 
     runs = run_many(AdaptiveEKF, vehicles, settings, logs)  # one ObserverRun per log
 
@@ -28,12 +28,12 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from observers import log as cols
 from observers.base import Observer, ObserverRun, settings_from_mapping
 from observers.ekf import ExtendedKalmanFilter
+from observers.logs.tables import log_signals
 from observers.model import SingleTrackParameters
 
-#: a log for :func:`run_many`: a table in the format of observers.log, or its (n, 5) columns
+#: a log for :func:`run_many`: a table in the format of observers.logs.tables, or its (n, 5) columns
 Log = pd.DataFrame | np.ndarray
 
 
@@ -50,8 +50,9 @@ def run_many(
     vehicles: one :class:`SingleTrackParameters` for every log, or a sequence of one per log.
     settings: ``None`` (the defaults), one settings object of the class's ``Settings``, or a
     mapping as for :meth:`Observer.from_settings`, used for every log; or a list or tuple of
-    those, one per log. logs: DataFrames in the format of :mod:`observers.log`, or (n, 5) float
-    arrays of its :data:`~observers.log.LOG_COLUMNS` in that order; lengths may differ.
+    those, one per log. logs: DataFrames in the format of :mod:`observers.logs.tables`, or (n, 5)
+    float
+    arrays of its :data:`~truthsim.core.signal_names.LOG_COLUMNS` in that order; lengths may differ.
 
     ``seconds_per_step`` of each run is the wall-clock time of the whole parallel loop over
     the number of samples of all logs: the amortised cost of one observer step.
@@ -84,7 +85,7 @@ def run_many(
     compiled = observers[0].compiled() if isinstance(observers[0], ExtendedKalmanFilter) else None
     if compiled is None:
         return [observer.run(log) for observer, log in zip(observers, logs, strict=True)]
-    signals = [cols.log_signals(log, f"log {index}") for index, log in enumerate(logs)]
+    signals = [log_signals(log, f"log {index}") for index, log in enumerate(logs)]
     return compiled.run_many(observers, signals, keep_covariances)
 
 

@@ -35,8 +35,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from observers import log as cols
 from observers.base import ObserverRun
+from truthsim.core import signal_names as cols
 from truthsim.pipeline.metrics import mahalanobis_distance
 
 #: two-sided acceptance probability of the intervals

@@ -1,17 +1,12 @@
-"""Plug-in registries fed by entry-point groups; the observers' is ``truthsim.observers``.
+"""Plug-in registries fed by entry-point groups: the mechanism and the project's group names.
 
-Built-in observers register through the same group as third-party ones (see
-``pyproject.toml``), so a package that declares, in its own pyproject::
-
-    [project.entry-points."truthsim.observers"]
-    my-observer = "my_package.module:MyObserver"
-
-shows up in ``truthsim observers`` and can be named in a suite without any change here.
-An entry point must name a subclass of :class:`observers.base.Observer`. Entry points are
-loaded lazily: listing names costs nothing, importing happens on first use.
-
-:class:`EntryPointRegistry` is the mechanism; ``truthsim`` uses it for its truth models too
-(group ``truthsim.truth_models``).
+Built-in plug-ins register through the same groups as third-party ones (see
+``pyproject.toml``): the observers under ``truthsim.observers`` (their registry:
+:mod:`observers.installed`), the truth models under ``truthsim.truth_models``
+(:mod:`truthsim.models.registry`). An entry must name a subclass of the registry's base
+class. Entry points are loaded lazily: listing names costs nothing, importing happens on
+first use. This module imports nothing of the project: the base class is given by the
+registry's owner.
 """
 
 from __future__ import annotations
@@ -19,16 +14,9 @@ from __future__ import annotations
 from importlib.metadata import EntryPoint, entry_points
 from typing import Generic, TypeVar
 
-from checks import near_miss
-from observers.base import Observer
-
-GROUP = "truthsim.observers"
+from truthsim.core.checks import near_miss
 
 Plugin = TypeVar("Plugin")
-
-
-class UnknownObserverError(LookupError):
-    """No observer of that name is registered."""
 
 
 class EntryPointRegistry(Generic[Plugin]):
@@ -81,23 +69,3 @@ class EntryPointRegistry(Generic[Plugin]):
             except Exception as exc:  # noqa: BLE001 - a broken plug-in must not hide the others
                 rows.append((name, f"(fails to load: {exc})"))
         return rows
-
-
-OBSERVERS: EntryPointRegistry[Observer] = EntryPointRegistry(
-    GROUP, Observer, "observer", UnknownObserverError
-)
-
-
-def observer_names() -> list[str]:
-    """Names of all registered observers, sorted."""
-    return OBSERVERS.names()
-
-
-def get_observer(name: str) -> type[Observer]:
-    """The observer class registered as ``name``."""
-    return OBSERVERS.get(name)
-
-
-def describe_observers() -> list[tuple[str, str]]:
-    """(name, one-line description) of every registered observer."""
-    return OBSERVERS.describe()

@@ -28,12 +28,13 @@ the Python loops of an EKF, which give the same run, are judged the same.
    C = D^(-1/2) P D^(-1/2) of the other states positive definite to working precision, i.e.
    λ_min(C) > m² ε (m states, ε the machine epsilon; m ε λ_max(C) is the accuracy of a
    symmetric eigensolver, Golub & Van Loan, Matrix Computations, 4th ed., §8.1, and
-   λ_max(C) ≤ tr C = m). A run without covariances (:func:`observers.batch.run_many` with
+   λ_max(C) ≤ tr C = m). A run without covariances (:func:`observers.estimators.many_logs.run_many`
+   with
    ``keep_covariances=False``: NaN from the first sample, where a filter's covariance is its
    finite prior) is judged without it.
 4. **NIS far above its band for long.** With NIS_k = ν_kᵀ S_k⁻¹ ν_k, the mean over the
    updates of the last :data:`NIS_WINDOW` = 5 s is above :data:`NIS_FACTOR` = 1000 times the
-   upper edge of that mean's 95 % band (:func:`observers.consistency.nis_band`, χ²(pN)/N;
+   upper edge of that mean's 95 % band (:func:`observers.truth_free.consistency.nis_band`, χ²(pN)/N;
    2.18 for p = 2 and N = 500 at 100 Hz, so the threshold is 2179), with at least half of
    the window's samples updated. Then the innovations are on average √1000 ≈ 32 times
    larger than the filter's own innovation covariance allows, for 5 s: longer than any
@@ -55,9 +56,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from observers import log as cols
 from observers.base import ObserverRun
 from observers.model import SingleTrackParameters
+from truthsim.core import signal_names as cols
 
 #: length of the NIS window of rule 4 [s]
 NIS_WINDOW = 5.0
@@ -250,7 +251,7 @@ def _bad_covariance_in(P: np.ndarray, m: int) -> tuple[int, str] | None:
 
 
 def _nis_far_above_band(run: ObserverRun) -> tuple[int, str] | None:
-    from observers.consistency import nis_band  # scipy.stats: imported when first needed
+    from observers.truth_free.consistency import nis_band  # scipy.stats: imported when first needed
 
     n = run.time.size
     if n < 2 or run.innovations.shape[1] == 0:

@@ -19,7 +19,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from observers import log as cols
 from observers.base import check_setting_bounds, setting
 from observers.ekf import ExtendedKalmanFilter
 from observers.kernels.single_track import (
@@ -38,6 +37,7 @@ from observers.model import (
     sensor_noise_covariance,
     stiffness_prior,
 )
+from truthsim.core import signal_names as cols
 
 
 @dataclass(frozen=True)

@@ -33,10 +33,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from observers import log as cols
-from observers.log import LogError
-from observers.resample import PreparedLog, median_interval, missing_runs
-from observers.sources import SourceLog
+from observers.logs.resample import PreparedLog, median_interval, missing_runs
+from observers.logs.sources import SourceLog
+from observers.logs.tables import LogError
+from truthsim.core import signal_names as cols
 
 ERROR, WARNING, OK = "error", "warning", "ok"
 G = 9.80665  # m/s^2
@@ -512,7 +512,7 @@ def findings_markdown(findings: list[Finding], title: str) -> str:
         f"# Plausibility checks: {title}",
         "",
         f"{counts[ERROR]} error(s), {counts[WARNING]} warning(s), {counts[OK]} passed "
-        "(observers/plausibility.py).",
+        "(observers/logs/plausibility.py).",
         "",
         "| result | check | column | finding |",
         "|---|---|---|---|",

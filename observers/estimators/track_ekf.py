@@ -74,7 +74,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from observers import log as cols
 from observers.base import Estimate, ObserverSettingsError, Sample, check_setting_bounds, setting
 from observers.ekf import CycleEnd, ExtendedKalmanFilter
 from observers.kernels import track
@@ -105,6 +104,7 @@ from observers.model import (
     sensor_noise_covariance,
     stiffness_prior,
 )
+from truthsim.core import signal_names as cols
 
 ACCELEROMETER_OFFSET = cols.ACCELEROMETER_OFFSET
 STEER_OFFSET = cols.STEER_OFFSET
@@ -384,7 +384,8 @@ class TrackEKF(ExtendedKalmanFilter):
 
     def _step(self, sample: Sample, time_step: float) -> Estimate:
         """The EKF cycle of :mod:`observers.ekf` with the projection and the gating of the
-        module docstring (4, 5); records the prediction when smoothing (:mod:`observers.rts`)."""
+        module docstring (4, 5); records the prediction when smoothing
+        (:mod:`observers.estimators.rts`)."""
         if sample.speed < self.min_speed:
             self._record_prediction(self._identity, self.x, self.P)
             return Estimate(self.x, self.P, self._nan_innovation, self._nan_innovation_cov, False)

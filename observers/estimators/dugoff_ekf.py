@@ -1,7 +1,8 @@
 """The paper's "Dugoff-tyre EKF": the adaptive EKF with Dugoff axle forces and friction
 (docs/models/observers.md).
 
-Same filter as ``adaptive-ekf`` (:mod:`observers.adaptive_ekf`): the same Euler structure,
+Same filter as ``adaptive-ekf`` (:mod:`observers.estimators.adaptive_ekf`): the same Euler
+structure,
 measurements, noise model and settings, but the axle lateral forces come from the Dugoff tyre
 model (:func:`tyres.dugoff.dugoff_lateral_force`, the one home of that formula), so that the
 model stays valid when the tyres saturate, and the friction coefficient μ is estimated too.
@@ -50,7 +51,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from observers import log as cols
 from observers.base import ObserverSettingsError, check_setting_bounds, setting
 from observers.ekf import ExtendedKalmanFilter
 from observers.kernels.dugoff import dugoff_ekf_transition
@@ -70,6 +70,7 @@ from observers.model import (
     sensor_noise_covariance,
     stiffness_prior,
 )
+from truthsim.core import signal_names as cols
 
 #: gravitational acceleration used for the static axle loads [m/s²]
 GRAVITY = 9.81

@@ -43,8 +43,10 @@ carried back through a straight, blended with its filtered value by the consider
 Any :class:`~observers.ekf.ExtendedKalmanFilter` can be smoothed: it records (F, x⁻, P⁻, Δ) per
 sample while :func:`smooth` runs it (in its compiled loop when it declares one,
 :mod:`observers.kernels.cycle`; else in the Python loop, the tested reference). Other observers
-raise :class:`SmoothingError`; a filter whose causal run diverged (:mod:`observers.divergence`)
-raises :class:`~observers.divergence.DivergenceError` before the backward pass. The smoothed
+raise :class:`SmoothingError`; a filter whose causal run diverged
+(:mod:`observers.truth_free.divergence`)
+raises :class:`~observers.truth_free.divergence.DivergenceError` before the backward pass. The
+smoothed
 run keeps the filter's innovations (its NIS is the causal filter's). :func:`smooth` runs the
 backward pass compiled (:func:`rts_backward_pass_compiled`); :func:`rts_backward_pass` is its
 numpy reference.
@@ -58,8 +60,8 @@ import numpy as np
 import pandas as pd
 
 from observers.base import Observer, ObserverRun
-from observers.divergence import require_no_divergence
 from observers.ekf import ExtendedKalmanFilter
+from observers.truth_free.divergence import require_no_divergence
 
 #: relative slack of the check Pˢ_k ≤ P⁺_k on the diagonal (rounding)
 VARIANCE_TOLERANCE = 1e-6
@@ -72,8 +74,8 @@ class SmoothingError(ValueError):
 def smooth(
     observer: Observer, log: pd.DataFrame | np.ndarray, measured: np.ndarray | None = None
 ) -> ObserverRun:
-    """Run ``observer`` over a whole log (:mod:`observers.log` format, or the checked signal
-    array of :func:`observers.log.log_signals`) and return the RTS-smoothed run (module
+    """Run ``observer`` over a whole log (:mod:`observers.logs.tables` format, or the checked signal
+    array of :func:`observers.logs.tables.log_signals`) and return the RTS-smoothed run (module
     docstring). The observer is reset first, as by :meth:`Observer.run`; ``measured`` as
     there (samples without a measurement are predictions, which the backward pass smooths
     like any other).

@@ -6,7 +6,7 @@ atomically (a reader never sees half a file; :func:`truthsim.output.files.output
 * ``results.csv`` (and ``results.parquet`` when pyarrow is installed — the extra ``parquet``):
   one row per point, observer and seed (:func:`truthsim.study.execute.results_frame`);
 * ``consistency.csv``: one row per point and observer, ANEES / ANIS with their 95 % intervals
-  and verdicts (:mod:`truthsim.study.consistency`);
+  and verdicts (:mod:`truthsim.study.monte_carlo_consistency`);
 * ``breakdown.csv``: the breakdown point per observer and road friction with its interval;
 * ``study.md``: the answer table, consistency, the mismatch matrix and the factor effects;
 * ``figures/``: ``regime_map.png``, ``mismatch.png``, ``consistency.png``, ``main_effects.png``.

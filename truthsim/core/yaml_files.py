@@ -7,14 +7,15 @@ Two rules on top of PyYAML's safe loader (no tags executed):
   ``1.0e1`` or ``7e-1`` (an exponent without a dot or a sign) as strings, so
   ``steering_ratio: 1e1`` would be refused as "not a number". :class:`StrictLoader` reads
   every float Python's ``float()`` accepts as a float; ``.inf`` and ``.nan`` are floats too,
-  and each field's check (:func:`checks.number`, :func:`checks.positive`) refuses what is not
+  and each field's check (:func:`truthsim.core.checks.number`,
+  :func:`truthsim.core.checks.positive`) refuses what is not
   finite where a finite number is needed;
 * **no silent choice**: a key given twice in one mapping is an error naming the key and both
   lines (PyYAML keeps the last one silently: a second ``observers:`` would replace the
   first). Keys brought in by a merge (``<<: *defaults``) may be overridden, as YAML intends.
 
 Each caller passes the error class its users catch (``truthsim`` passes ``ConfigError``, the
-channel maps ``ChannelMapError``), as for the checks in :mod:`checks`.
+channel maps ``ChannelMapError``), as for the checks in :mod:`truthsim.core.checks`.
 """
 
 from __future__ import annotations

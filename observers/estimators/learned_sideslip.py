@@ -45,14 +45,15 @@ from typing import Any
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 
-from observers import log as cols
 from observers.base import Estimate, Observer, ObserverRun, ObserverSettingsError, Sample, setting
 from observers.model import SingleTrackParameters
+from truthsim.core import signal_names as cols
 
 NAME = "learned-sideslip"
 #: the ``format`` entry of a model file
 MODEL_FORMAT = "truthsim-learned-sideslip/1"
-#: the signals a model reads, in the order of :data:`observers.log.LOG_COLUMNS` after time
+#: the signals a model reads, in the order of :data:`truthsim.core.signal_names.LOG_COLUMNS` after
+# time
 SIGNALS = (cols.STEER_ANGLE, cols.SPEED, cols.YAW_RATE, cols.LATERAL_ACCELERATION)
 #: length of the short window of the moving means and slopes [s]
 SHORT_WINDOW = 0.2
