@@ -123,9 +123,9 @@ import numpy as np
 import pandas as pd
 from scipy.optimize import brentq
 
-from checks import non_negative, positive
 from maneuvers.base import VehiclePose
 from observers.model import SingleTrackParameters
+from truthsim.core.checks import non_negative, positive
 from truthsim.errors import ConfigError
 from truthsim.models import two_track_equations as equations
 from truthsim.models.base import (

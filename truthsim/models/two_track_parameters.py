@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from checks import positive
+from truthsim.core.checks import positive
 from truthsim.errors import ConfigError
 from truthsim.models.base import SolverSettings, TruthModel
 from truthsim.vehicle import GRAVITY

@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from observers import log as cols
+from truthsim.core import signal_names as cols
 from truthsim.models.base import POSITION_X, POSITION_Y
 from truthsim.output.figure_helpers import (
     AXLES,

@@ -10,9 +10,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from observers import log as cols
 from observers.base import ObserverRun
-from observers.divergence import DIVERGED
+from observers.truth_free.divergence import DIVERGED
+from truthsim.core import signal_names as cols
 from truthsim.models.base import AxleSignals
 from truthsim.output.plotting import LINESTYLES, PALETTE
 from truthsim.pipeline.metrics import MetricSettings

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from maneuvers import StepSteer
-from observers import log as cols
+from truthsim.core import signal_names as cols
 from truthsim.output.figure_helpers import (
     SETTLING_BAND_PCT,
     _aligned_runs,

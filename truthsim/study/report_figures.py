@@ -1,4 +1,4 @@
-"""The figures of a study's report (:mod:`truthsim.study.report`): the regime map, the
+"""The figures of a study's report (:mod:`truthsim.study.report_files`): the regime map, the
 mismatch matrix, the main effects and ANEES over time, made and saved the one way of
 :mod:`truthsim.output.plotting` (no pyplot, no global backend, atomic files)."""
 
@@ -20,8 +20,8 @@ from truthsim.study.analysis import (
     mismatch_axes,
     mismatch_matrix,
 )
-from truthsim.study.consistency import chi2_interval
 from truthsim.study.execute import StudyResult
+from truthsim.study.monte_carlo_consistency import chi2_interval
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure

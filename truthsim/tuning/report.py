@@ -16,7 +16,7 @@ import numpy as np
 import pandas as pd
 
 from observers.base import Observer, settings_with
-from observers.registry import get_observer
+from observers.installed import get_observer
 from truthsim.tuning.objectives import Objective
 from truthsim.tuning.space import settings_yaml
 
