@@ -71,7 +71,10 @@ TRUTHSIM_LAYERS = {
     "truthsim.study": 4,
     "truthsim.twin": 4,
     "truthsim.tuning": 4,
+    "truthsim.api_arguments": 5,  # the API's argument checks
+    "truthsim.api_logs": 5,  # the API for a measurement file
     "truthsim.api": 5,
+    "truthsim.cli_commands": 6,  # the sub-commands the parser of truthsim.cli names
     "truthsim.cli": 6,
     "truthsim": 7,  # the package __init__: the public API, loaded lazily
 }

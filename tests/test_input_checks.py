@@ -25,7 +25,7 @@ from observers.logs.plausibility import OK, WARNING, PlausibilityError
 from observers.logs.sources import read_source
 from observers.logs.tables import LogError
 from tests.cli_runner import run_truthsim
-from truthsim import cli
+from truthsim import cli, cli_commands
 from truthsim.config import read_yaml
 from truthsim.core import signal_names as cols
 from truthsim.core.yaml_files import parse_yaml
@@ -110,7 +110,7 @@ def test_a_key_given_twice_names_the_key_and_both_lines(tmp_path, name, text, lo
 def test_a_command_line_value_with_a_key_twice_is_refused_too():
     expected = r"--set x=\{a: 1, a: 2\}: duplicate key 'a' \(line 1, columns 2 and 8\)"
     with pytest.raises(ConfigError, match=expected):
-        cli._parse_assignments(["x={a: 1, a: 2}"], "--set")
+        cli_commands._parse_assignments(["x={a: 1, a: 2}"], "--set")
 
 
 def test_a_merge_key_may_be_overridden_as_yaml_intends():

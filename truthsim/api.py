@@ -9,6 +9,8 @@
 Every function takes names (a truth model, an observer, a built-in vehicle or suite) or the
 objects themselves, and returns DataFrames or frozen dataclasses. The functions are thin:
 they validate, call the pipeline in :mod:`truthsim.pipeline` and return its results.
+The functions for a measurement file are written in :mod:`truthsim.api_logs`, the argument
+checks in :mod:`truthsim.api_arguments`; all are exposed here.
 
 Arguments are checked at the boundary, as the command line checks its options: an argument
 of a wrong type is a ``TypeError`` naming the function, the argument and what it accepts
@@ -22,7 +24,6 @@ from __future__ import annotations
 
 import math
 import numbers
-import os
 import warnings
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -31,14 +32,35 @@ from typing import Any
 import pandas as pd
 
 from maneuvers import Maneuver
-from observers.base import Observer, ObserverRun
+from observers.base import ObserverRun
 from observers.estimators import rts
 from observers.installed import get_observer
-from observers.logs.channels import ChannelMap, channel_map_from_mapping, load_channel_map
-from observers.logs.plausibility import Finding
 from observers.logs.tables import read_log, truth_columns
 from observers.model import SingleTrackParameters
 from observers.truth_free.divergence import DivergenceError, find_divergence
+from truthsim.api_arguments import (
+    PATH_TYPES,
+    check_flag,
+    check_frame,
+    check_number,
+    check_path_or_none,
+    check_vehicle,
+    describe,
+    name_list,
+    require,
+    seed_list,
+    seed_of,
+    vehicle_of,
+)
+from truthsim.api_logs import (
+    calibrate,
+    check_log,
+    estimate,
+    replay,
+    train,
+    transfer,
+    tune,
+)
 from truthsim.core.signal_names import (
     LATERAL_ACCELERATION,
     SPEED,
@@ -51,8 +73,6 @@ from truthsim.errors import ConfigError
 from truthsim.models.base import STEER_ANGLE_COMMAND
 from truthsim.models.registry import make_truth_model
 from truthsim.pipeline.budget import check_size, suite_size
-from truthsim.pipeline.estimate import EstimateResult, estimate_log
-from truthsim.pipeline.estimate import check_log as check_estimate_log
 from truthsim.pipeline.metrics import MetricSettings
 from truthsim.pipeline.metrics import score as score_run
 from truthsim.pipeline.runner import BenchResult, build_maneuver
@@ -65,7 +85,6 @@ from truthsim.pipeline.simulate import simulate_with_outcome as simulate_truth
 from truthsim.pipeline.suite import (
     Suite,
     load_suite,
-    parse_seeds,
     road_bank_from,
     sampling_warnings,
     suite_from_mapping,
@@ -76,127 +95,27 @@ from truthsim.study.execute import StudyResult
 from truthsim.study.execute import run_study as run_loaded_study
 from truthsim.vehicle import VehicleParameters, load_vehicle
 
-_PATH = (str, os.PathLike)
-_PATH_WORDS = "a path (str or pathlib.Path)"
-_VEHICLE_WORDS = "a built-in vehicle name, a vehicle file or a VehicleParameters"
-
-
-def _describe(value: object) -> str:
-    """``value`` for a message: its repr, short; a table by its shape."""
-    if isinstance(value, pd.DataFrame | pd.Series):
-        return f"a {type(value).__name__} of {len(value)} rows"
-    text = repr(value)
-    return text if len(text) <= 60 else f"{text[:57]}..."
-
-
-def _require(
-    function: str, argument: str, value: object, accepted: tuple[type, ...], what: str
-) -> None:
-    """TypeError ``"FUNCTION: ARGUMENT = VALUE: expected WHAT"`` unless ``value`` is one of
-    the ``accepted`` types (a bool is not a number)."""
-    if isinstance(value, accepted) and not (isinstance(value, bool) and bool not in accepted):
-        return
-    raise TypeError(f"{function}: {argument} = {_describe(value)}: expected {what}")
-
-
-def _number(function: str, argument: str, value: object) -> None:
-    _require(function, argument, value, (numbers.Real,), "a number")
-
-
-def _flag(function: str, argument: str, value: object) -> None:
-    _require(function, argument, value, (bool,), "True or False")
-
-
-def _path_or_none(function: str, argument: str, value: object) -> None:
-    if value is not None:
-        _require(function, argument, value, _PATH, f"{_PATH_WORDS} or None")
-
-
-def _seed(function: str, seed: object) -> int | tuple[int, ...]:
-    """A noise seed: an integer >= 0, or a tuple of them (the form the suites derive per
-    case); TypeError for another type, ConfigError for a negative one."""
-    entries = seed if isinstance(seed, tuple) and seed else (seed,)
-    for entry in entries:
-        if isinstance(entry, bool) or not isinstance(entry, numbers.Integral):
-            raise TypeError(
-                f"{function}: seed = {_describe(seed)}: expected an integer >= 0 (or a tuple "
-                "of them)"
-            )
-        if entry < 0:
-            raise ConfigError(f"{function}: seed = {seed!r}: expected an integer >= 0")
-    return tuple(int(e) for e in seed) if isinstance(seed, tuple) else int(seed)
-
-
-def _seed_list(function: str, seeds: object) -> list[int] | None:
-    """``seeds`` of run_suite as the CLI's ``--seed``: None, an integer >= 0 or a sequence of
-    distinct ones (:func:`truthsim.pipeline.suite.parse_seeds`); a string is not a list."""
-    if seeds is None:
-        return None
-    what = "an integer >= 0 or a list of distinct integers >= 0"
-    if isinstance(seeds, numbers.Integral) and not isinstance(seeds, bool):
-        seeds = [seeds]
-    if isinstance(seeds, str | bytes) or not isinstance(seeds, Sequence):
-        raise TypeError(f"{function}: seeds = {_describe(seeds)}: expected {what}")
-    if any(isinstance(s, bool) or not isinstance(s, numbers.Integral) for s in seeds):
-        raise TypeError(f"{function}: seeds = {_describe(seeds)}: expected {what}")
-    return parse_seeds([int(s) for s in seeds], f"{function}: seeds")
-
-
-def _names(function: str, argument: str, names: object) -> list[str] | None:
-    """None, one name (a string) or a sequence of names."""
-    if names is None:
-        return None
-    if isinstance(names, str):
-        return [names]
-    what = "a name (str) or a list of names"
-    if not isinstance(names, Sequence) or not all(isinstance(n, str) for n in names):
-        raise TypeError(f"{function}: {argument} = {_describe(names)}: expected {what}")
-    if not names:
-        raise ConfigError(f"{function}: {argument} = []: expected at least one name (or None)")
-    return list(names)
-
-
-def _check_vehicle(function: str, vehicle: object, single_track: bool = False) -> None:
-    accepted: tuple[type, ...] = (VehicleParameters, *_PATH)
-    what = _VEHICLE_WORDS
-    if single_track:
-        accepted, what = (*accepted, SingleTrackParameters), f"{what} or SingleTrackParameters"
-    _require(function, "vehicle", vehicle, accepted, what)
-
-
-def _check_channels(function: str, channels: object) -> None:
-    if channels is not None:
-        _require(
-            function,
-            "channels",
-            channels,
-            (ChannelMap, Mapping, *_PATH),
-            "a channel-map file, a mapping in that format, a ChannelMap or None",
-        )
-
-
-def _check_log_file(function: str, log: object) -> None:
-    if isinstance(log, pd.DataFrame):
-        raise TypeError(
-            f"{function}: log = {_describe(log)}: expected the path of a measurement file "
-            "(CSV, Parquet or MDF4); a DataFrame in the log format goes to run_observer() "
-            "and score()"
-        )
-    _require(function, "log", log, _PATH, f"the path of a measurement file ({_PATH_WORDS})")
-
-
-def _check_frame(function: str, argument: str, frame: object, what: str) -> pd.DataFrame:
-    if isinstance(frame, _PATH):
-        raise TypeError(
-            f"{function}: {argument} = {frame!r}: expected {what}, not a path (read the file "
-            "with pandas.read_csv or pandas.read_parquet first)"
-        )
-    _require(function, argument, frame, (pd.DataFrame,), what)
-    return frame
-
-
-def _vehicle(vehicle: VehicleParameters | str | Path) -> VehicleParameters:
-    return vehicle if isinstance(vehicle, VehicleParameters) else load_vehicle(vehicle)
+#: the public API (also the names of :mod:`truthsim`); the functions for a measurement file
+#: live in :mod:`truthsim.api_logs`
+__all__ = [
+    "calibrate",
+    "check_log",
+    "estimate",
+    "load_suite",
+    "load_vehicle",
+    "measure",
+    "replay",
+    "run_observer",
+    "run_study",
+    "run_suite",
+    "score",
+    "scoring_reference",
+    "simulate",
+    "simulate_with_outcome",
+    "train",
+    "transfer",
+    "tune",
+]
 
 
 def simulate(
@@ -287,24 +206,24 @@ def _simulate(
     road_bank_trace: Any,
     **maneuver_keys: Any,
 ) -> SimulationResult:
-    _require(
+    require(
         function,
         "maneuver",
         maneuver,
         (str, Mapping, Maneuver),
         "a manoeuvre type name (str), a spec mapping or a maneuvers.Maneuver",
     )
-    _check_vehicle(function, vehicle)
-    _require(function, "truth", truth, (str,), "a truth model name (str)")
-    seed = _seed(function, seed)
+    check_vehicle(function, vehicle)
+    require(function, "truth", truth, (str,), "a truth model name (str)")
+    seed = seed_of(function, seed)
     for argument, value in (
         ("sample_rate_hz", sample_rate_hz),
         ("steer_noise_std_deg", steer_noise_std_deg),
         ("road_friction", road_friction),
     ):
-        _number(function, argument, value)
-    _path_or_none(function, "base_dir", base_dir)
-    car = _vehicle(vehicle)
+        check_number(function, argument, value)
+    check_path_or_none(function, "base_dir", base_dir)
+    car = vehicle_of(vehicle)
     if isinstance(maneuver, Maneuver):
         if maneuver_keys:
             raise ConfigError(
@@ -333,7 +252,7 @@ def _sensor_settings(
     """The vehicle's ``sensors`` section (none without a vehicle) under ``sensor_keys``."""
     if vehicle is None:
         return sensor_settings_from_mapping(sensor_keys)
-    return sensor_settings_for(_vehicle(vehicle), sensor_keys)
+    return sensor_settings_for(vehicle_of(vehicle), sensor_keys)
 
 
 def measure(
@@ -351,8 +270,8 @@ def measure(
     ``steer_angle_offset_deg``, ``accelerometer_position_x_m``, ``gyro_latency_s``, ...:
     :data:`truthsim.sensor_settings.SENSOR_KEYS`, ``docs/models/sensor-errors.md``), over the
     ``sensors:`` section of ``vehicle`` when one is given."""
-    truth = _check_frame("measure", "truth", truth, "the truth DataFrame of simulate()")
-    seed = _seed("measure", seed)
+    truth = check_frame("measure", "truth", truth, "the truth DataFrame of simulate()")
+    seed = seed_of("measure", seed)
     steer = (STEER_ANGLE_COMMAND,) if STEER_ANGLE_COMMAND in truth else (STEER_ANGLE,)
     needed = (TIME, *steer, SPEED, YAW_RATE, LATERAL_ACCELERATION)
     missing = [c for c in needed if c not in truth.columns]
@@ -402,29 +321,29 @@ def run_observer(
     strictly by :func:`observers.logs.tables.read_log`; a foreign log goes through
     :func:`estimate`).
     """
-    _require("run_observer", "name", name, (str,), "a registered observer name (str)")
-    if isinstance(log, _PATH):
+    require("run_observer", "name", name, (str,), "a registered observer name (str)")
+    if isinstance(log, PATH_TYPES):
         log = read_log(log)
-    _require(
+    require(
         "run_observer",
         "log",
         log,
         (pd.DataFrame,),
         "a log DataFrame (observers.logs.tables format) or the path of such a CSV/Parquet file",
     )
-    _check_vehicle("run_observer", vehicle, single_track=True)
+    check_vehicle("run_observer", vehicle, single_track=True)
     if truth_model is not None:
-        _require("run_observer", "truth_model", truth_model, (str,), "a truth model name or None")
-    _flag("run_observer", "smooth", smooth)
+        require("run_observer", "truth_model", truth_model, (str,), "a truth model name or None")
+    check_flag("run_observer", "smooth", smooth)
     if isinstance(vehicle, SingleTrackParameters):
         if truth_model is not None:
             raise ConfigError("run_observer: truth_model needs the full vehicle, not its "
                               "single-track parameters")  # fmt: skip
         parameters = vehicle
     elif truth_model is not None:
-        parameters = make_truth_model(truth_model, _vehicle(vehicle)).observer_parameters()
+        parameters = make_truth_model(truth_model, vehicle_of(vehicle)).observer_parameters()
     else:
-        parameters = _vehicle(vehicle).single_track()
+        parameters = vehicle_of(vehicle).single_track()
     observer = get_observer(name).from_settings(parameters, settings)
     return rts.smooth(observer, log) if smooth else observer.run(log)
 
@@ -451,22 +370,22 @@ def score(
     """
     if isinstance(run, pd.DataFrame):
         raise TypeError(
-            f"score: run = {_describe(run)}: expected the ObserverRun of run_observer() itself, "
+            f"score: run = {describe(run)}: expected the ObserverRun of run_observer() itself, "
             "not its .to_frame()"
         )
-    _require("score", "run", run, (ObserverRun,), "the ObserverRun of run_observer()")
-    truth = _check_frame(
+    require("score", "run", run, (ObserverRun,), "the ObserverRun of run_observer()")
+    truth = check_frame(
         "score", "truth", truth, "the truth DataFrame of simulate() or a log with true_ columns"
     )
     if truth_model is not None:
-        _require("score", "truth_model", truth_model, (str,), "a truth model name or None")
-    _number("score", "adaptation_window_s", adaptation_window_s)
+        require("score", "truth_model", truth_model, (str,), "a truth model name or None")
+    check_number("score", "adaptation_window_s", adaptation_window_s)
     parameters = None
     if isinstance(vehicle, SingleTrackParameters):
         parameters = vehicle
     elif vehicle is not None:
-        _check_vehicle("score", vehicle, single_track=True)
-        parameters = _vehicle(vehicle).single_track()
+        check_vehicle("score", vehicle, single_track=True)
+        parameters = vehicle_of(vehicle).single_track()
     divergence = find_divergence(run, parameters)
     if divergence is not None:
         raise DivergenceError(run.observer, divergence)
@@ -509,20 +428,20 @@ def run_suite(
     name (a string) or a list of them. yes: run a suite over the size limits
     (:mod:`truthsim.pipeline.budget`), as ``truthsim bench --yes``.
     """
-    _require(
+    require(
         "run_suite",
         "suite",
         suite,
-        (*_PATH, Mapping, Suite),
+        (*PATH_TYPES, Mapping, Suite),
         "a built-in suite name, a suite file, a mapping in that format or a Suite",
     )
-    seeds = _seed_list("run_suite", seeds)
-    observers = _names("run_suite", "observers", observers)
-    _path_or_none("run_suite", "out", out)
+    seeds = seed_list("run_suite", seeds)
+    observers = name_list("run_suite", "observers", observers)
+    check_path_or_none("run_suite", "out", out)
     for argument, value in (
         ("figures", figures), ("force", force), ("batched", batched), ("yes", yes)
     ):
-        _flag("run_suite", argument, value)
+        check_flag("run_suite", argument, value)
     if isinstance(suite, Mapping):
         loaded = suite_from_mapping(suite, Path.cwd() / "suite.yaml")
     elif isinstance(suite, Suite):
@@ -577,16 +496,16 @@ def run_study(
     :class:`~truthsim.study.execute.StudyInterrupted` (a KeyboardInterrupt) saying how many
     points are stored.
     """
-    _require(
+    require(
         "run_study",
         "study",
         study,
-        (*_PATH, Mapping, Study),
+        (*PATH_TYPES, Mapping, Study),
         "a built-in study name, a study file, a mapping in that format or a Study",
     )
-    _path_or_none("run_study", "out", out)
+    check_path_or_none("run_study", "out", out)
     if workers is not None:
-        _require(
+        require(
             "run_study",
             "workers",
             workers,
@@ -594,7 +513,7 @@ def run_study(
             "a whole number of worker processes >= 1 or None",
         )
     if dask is not None:
-        _require(
+        require(
             "run_study",
             "dask",
             dask,
@@ -602,7 +521,7 @@ def run_study(
             "'local' or a scheduler address such as 'tcp://host:8786' (str), or None",
         )
     for argument, value in (("restart", restart), ("figures", figures), ("force", force)):
-        _flag("run_study", argument, value)
+        check_flag("run_study", argument, value)
     if isinstance(study, Mapping):
         loaded = study_from_mapping(study, Path.cwd() / "study.yaml")
     elif isinstance(study, Study):
@@ -627,221 +546,3 @@ def run_study(
     )  # fmt: skip
     write_report(result, Path(out), figures=figures, force=force)
     return result
-
-
-def _observer(
-    name: str, vehicle: VehicleParameters | SingleTrackParameters | str | Path, settings: Any
-) -> Observer:
-    parameters = vehicle if isinstance(vehicle, SingleTrackParameters) else (
-        _vehicle(vehicle).single_track())  # fmt: skip
-    return get_observer(name).from_settings(parameters, settings)
-
-
-def check_log(
-    log: str | Path,
-    observer: str = "adaptive-ekf",
-    vehicle: VehicleParameters | SingleTrackParameters | str | Path = "paper-sedan",
-    *,
-    channels: ChannelMap | Mapping[str, Any] | str | Path | None = None,
-    strict: bool = False,
-) -> list[Finding]:
-    """The plausibility checks of a measurement file (:mod:`observers.logs.plausibility`) for an
-    observer (its time step and minimum speed) on a vehicle (its wheelbase), without running
-    it. channels: a channel map — a YAML file, a mapping in that format or a
-    :class:`~observers.logs.channels.ChannelMap` (:mod:`observers.logs.channels`); None when the
-    file's
-    channels carry our names and units. Raises PlausibilityError on an error (or a warning
-    with ``strict``); returns every finding otherwise."""
-    _check_log_file("check_log", log)
-    _require("check_log", "observer", observer, (str,), "a registered observer name (str)")
-    _check_vehicle("check_log", vehicle, single_track=True)
-    _check_channels("check_log", channels)
-    _flag("check_log", "strict", strict)
-    _, findings = check_estimate_log(
-        log, _observer(observer, vehicle, {}), _channel_map(channels), strict=strict
-    )
-    return findings
-
-
-def estimate(
-    log: str | Path,
-    observer: str,
-    vehicle: VehicleParameters | SingleTrackParameters | str | Path,
-    *,
-    channels: ChannelMap | Mapping[str, Any] | str | Path | None = None,
-    strict: bool = False,
-    smooth: bool = False,
-    out: str | Path | None = None,
-    figures: bool = True,
-    force: bool = False,
-    **settings: Any,
-) -> EstimateResult:
-    """``truthsim estimate`` as a function: read a CSV/Parquet/MDF4 log through a channel map
-    (see :func:`check_log`), check it, put it on the observer's grid, run the observer
-    through the gaps, score it against the truth the map names, and summarise its NIS and
-    excitation (:mod:`observers.truth_free.consistency`). smooth: the offline RTS smoother's
-    estimates
-    (:mod:`observers.estimators.rts`, EKF-type observers) instead of the causal filter's. out:
-    write the
-    estimate folder there
-    (:mod:`truthsim.output.estimate_report`). settings: the observer's settings. Returns the
-    :class:`~truthsim.pipeline.estimate.EstimateResult` (``.metrics``, ``.findings``,
-    ``.consistency``, ``.run``, ``.prepared.frame``)."""
-    _check_log_file("estimate", log)
-    _require("estimate", "observer", observer, (str,), "a registered observer name (str)")
-    _check_vehicle("estimate", vehicle, single_track=True)
-    _check_channels("estimate", channels)
-    _path_or_none("estimate", "out", out)
-    for argument, value in (
-        ("strict", strict),
-        ("smooth", smooth),
-        ("figures", figures),
-        ("force", force),
-    ):
-        _flag("estimate", argument, value)
-    built = _observer(observer, vehicle, settings)
-    if smooth:
-        rts.check_smoothable(built)  # before anything is read or written
-    if out is None:
-        return estimate_log(log, built, _channel_map(channels), strict=strict, smooth=smooth)
-    from truthsim.output.estimate_report import write_estimate
-    from truthsim.output.files import output_folder
-    from truthsim.pipeline.inputs import estimate_inputs
-
-    inputs = estimate_inputs(log, channels, vehicle)
-    with output_folder(Path(out), kind="estimate", force=force, inputs=inputs) as staging:
-        result = estimate_log(log, built, _channel_map(channels), strict=strict, smooth=smooth)
-        write_estimate(result, staging, figures=figures)
-    return result
-
-
-def _channel_map(
-    channels: ChannelMap | Mapping[str, Any] | str | Path | None,
-) -> ChannelMap | None:
-    if channels is None or isinstance(channels, ChannelMap):
-        return channels
-    if isinstance(channels, Mapping):
-        return channel_map_from_mapping(channels)
-    return load_channel_map(channels)
-
-
-def replay(
-    log: str | Path,
-    vehicle: VehicleParameters | str | Path,
-    *,
-    channels: ChannelMap | Mapping[str, Any] | str | Path | None = None,
-    from_s: float | None = None,
-    to_s: float | None = None,
-    out: str | Path | None = None,
-    force: bool = False,
-):
-    """Replay a log on the vehicle's 7-DOF twin (``truthsim replay``,
-    :mod:`truthsim.twin.replay`); returns a ReplayResult (.truth, .log, .fit); with ``out``
-    also writes twin.csv, fit.csv, fit.md and replay.png there."""
-    from truthsim.twin.commands import replay_to_folder
-    from truthsim.twin.replay import run_replay
-
-    channel_map = _channel_map(channels)
-    if out is not None:
-        return replay_to_folder(log, vehicle, out, channels=channel_map, from_s=from_s,
-                                to_s=to_s, force=force)  # fmt: skip
-    return run_replay(log, _vehicle(vehicle), channel_map, from_s=from_s, to_s=to_s)
-
-
-def calibrate(
-    log: str | Path,
-    vehicle: VehicleParameters | str | Path,
-    fit: str | Sequence[str],
-    out: str | Path,
-    *,
-    channels: ChannelMap | Mapping[str, Any] | str | Path | None = None,
-    from_s: float | None = None,
-    to_s: float | None = None,
-    validate_from_s: float | None = None,
-    validate_to_s: float | None = None,
-    start: Mapping[str, float] | None = None,
-    loss: str = "linear",
-    stiffness_from_vehicle: bool = False,
-):
-    """Fit the twin's parameters to a log's yaw rate and a_y (``truthsim calibrate``,
-    :mod:`truthsim.twin.calibrate`) and write the vehicle file ``out``; returns the
-    CalibrationResult (values, standard errors, correlation, fits).
-    ``stiffness_from_vehicle``: the tyres' cornering stiffness set from the vehicle's axle
-    stiffness, not fitted (``--stiffness-from-vehicle``)."""
-    from truthsim.twin.commands import calibrate_to_file
-
-    return calibrate_to_file(
-        log, vehicle, fit if isinstance(fit, str) else list(fit), out,
-        channels=_channel_map(channels), from_s=from_s, to_s=to_s,
-        validate_from_s=validate_from_s, validate_to_s=validate_to_s,
-        start=dict(start) if start else None, loss=loss, command="truthsim.calibrate(...)",
-        stiffness_from_vehicle=stiffness_from_vehicle,
-    )  # fmt: skip
-
-
-def transfer(
-    log: str | Path,
-    vehicle: VehicleParameters | str | Path,
-    *,
-    channels: ChannelMap | Mapping[str, Any] | str | Path | None = None,
-    observers: Sequence[str] | None = None,
-    from_s: float | None = None,
-    to_s: float | None = None,
-    out: str | Path | None = None,
-    force: bool = False,
-):
-    """Observers on the real log and on its twin (``truthsim transfer``,
-    :mod:`truthsim.twin.transfer`); returns a TransferResult (.table, .spearman)."""
-    from truthsim.twin.transfer import run_transfer
-
-    if isinstance(observers, str):
-        observers = [observers]
-    return run_transfer(log, _vehicle(vehicle), _channel_map(channels),
-                        observers=list(observers) if observers else None, from_s=from_s,
-                        to_s=to_s, out=out, force=force)  # fmt: skip
-
-
-def train(
-    data: str | Path,
-    out: str | Path,
-    *,
-    channels: ChannelMap | Mapping[str, Any] | str | Path | None = None,
-    vehicle: VehicleParameters | str | Path | None = None,
-    from_s: float | None = None,
-    to_s: float | None = None,
-    window_s: float = 2.0,
-    seed: int = 0,
-) -> Any:
-    """``truthsim train`` as a function: train ``learned-sideslip`` on ``data`` — a built-in
-    suite or study name, a suite or study file, or a log with a sideslip truth channel (then
-    ``vehicle`` is required, ``channels`` its map, ``from_s``/``to_s`` its span in the log's
-    own time) — and write the model file ``out`` (``.joblib``; needs the extra ``learn``).
-    Returns the :class:`observers.estimators.learned_sideslip.LearnedModel` (``.metadata``). Use it
-    as
-    ``estimate(log, "learned-sideslip", vehicle, model=out)``
-    (:mod:`truthsim.study.training`)."""
-    from truthsim.study.training import train as train_model
-
-    _require("train", "data", data, _PATH, "a suite or study name, or a file path")
-    _require("train", "out", out, _PATH, "a .joblib file path")
-    _check_channels("train", channels)
-    for argument, value in (("from_s", from_s), ("to_s", to_s)):
-        if value is not None:
-            _number("train", argument, value)
-    _number("train", "window_s", window_s)
-    seed = _seed("train", seed)
-    call = f"truthsim.api.train({str(data)!r}, {str(out)!r}, window_s={window_s!r}, seed={seed!r})"
-    return train_model(
-        data, out, channels=_channel_map(channels), vehicle=vehicle, from_s=from_s, to_s=to_s,
-        window_s=float(window_s), seed=seed, command=call,
-    )  # fmt: skip
-
-
-def tune(observer: str, on: str | Path, *, out: str | Path, **options: Any):
-    """Tune an observer's declared settings on a log or a suite (``truthsim tune``,
-    :func:`truthsim.tuning.study.tune`, docs/guide/tuning.md; the extra ``tune``: optuna).
-    ``options``: objective, trials, seed, vehicle, channels, from_s, to_s, settings (held),
-    workers, force, progress. Returns a TuneResult (.best, .best_settings, .frame())."""
-    from truthsim.tuning.study import tune as run_tuning
-
-    return run_tuning(observer, on, out=out, **options)
