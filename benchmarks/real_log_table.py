@@ -20,7 +20,7 @@ from pathlib import Path
 
 import truthsim
 from observers.estimators.fixed_ekf import FixedEKFSettings
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 
 HERE = Path(__file__).resolve().parents[1] / "examples" / "real-log"
 LOG = HERE / "data" / "stanford_track_20140222_part1.csv"
@@ -52,8 +52,8 @@ def main(argv: list[str]) -> int:
         kept = FixedEKFSettings().stiffness_fraction  # what fixed-ekf keeps throughout
         final = []
         for state, nominal in (
-            (cols.CORNERING_STIFFNESS_FRONT, car.cornering_stiffness_front),
-            (cols.CORNERING_STIFFNESS_REAR, car.cornering_stiffness_rear),
+            (signal_names.CORNERING_STIFFNESS_FRONT, car.cornering_stiffness_front),
+            (signal_names.CORNERING_STIFFNESS_REAR, car.cornering_stiffness_rear),
         ):
             final.append(f"{e[state][-1]:,.0f}" if state in e else
                          f"{kept * nominal:,.0f} (fixed)")  # fmt: skip
@@ -77,23 +77,23 @@ def draw(results: list, path: Path) -> None:
     FigureCanvasAgg(figure)
     sideslip, stiffness = figure.subplots(2, 1, sharex=True)
     frame = results[0].prepared.frame
-    time = frame[cols.TIME].to_numpy()
-    sideslip.plot(time, np.degrees(frame["true_" + cols.SIDESLIP]), color="k", lw=1.4,
+    time = frame[signal_names.TIME].to_numpy()
+    sideslip.plot(time, np.degrees(frame["true_" + signal_names.SIDESLIP]), color="k", lw=1.4,
                   label="INS sideslip (truth)")  # fmt: skip
     styles = ("-", "--", "-.", ":", "-")
     for result, style in zip(results, styles, strict=True):
         e = result.estimates
         sideslip.plot(
             time,
-            np.degrees(e[cols.SIDESLIP]),
+            np.degrees(e[signal_names.SIDESLIP]),
             ls=style,
             lw=0.9,
             label=f"{result.observer} ({result.metrics['beta_rmse_deg']:.2f} deg RMSE)",
         )
-        for state, colour in ((cols.CORNERING_STIFFNESS_FRONT, "C0"),
-                              (cols.CORNERING_STIFFNESS_REAR, "C3")):  # fmt: skip
+        for state, colour in ((signal_names.CORNERING_STIFFNESS_FRONT, "C0"),
+                              (signal_names.CORNERING_STIFFNESS_REAR, "C3")):  # fmt: skip
             if state in e:
-                axle = "CF" if state == cols.CORNERING_STIFFNESS_FRONT else "CR"
+                axle = "CF" if state == signal_names.CORNERING_STIFFNESS_FRONT else "CR"
                 stiffness.plot(time, e[state] / 1000, ls=style, lw=0.9, color=colour,
                                label=f"{axle}, {result.observer}")  # fmt: skip
     car = truthsim.load_vehicle("stanford-track-car")

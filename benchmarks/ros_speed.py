@@ -29,7 +29,7 @@ from _figures import Figure, at_most, report
 from io_speed import HOUR_ROWS, timed, truthsim_command
 
 import truthsim
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 from truthsim.output.files import write_frame
 
 T0 = 1_700_000_000_000_000_000  # the bag's clock at t = 0 [ns]
@@ -49,8 +49,8 @@ def hour_log() -> pd.DataFrame:
     period = truthsim.measure(truth, seed=1).iloc[:-1]
     repeats = -(-HOUR_ROWS // len(period))
     log = pd.concat([period] * repeats, ignore_index=True).iloc[:HOUR_ROWS]
-    log[cols.TIME] = np.arange(HOUR_ROWS) * 0.01
-    return log[list(cols.LOG_COLUMNS)]
+    log[signal_names.TIME] = np.arange(HOUR_ROWS) * 0.01
+    return log[list(signal_names.LOG_COLUMNS)]
 
 
 def _messages(typestore, message, msgtype: str, stamps: np.ndarray, fields: dict) -> list:
@@ -73,7 +73,7 @@ def write_bag(log: pd.DataFrame, folder: Path, storage: str) -> None:
 
     store = get_typestore(Stores.LATEST)
     m = {name.rsplit("/", 1)[1]: kind for name, kind in store.types.items() if "/msg/" in name}
-    t = log[cols.TIME].to_numpy()
+    t = log[signal_names.TIME].to_numpy()
     t_imu = np.arange(2 * t.size - 1) * 0.005
     stamps_imu = T0 + np.round(t_imu * 1e9).astype(np.int64)
     stamps = T0 + np.round(t * 1e9).astype(np.int64)
@@ -91,12 +91,12 @@ def write_bag(log: pd.DataFrame, folder: Path, storage: str) -> None:
     topics = {
         "/imu/data": ("sensor_msgs/msg/Imu", stamps_imu, _messages(
             store, imu, "sensor_msgs/msg/Imu", stamps_imu, {
-                1.5e300: np.interp(t_imu, t, log[cols.YAW_RATE]),
-                2.5e300: np.interp(t_imu, t, log[cols.LATERAL_ACCELERATION])})),
+                1.5e300: np.interp(t_imu, t, log[signal_names.YAW_RATE]),
+                2.5e300: np.interp(t_imu, t, log[signal_names.LATERAL_ACCELERATION])})),
         "/steering": ("std_msgs/msg/Float64", stamps, _messages(store, m["Float64"](data=4.5e300),
-            "std_msgs/msg/Float64", stamps, {4.5e300: log[cols.STEER_ANGLE]})),
+            "std_msgs/msg/Float64", stamps, {4.5e300: log[signal_names.STEER_ANGLE]})),
         "/vehicle/twist": ("geometry_msgs/msg/TwistStamped", stamps, _messages(store, twist,
-            "geometry_msgs/msg/TwistStamped", stamps, {3.5e300: log[cols.SPEED]})),
+            "geometry_msgs/msg/TwistStamped", stamps, {3.5e300: log[signal_names.SPEED]})),
     }  # fmt: skip
     plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
     with Writer(folder, version=9, storage_plugin=plugin) as writer:

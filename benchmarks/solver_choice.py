@@ -35,7 +35,7 @@ import time
 import numpy as np
 
 from maneuvers import DoubleLaneChange, Maneuver, Overtaking, SinePassing
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 from truthsim.models.base import SolverSettings
 from truthsim.models.two_track import TwoTrackModel
 from truthsim.pipeline.simulate import SimulationSettings, simulate
@@ -81,9 +81,9 @@ def run(
     truth = simulate(model, maneuver, vehicle.steering_ratio, SimulationSettings())
     elapsed = time.perf_counter() - start
     signals = {
-        "yaw_rate": np.degrees(truth[cols.YAW_RATE].to_numpy()),
-        "sideslip": np.degrees(truth[cols.SIDESLIP].to_numpy()),
-        "speed": truth[cols.SPEED].to_numpy(),
+        "yaw_rate": np.degrees(truth[signal_names.YAW_RATE].to_numpy()),
+        "sideslip": np.degrees(truth[signal_names.SIDESLIP].to_numpy()),
+        "speed": truth[signal_names.SPEED].to_numpy(),
     }
     return signals, model.evaluations, elapsed
 

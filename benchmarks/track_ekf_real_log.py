@@ -33,7 +33,7 @@ from observers.logs.channels import load_channel_map
 from observers.logs.resample import prepare_log
 from observers.logs.sources import read_source
 from observers.model import SingleTrackParameters
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 
 DEFAULT_LOG = (
     Path(__file__).resolve().parents[1]
@@ -129,8 +129,8 @@ def main(arguments: list[str]) -> None:
     paths = [a for a in arguments if a != "--select"]
     source = read_source(Path(paths[0]) if paths else DEFAULT_LOG, load_channel_map(CHANNEL_MAP))
     frame = prepare_log(source, time_step=0.01).frame
-    log = frame[list(cols.LOG_COLUMNS)]
-    time, truth = frame[cols.TIME].to_numpy(), frame["true_sideslip [rad]"].to_numpy()
+    log = frame[list(signal_names.LOG_COLUMNS)]
+    time, truth = frame[signal_names.TIME].to_numpy(), frame["true_sideslip [rad]"].to_numpy()
     (select if selecting else ablation)(log, time, truth)
 
 

@@ -70,7 +70,7 @@ from vehiclemodels.parameters_vehicle2 import parameters_vehicle2
 from vehiclemodels.vehicle_dynamics_mb import vehicle_dynamics_mb
 
 from maneuvers import SinePassing, StepSteer
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 from truthsim.models.base import SolverSettings
 from truthsim.models.two_track import TwoTrackModel
 from truthsim.pipeline.batch import Run, simulate_many
@@ -146,8 +146,8 @@ def run_commonroad(truth: pd.DataFrame, smooth: bool) -> tuple[dict[str, float],
     central differences at the samples (the front-wheel angle then has a continuous slope)
     instead of constant over each sample."""
     parameters = parameters_vehicle2()
-    time_grid = truth[cols.TIME].to_numpy()
-    wheel_angle = truth[cols.STEER_ANGLE].to_numpy()
+    time_grid = truth[signal_names.TIME].to_numpy()
+    wheel_angle = truth[signal_names.STEER_ANGLE].to_numpy()
     interval = float(time_grid[1] - time_grid[0])
     if smooth:
         steer_rate = np.gradient(wheel_angle, time_grid).tolist()
@@ -169,7 +169,7 @@ def run_commonroad(truth: pd.DataFrame, smooth: bool) -> tuple[dict[str, float],
         inputs = [rate, COMMONROAD_SPEED_GAIN * (target_speed[k] - state[3])]
         return vehicle_dynamics_mb(state, inputs, parameters)
 
-    speed = float(truth[cols.SPEED].iloc[0])
+    speed = float(truth[signal_names.SPEED].iloc[0])
     start = init_mb([0.0, 0.0, float(wheel_angle[0]), speed, 0.0, 0.0, 0.0], parameters)
     solution = solve_ivp(
         rates,
@@ -271,7 +271,10 @@ def accuracy() -> bool:
         ours, reference = run_ours(spec), run_ours(spec, REFERENCE)
         errors = {
             name: float(np.max(np.degrees(np.abs(ours[column] - reference[column]))))
-            for name, column in (("yaw_rate", cols.YAW_RATE), ("sideslip", cols.SIDESLIP))
+            for name, column in (
+                ("yaw_rate", signal_names.YAW_RATE),
+                ("sideslip", signal_names.SIDESLIP),
+            )
         }
         ok = all(errors[name] <= ACCURACY_TARGETS[name] for name in errors)
         met &= ok
@@ -326,12 +329,18 @@ def batched_against_single(size: int, repeats: int) -> bool:
     same_controls = True
     for single, member in zip(singles, batched, strict=True):
         yaw_rate = max(
-            yaw_rate, np.max(np.degrees(np.abs(single[cols.YAW_RATE] - member[cols.YAW_RATE])))
+            yaw_rate,
+            np.max(
+                np.degrees(np.abs(single[signal_names.YAW_RATE] - member[signal_names.YAW_RATE]))
+            ),
         )
         sideslip = max(
-            sideslip, np.max(np.degrees(np.abs(single[cols.SIDESLIP] - member[cols.SIDESLIP])))
+            sideslip,
+            np.max(
+                np.degrees(np.abs(single[signal_names.SIDESLIP] - member[signal_names.SIDESLIP]))
+            ),
         )
-        for column in (STEER_ANGLE_COMMAND, cols.STEER_ANGLE, TARGET_SPEED):
+        for column in (STEER_ANGLE_COMMAND, signal_names.STEER_ANGLE, TARGET_SPEED):
             same_controls &= bool(np.array_equal(single[column], member[column]))
     times = best_times({"single": one_by_one, "batched": together}, repeats)
     throughput = times["single"] / times["batched"]

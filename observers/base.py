@@ -25,7 +25,7 @@ import pandas as pd
 
 from observers.logs.tables import log_signals
 from observers.model import SingleTrackParameters
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 from truthsim.core.checks import near_miss
 
 
@@ -321,13 +321,13 @@ class ObserverRun:
         ``name_upper_3sigma [unit]``; then ``nis [-]`` and ``updated [-]`` (1 or 0).
         """
         sigma = self.standard_deviations()
-        data: dict[str, np.ndarray] = {cols.TIME: self.time}
+        data: dict[str, np.ndarray] = {signal_names.TIME: self.time}
         for i, name in enumerate(self.state_names):
             data[name] = self.states[:, i]
             data[bound_column(name, "lower")] = self.states[:, i] - 3.0 * sigma[:, i]
             data[bound_column(name, "upper")] = self.states[:, i] + 3.0 * sigma[:, i]
-        data[cols.NIS] = self.normalised_innovation_squared()
-        data[cols.UPDATED] = self.updated.astype(int)
+        data[signal_names.NIS] = self.normalised_innovation_squared()
+        data[signal_names.UPDATED] = self.updated.astype(int)
         return data
 
 
@@ -348,7 +348,10 @@ class Observer(ABC):
     name: ClassVar[str] = ""
     description: ClassVar[str] = ""
     state_names: ClassVar[tuple[str, ...]] = ()
-    measurement_names: ClassVar[tuple[str, ...]] = (cols.YAW_RATE, cols.LATERAL_ACCELERATION)
+    measurement_names: ClassVar[tuple[str, ...]] = (
+        signal_names.YAW_RATE,
+        signal_names.LATERAL_ACCELERATION,
+    )
     Settings: ClassVar[type] = type(None)
     #: settings that name a file (``learned-sideslip``'s ``model``): a suite resolves a
     #: relative one against the suite file's folder
@@ -491,7 +494,7 @@ def _without_measurements(log: pd.DataFrame | np.ndarray, measured: np.ndarray) 
     """The log's checked signals with NaN measurements where ``measured`` is False (the values
     there are not checked: they are not used)."""
     if isinstance(log, pd.DataFrame):
-        log = log[list(cols.LOG_COLUMNS)].to_numpy(dtype=float)
+        log = log[list(signal_names.LOG_COLUMNS)].to_numpy(dtype=float)
     signals = np.array(log, dtype=float)
     measured = np.asarray(measured)
     if measured.dtype != bool or measured.shape != (len(signals),):
@@ -499,7 +502,10 @@ def _without_measurements(log: pd.DataFrame | np.ndarray, measured: np.ndarray) 
             f"measured: expected {len(signals)} bools (one per sample), got {measured.dtype} "
             f"of shape {measured.shape}"
         )
-    columns = [cols.LOG_COLUMNS.index(c) for c in (cols.YAW_RATE, cols.LATERAL_ACCELERATION)]
+    columns = [
+        signal_names.LOG_COLUMNS.index(c)
+        for c in (signal_names.YAW_RATE, signal_names.LATERAL_ACCELERATION)
+    ]
     signals[np.ix_(~measured, columns)] = 0.0  # placeholders, so the checks pass
     signals = log_signals(signals)
     signals[np.ix_(~measured, columns)] = np.nan

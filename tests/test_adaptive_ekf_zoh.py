@@ -16,7 +16,7 @@ from observers.installed import describe_observers, get_observer
 from observers.model import single_track_derivatives
 from observers.zoh import phi1_2x2, system_matrix
 from tests.conftest import PAPER_VEHICLE, SineSteer
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 from truthsim.models.single_track import LinearSingleTrack
 from truthsim.pipeline.metrics import mahalanobis_cutoff, mahalanobis_distance
 from truthsim.pipeline.sensors import SensorSettings, measure
@@ -166,7 +166,7 @@ def test_known_stiffness_tracks_a_noiseless_continuous_truth_exactly():
     }
     run = AdaptiveEKFZOH.from_settings(V, known).run(log)
     paper = AdaptiveEKF.from_settings(V, known).run(log)
-    for i, name in enumerate((cols.SIDESLIP, cols.YAW_RATE)):
+    for i, name in enumerate((signal_names.SIDESLIP, signal_names.YAW_RATE)):
         scale = np.max(np.abs(truth[name]))
         assert np.max(np.abs(run.states[:, i] - truth[name])) < 1e-7 * scale, name
     assert np.max(np.abs(run.innovations[:, 0])) < 1e-8  # rad/s
@@ -177,7 +177,7 @@ def test_known_stiffness_tracks_a_noiseless_continuous_truth_exactly():
 
 def _beta_rmse_deg(run, truth) -> float:
     window = run.time >= 1.0
-    error = run.states[window, 0] - truth[cols.SIDESLIP].to_numpy()[window]
+    error = run.states[window, 0] - truth[signal_names.SIDESLIP].to_numpy()[window]
     return math.degrees(math.sqrt(np.mean(error**2)))
 
 
@@ -211,11 +211,11 @@ def test_straight_driving_neither_drifts_nor_blows_up():
     rng = np.random.default_rng(5)
     log = pd.DataFrame(
         {
-            cols.TIME: np.arange(n) * DT,
-            cols.STEER_ANGLE: np.zeros(n),
-            cols.SPEED: np.full(n, 25.0),
-            cols.YAW_RATE: rng.normal(0, math.radians(1), n),
-            cols.LATERAL_ACCELERATION: rng.normal(0, 0.5, n),
+            signal_names.TIME: np.arange(n) * DT,
+            signal_names.STEER_ANGLE: np.zeros(n),
+            signal_names.SPEED: np.full(n, 25.0),
+            signal_names.YAW_RATE: rng.normal(0, math.radians(1), n),
+            signal_names.LATERAL_ACCELERATION: rng.normal(0, 0.5, n),
         }
     )
     run = AdaptiveEKFZOH(V).run(log)
@@ -231,11 +231,11 @@ def test_low_speed_holds_the_estimate_without_nan():
     n = 400
     log = pd.DataFrame(
         {
-            cols.TIME: np.arange(n) * DT,
-            cols.STEER_ANGLE: np.full(n, 0.01),
-            cols.SPEED: np.where(np.arange(n) < 200, 0.0, 20.0),
-            cols.YAW_RATE: np.zeros(n),
-            cols.LATERAL_ACCELERATION: np.zeros(n),
+            signal_names.TIME: np.arange(n) * DT,
+            signal_names.STEER_ANGLE: np.full(n, 0.01),
+            signal_names.SPEED: np.where(np.arange(n) < 200, 0.0, 20.0),
+            signal_names.YAW_RATE: np.zeros(n),
+            signal_names.LATERAL_ACCELERATION: np.zeros(n),
         }
     )
     run = AdaptiveEKFZOH(V).run(log)

@@ -12,7 +12,7 @@ import pytest
 from scipy.integrate import DOP853, RK23, RK45
 
 from maneuvers import DoubleLaneChange, SinePassing, StepSteer
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 from truthsim.errors import ConfigError
 from truthsim.models.base import POSITION_Y, SolverSettings
 from truthsim.models.single_track import DiscreteLinearSingleTrack
@@ -30,7 +30,12 @@ from truthsim.vehicle import load_vehicle
 VEHICLE = load_vehicle("paper-sedan")
 RATIO = VEHICLE.steering_ratio
 #: controls and noise: the same numbers, bit for bit
-CONTROL_COLUMNS = (STEERING_WHEEL_ANGLE, STEER_ANGLE_COMMAND, cols.STEER_ANGLE, TARGET_SPEED)
+CONTROL_COLUMNS = (
+    STEERING_WHEEL_ANGLE,
+    STEER_ANGLE_COMMAND,
+    signal_names.STEER_ANGLE,
+    TARGET_SPEED,
+)
 
 
 @pytest.fixture(scope="module")
@@ -59,11 +64,13 @@ def test_batched_runs_agree_with_their_single_runs(model: TwoTrackModel) -> None
         for column in CONTROL_COLUMNS:  # independent of the step sequence: identical
             np.testing.assert_array_equal(member[column], single[column])
         # the states: equal to within the integration error (the accuracy targets)
-        yaw_rate = np.degrees(np.abs(member[cols.YAW_RATE] - single[cols.YAW_RATE]))
-        sideslip = np.degrees(np.abs(member[cols.SIDESLIP] - single[cols.SIDESLIP]))
+        yaw_rate = np.degrees(np.abs(member[signal_names.YAW_RATE] - single[signal_names.YAW_RATE]))
+        sideslip = np.degrees(np.abs(member[signal_names.SIDESLIP] - single[signal_names.SIDESLIP]))
         assert np.max(yaw_rate) < 2e-4 and np.max(sideslip) < 5e-5
-        np.testing.assert_allclose(member[cols.SPEED], single[cols.SPEED], rtol=1e-7)
-    assert np.max(np.degrees(np.abs(batched[0][cols.YAW_RATE]))) > 10.0  # a real manoeuvre
+        np.testing.assert_allclose(
+            member[signal_names.SPEED], single[signal_names.SPEED], rtol=1e-7
+        )
+    assert np.max(np.degrees(np.abs(batched[0][signal_names.YAW_RATE]))) > 10.0  # a real manoeuvre
 
 
 def test_a_closed_loop_run_can_share_a_batch(model: TwoTrackModel) -> None:
@@ -75,7 +82,7 @@ def test_a_closed_loop_run_can_share_a_batch(model: TwoTrackModel) -> None:
     runs = [Run(lane_change), Run(SinePassing(duration=3.0))]
     batched = simulate_many(model, runs, RATIO)
     single = simulate(model, lane_change, RATIO, runs[0].settings)
-    yaw_rate = np.degrees(np.abs(batched[0][cols.YAW_RATE] - single[cols.YAW_RATE]))
+    yaw_rate = np.degrees(np.abs(batched[0][signal_names.YAW_RATE] - single[signal_names.YAW_RATE]))
     assert np.max(yaw_rate) < 2e-4
     assert np.max(np.abs(batched[0][POSITION_Y] - single[POSITION_Y])) < 1e-4
 

@@ -14,7 +14,14 @@ import pandas as pd
 import pytest
 
 from tests.cli_runner import run_truthsim
-from truthsim.core import signal_names as cols
+from truthsim.core.signal_names import (
+    LATERAL_ACCELERATION,
+    LOG_COLUMNS,
+    SPEED,
+    STEER_ANGLE,
+    TIME,
+    YAW_RATE,
+)
 from truthsim.pipeline.metrics import RESULT_COLUMNS
 from truthsim.pipeline.runner import run_suite
 from truthsim.pipeline.suite import load_suite
@@ -124,7 +131,7 @@ def test_simulate_then_estimate_round_trip(tmp_path):
     )  # fmt: skip
     assert done.returncode == 0, done.stderr
     log = pd.read_csv(log_file)
-    assert list(log.columns[:5]) == list(cols.LOG_COLUMNS)
+    assert list(log.columns[:5]) == list(LOG_COLUMNS)
     assert "true_sideslip [rad]" in log and len(log) == 501
     done = truthsim(
         "estimate", "--log", str(log_file), "--vehicle", "paper-sedan",
@@ -145,11 +152,11 @@ def _write_log(path: Path, edit=None) -> Path:
     n = 50
     frame = pd.DataFrame(
         {
-            cols.TIME: np.arange(n) * 0.01,
-            cols.STEER_ANGLE: np.full(n, 0.01),
-            cols.SPEED: np.full(n, 20.0),
-            cols.YAW_RATE: np.zeros(n),
-            cols.LATERAL_ACCELERATION: np.zeros(n),
+            TIME: np.arange(n) * 0.01,
+            STEER_ANGLE: np.full(n, 0.01),
+            SPEED: np.full(n, 20.0),
+            YAW_RATE: np.zeros(n),
+            LATERAL_ACCELERATION: np.zeros(n),
         }
     )
     if edit is not None:
@@ -161,11 +168,11 @@ def _write_log(path: Path, edit=None) -> Path:
 @pytest.mark.parametrize(
     "edit, message",
     [
-        (lambda f: f.pop(cols.SPEED), r"missing column\(s\) 'speed \[m/s\]'"),
-        (lambda f: f.__setitem__(cols.YAW_RATE, f[cols.YAW_RATE].astype(object).where(
+        (lambda f: f.pop(SPEED), r"missing column\(s\) 'speed \[m/s\]'"),
+        (lambda f: f.__setitem__(YAW_RATE, f[YAW_RATE].astype(object).where(
             f.index != 7, "high")),
          r"column 'yaw_rate \[rad/s\]', row 7 \(line 9 of the file\): value 'high' is not a"),
-        (lambda f: f.__setitem__(cols.TIME, f[cols.TIME].where(f.index != 9, 0.05)),
+        (lambda f: f.__setitem__(TIME, f[TIME].where(f.index != 9, 0.05)),
          r"column 't \[s\]', row 9 \(line 11 of the file\): time 0.05 does not increase"),
     ],
 )  # fmt: skip
@@ -230,7 +237,7 @@ def test_simulate_parquet_output_or_a_clear_error(tmp_path):
     else:
         assert done.returncode == 0, done.stderr
         log = pd.read_parquet(out)
-        assert len(log) == 201 and list(log.columns[:5]) == list(cols.LOG_COLUMNS)
+        assert len(log) == 201 and list(log.columns[:5]) == list(LOG_COLUMNS)
 
 
 def test_simulate_a_closed_loop_manoeuvre_on_the_7dof_truth(tmp_path):

@@ -27,7 +27,7 @@ from observers.estimators.track_ekf import TrackEKF
 from observers.kernels import cycle
 from observers.logs.tables import LogError, log_signals, truth_columns, validate_log
 from tests.test_tyres import DUGOFF_SCALAR_CASES
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 from truthsim.models.single_track import LinearSingleTrack
 from truthsim.models.two_track import TwoTrackModel
 from truthsim.pipeline.metrics import score
@@ -55,8 +55,8 @@ def _linear_log(spec: dict, seed: int = 1) -> pd.DataFrame:
     plant = LinearSingleTrack(VEHICLE.single_track())
     truth = simulate(plant, maneuver, VEHICLE.steering_ratio, SimulationSettings(seed=seed))
     log = measure(truth, SensorSettings(), seed=seed + 1)
-    log[cols.SIDESLIP] = truth[cols.SIDESLIP].to_numpy()
-    log[cols.TRUE_PREFIX + cols.YAW_RATE] = truth[cols.YAW_RATE].to_numpy()
+    log[signal_names.SIDESLIP] = truth[signal_names.SIDESLIP].to_numpy()
+    log[signal_names.TRUE_PREFIX + signal_names.YAW_RATE] = truth[signal_names.YAW_RATE].to_numpy()
     return log
 
 
@@ -66,9 +66,9 @@ def _with_slow_stretch(log: pd.DataFrame, first: int, last: int) -> pd.DataFrame
     slow = log.copy()
     n = last - first
     profile = np.abs(np.linspace(-1.0, 1.0, n))  # 1 -> 0 -> 1
-    speed = slow[cols.SPEED].to_numpy().copy()
+    speed = slow[signal_names.SPEED].to_numpy().copy()
     speed[first:last] = 1.0 + (speed[first:last] - 1.0) * profile
-    slow[cols.SPEED] = speed
+    slow[signal_names.SPEED] = speed
     return slow
 
 
@@ -83,11 +83,11 @@ def _logs() -> dict[str, pd.DataFrame]:
     )
     slow_middle = _with_slow_stretch(sine, 150, 350)  # below 3 m/s for about 0.8 s
     slow_start = sine.copy()
-    slow_start.loc[:49, cols.SPEED] = 2.0  # the first 50 samples are held
+    slow_start.loc[:49, signal_names.SPEED] = 2.0  # the first 50 samples are held
     uneven = sine.copy()
     rng = np.random.default_rng(5)
-    uneven[cols.TIME] = uneven[cols.TIME] + rng.uniform(-0.004, 0.004, len(uneven))
-    uneven.loc[0, cols.TIME] = 0.0
+    uneven[signal_names.TIME] = uneven[signal_names.TIME] + rng.uniform(-0.004, 0.004, len(uneven))
+    uneven.loc[0, signal_names.TIME] = 0.0
     return {
         "sine 80 km/h": sine,
         "step 50 km/h 30 deg": step_50,
@@ -112,7 +112,7 @@ def saturating() -> tuple[pd.DataFrame, object]:
     settings = SimulationSettings(seed=4)
     model = TwoTrackModel(VEHICLE)
     truth = simulate(model, maneuver, VEHICLE.steering_ratio, settings)
-    peak = float(np.max(np.abs(truth[cols.LATERAL_ACCELERATION]))) / 9.81
+    peak = float(np.max(np.abs(truth[signal_names.LATERAL_ACCELERATION]))) / 9.81
     assert peak > 0.8, peak  # the tyres saturate
     return measure(truth, SensorSettings(), seed=5), model.observer_parameters()
 
@@ -188,8 +188,8 @@ def test_dugoff_filter_saturates_on_the_7dof_log(saturating):
     run = DugoffEKF(vehicle).run(log)
     observer = DugoffEKF(vehicle)
     beta, r, cf, mu = run.states[:, 0], run.states[:, 1], run.states[:, 4], run.states[:, 6]
-    speed = log[cols.SPEED].to_numpy()
-    steer = log[cols.STEER_ANGLE].to_numpy()
+    speed = log[signal_names.SPEED].to_numpy()
+    steer = log[signal_names.STEER_ANGLE].to_numpy()
     slip_front = beta + vehicle.cg_to_front_axle * r / speed - steer
     linear_force = cf * np.abs(np.tan(slip_front))
     assert np.any(linear_force > 0.5 * mu * observer.axle_loads[0])  # λ_F < 1 somewhere
@@ -204,7 +204,7 @@ def test_run_leaves_the_observer_where_the_python_loop_does(logs):
     np.testing.assert_allclose(fast.P, reference.P, rtol=1e-9, atol=1e-20)
     assert fast._previous_time == reference._previous_time
     assert fast._last_input == reference._last_input is not None
-    following = Sample(log[cols.TIME].iloc[-1] + 0.01, 0.01, 20.0, 0.1, 1.0)
+    following = Sample(log[signal_names.TIME].iloc[-1] + 0.01, 0.01, 20.0, 0.1, 1.0)
     np.testing.assert_allclose(
         fast.step(following).state, reference.step(following).state, rtol=1e-9, atol=1e-12
     )
@@ -369,7 +369,7 @@ def test_run_many_one_vehicle_and_settings_for_all_and_a_plugin_fallback(logs):
         run_many(AdaptiveEKF, [VEHICLE.single_track()] * 2, None, [log])
     with pytest.raises(LogError, match="log 1: .*time"):
         bad = log.copy()
-        bad.loc[5, cols.TIME] = bad.loc[4, cols.TIME]
+        bad.loc[5, signal_names.TIME] = bad.loc[4, signal_names.TIME]
         run_many(AdaptiveEKF, VEHICLE.single_track(), None, [log, bad])
 
 
@@ -386,7 +386,7 @@ def test_run_many_without_covariances_keeps_everything_else(logs):
     assert np.isnan(lean.covariances).all() and lean.covariances.strides[0] == 0  # no memory
     assert not lean.covariances.flags.writeable
     truth = truth_columns(log, AdaptiveEKF.state_names)
-    assert set(truth) == {cols.SIDESLIP, cols.YAW_RATE}
+    assert set(truth) == {signal_names.SIDESLIP, signal_names.YAW_RATE}
     scores = {name: score(run, truth) for name, run in (("full", full), ("lean", lean))}
     assert math.isnan(scores["lean"]["mahalanobis_outlier_share"])
     assert not math.isnan(scores["full"]["mahalanobis_outlier_share"])
@@ -395,7 +395,7 @@ def test_run_many_without_covariances_keeps_everything_else(logs):
 
 
 def _frame(signals: np.ndarray) -> pd.DataFrame:
-    return pd.DataFrame(signals, columns=list(cols.LOG_COLUMNS))
+    return pd.DataFrame(signals, columns=list(signal_names.LOG_COLUMNS))
 
 
 # --- the pieces -------------------------------------------------------------------------------
@@ -403,14 +403,14 @@ def test_log_signals_checks_as_validate_log(logs):
     log = logs["sine 80 km/h"]
     expected = validate_log(log)
     signals = log_signals(log)
-    np.testing.assert_array_equal(signals, expected[list(cols.LOG_COLUMNS)].to_numpy())
+    np.testing.assert_array_equal(signals, expected[list(signal_names.LOG_COLUMNS)].to_numpy())
     np.testing.assert_array_equal(log_signals(signals), signals)
     broken = log.copy()
-    broken.loc[7, cols.YAW_RATE] = math.nan
+    broken.loc[7, signal_names.YAW_RATE] = math.nan
     with pytest.raises(LogError, match=r"yaw_rate \[rad/s\].*row 7"):
         log_signals(broken)
     with pytest.raises(LogError, match="missing column"):
-        log_signals(log.drop(columns=[cols.SPEED]))
+        log_signals(log.drop(columns=[signal_names.SPEED]))
     with pytest.raises(LogError, match="row 3"):
         backwards = signals.copy()
         backwards[3, 0] = backwards[2, 0]

@@ -24,7 +24,7 @@ from observers.truth_free.divergence import (
 from tests.conftest import PAPER_VEHICLE
 from tests.real_log import CHANNEL_MAP, REAL_LOG, STANFORD_TRACK_CAR, read_real_log
 from tests.test_cli import truthsim as run_cli
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 
 EKFS = ("adaptive-ekf", "fixed-ekf", "adaptive-ekf-zoh", "dugoff-ekf", "track-ekf")
 COMPILED_EKFS = ("adaptive-ekf", "fixed-ekf", "adaptive-ekf-zoh", "dugoff-ekf")
@@ -109,8 +109,8 @@ def test_cli_refuses_bad_settings_in_one_line(tmp_path, sine_log, name, setting,
 # --- the rules on synthetic runs -------------------------------------------------------------
 def _run(n: int = 1000, dt: float = 0.01, **changes) -> ObserverRun:
     """A consistent-looking 4-state run (β, r, CF, CR) of ``n`` samples to break by hand."""
-    names = (cols.SIDESLIP, cols.YAW_RATE, cols.CORNERING_STIFFNESS_FRONT,
-             cols.CORNERING_STIFFNESS_REAR)  # fmt: skip
+    names = (signal_names.SIDESLIP, signal_names.YAW_RATE, signal_names.CORNERING_STIFFNESS_FRONT,
+             signal_names.CORNERING_STIFFNESS_REAR)  # fmt: skip
     states = np.tile([0.01, 0.1, PAPER_VEHICLE.cornering_stiffness_front,
                       PAPER_VEHICLE.cornering_stiffness_rear], (n, 1))  # fmt: skip
     covariances = np.tile(np.diag([1e-6, 1e-5, 1e8, 1e8]), (n, 1, 1))

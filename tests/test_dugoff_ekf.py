@@ -14,7 +14,7 @@ from observers.estimators.dugoff_ekf import GRAVITY, DugoffEKF, DugoffEKFSetting
 from observers.installed import get_observer
 from observers.model import single_track_derivatives
 from tests.conftest import PAPER_VEHICLE as PAPER_CAR  # Reina & Messina 2019, Table 1
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 from tyres.dugoff import dugoff_lateral_force
 
 TIME_STEP = 0.01  # s, 100 Hz sensors
@@ -77,13 +77,13 @@ def sine_log(
     rng = np.random.default_rng(seed)
     return pd.DataFrame(
         {
-            cols.TIME: time,
-            cols.STEER_ANGLE: steer,
-            cols.SPEED: np.full(n, SPEED),
-            cols.YAW_RATE: yaw_rate + rng.normal(0.0, GYRO_NOISE, n),
-            cols.LATERAL_ACCELERATION: lateral_acceleration
+            signal_names.TIME: time,
+            signal_names.STEER_ANGLE: steer,
+            signal_names.SPEED: np.full(n, SPEED),
+            signal_names.YAW_RATE: yaw_rate + rng.normal(0.0, GYRO_NOISE, n),
+            signal_names.LATERAL_ACCELERATION: lateral_acceleration
             + rng.normal(0.0, ACCELEROMETER_NOISE, n),
-            cols.SIDESLIP: sideslip,
+            signal_names.SIDESLIP: sideslip,
         }
     )
 
@@ -91,7 +91,7 @@ def sine_log(
 def sideslip_rmse_deg(run, log: pd.DataFrame, after: float = 1.0) -> float:
     """β RMSE [deg] after the adaptation window (docs/guide/suites.md)."""
     window = run.time > after
-    error = run.states[window, 0] - log[cols.SIDESLIP].to_numpy()[window]
+    error = run.states[window, 0] - log[signal_names.SIDESLIP].to_numpy()[window]
     return math.degrees(math.sqrt(np.mean(error**2)))
 
 
@@ -241,7 +241,7 @@ def test_estimates_friction_on_dugoff_truth() -> None:
         return front, rear
 
     log = sine_log(axle_forces=axle_forces, duration=15.0, seed=2, substeps=5)
-    assert np.abs(log[cols.LATERAL_ACCELERATION]).max() > 0.5 * GRAVITY
+    assert np.abs(log[signal_names.LATERAL_ACCELERATION]).max() > 0.5 * GRAVITY
     dugoff = DugoffEKF(v).run(log)
     adaptive = AdaptiveEKF(v).run(log)
     assert dugoff.states[-1, 6] == pytest.approx(0.6, abs=0.05)
@@ -254,7 +254,7 @@ def test_registry_finds_it() -> None:
     observer_class = get_observer("dugoff-ekf")
     assert observer_class is DugoffEKF
     assert observer_class.name == "dugoff-ekf"
-    assert observer_class.state_names[-1] == cols.FRICTION_COEFFICIENT
+    assert observer_class.state_names[-1] == signal_names.FRICTION_COEFFICIENT
     assert len(observer_class.state_names) == 7
 
 
@@ -288,11 +288,11 @@ def test_low_speed_rows_do_not_produce_nan() -> None:
     speed = np.where((time < 1.0) | (time >= 2.0), 0.5, SPEED)
     log = pd.DataFrame(
         {
-            cols.TIME: time,
-            cols.STEER_ANGLE: np.full(n, 0.05),
-            cols.SPEED: speed,
-            cols.YAW_RATE: np.full(n, 0.3),
-            cols.LATERAL_ACCELERATION: np.full(n, 2.0),
+            signal_names.TIME: time,
+            signal_names.STEER_ANGLE: np.full(n, 0.05),
+            signal_names.SPEED: speed,
+            signal_names.YAW_RATE: np.full(n, 0.3),
+            signal_names.LATERAL_ACCELERATION: np.full(n, 2.0),
         }
     )
     run = DugoffEKF(PAPER_CAR).run(log)

@@ -14,7 +14,7 @@ from observers.estimators.fixed_ekf import FixedStiffnessEKF
 from observers.installed import UnknownObserverError, get_observer, observer_names
 from observers.logs.tables import LogError
 from tests.conftest import PAPER_VEHICLE, SineSteer
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 from truthsim.models.single_track import DiscreteLinearSingleTrack, LinearSingleTrack
 from truthsim.pipeline.sensors import SensorSettings, measure
 from truthsim.pipeline.simulate import SimulationSettings, simulate
@@ -104,7 +104,7 @@ def test_fixed_stiffness_ekf_equals_linear_kalman_filter():
     log = measure(truth, SensorSettings(), seed=4)
     observer = FixedStiffnessEKF.from_settings(PAPER_VEHICLE, {"stiffness_fraction": 1.0})
     run = observer.run(log)
-    reference = _kalman_reference(observer, log[list(cols.LOG_COLUMNS)])
+    reference = _kalman_reference(observer, log[list(signal_names.LOG_COLUMNS)])
     scale = np.max(np.abs(reference), axis=0)
     np.testing.assert_allclose(run.states / scale, reference / scale, rtol=0, atol=1e-12)
     # and the model really is linear: f(x) = F x + G δ
@@ -149,15 +149,17 @@ def test_observability_rank_six_on_sine_and_deficient_straight():
     k = 60  # mid-manoeuvre, vehicle turning
     x = np.array(
         [
-            truth[cols.SIDESLIP][k],
-            truth[cols.YAW_RATE][k],
-            truth[cols.SIDESLIP_RATE][k],
-            truth[cols.YAW_ACCELERATION][k],
+            truth[signal_names.SIDESLIP][k],
+            truth[signal_names.YAW_RATE][k],
+            truth[signal_names.SIDESLIP_RATE][k],
+            truth[signal_names.YAW_ACCELERATION][k],
             PAPER_VEHICLE.cornering_stiffness_front,
             PAPER_VEHICLE.cornering_stiffness_rear,
         ]
     )
-    assert _observability_rank(observer, x, float(truth[cols.STEER_ANGLE][k]), 80 / 3.6) == 6
+    assert (
+        _observability_rank(observer, x, float(truth[signal_names.STEER_ANGLE][k]), 80 / 3.6) == 6
+    )
     straight = np.array([0, 0, 0, 0, 117240.0, 142720.0])
     assert _observability_rank(observer, straight, 0.0, 80 / 3.6) < 6
 
@@ -169,7 +171,7 @@ def _sine_log(plant_class, seed=1):
 
 def _beta_rmse_deg(run, truth):
     window = run.time >= 1.0
-    error = run.states[window, 0] - truth[cols.SIDESLIP].to_numpy()[window]
+    error = run.states[window, 0] - truth[signal_names.SIDESLIP].to_numpy()[window]
     return math.degrees(math.sqrt(np.mean(error**2)))
 
 
@@ -208,11 +210,11 @@ def test_straight_driving_neither_drifts_nor_blows_up(seed):
     rng = np.random.default_rng(seed)
     log = pd.DataFrame(
         {
-            cols.TIME: np.arange(n) * 0.01,
-            cols.STEER_ANGLE: np.zeros(n),
-            cols.SPEED: np.full(n, 25.0),
-            cols.YAW_RATE: rng.normal(0, math.radians(1), n),
-            cols.LATERAL_ACCELERATION: rng.normal(0, 0.5, n),
+            signal_names.TIME: np.arange(n) * 0.01,
+            signal_names.STEER_ANGLE: np.zeros(n),
+            signal_names.SPEED: np.full(n, 25.0),
+            signal_names.YAW_RATE: rng.normal(0, math.radians(1), n),
+            signal_names.LATERAL_ACCELERATION: rng.normal(0, 0.5, n),
         }
     )
     run = AdaptiveEKF(PAPER_VEHICLE).run(log)
@@ -231,11 +233,11 @@ def test_low_speed_holds_the_estimate_without_nan():
     speed = np.where(np.arange(n) < 200, 0.0, 20.0)
     log = pd.DataFrame(
         {
-            cols.TIME: np.arange(n) * 0.01,
-            cols.STEER_ANGLE: np.full(n, 0.01),
-            cols.SPEED: speed,
-            cols.YAW_RATE: np.zeros(n),
-            cols.LATERAL_ACCELERATION: np.zeros(n),
+            signal_names.TIME: np.arange(n) * 0.01,
+            signal_names.STEER_ANGLE: np.full(n, 0.01),
+            signal_names.SPEED: speed,
+            signal_names.YAW_RATE: np.zeros(n),
+            signal_names.LATERAL_ACCELERATION: np.zeros(n),
         }
     )
     run = AdaptiveEKF(PAPER_VEHICLE).run(log)
@@ -285,7 +287,7 @@ def test_step_by_step_equals_run_and_rejects_bad_samples():
     observer = AdaptiveEKF(PAPER_VEHICLE)
     whole = observer.run(log, reference=True)  # the Python loop (run() is compiled otherwise)
     observer.reset()
-    rows = log[list(cols.LOG_COLUMNS)].itertuples(index=False)
+    rows = log[list(signal_names.LOG_COLUMNS)].itertuples(index=False)
     stepped = np.array([observer.step(Sample(*row)).state for row in rows])
     np.testing.assert_array_equal(stepped, whole.states)
     with pytest.raises(ValueError, match="non-finite"):
@@ -306,14 +308,14 @@ def test_samples_without_a_measurement_are_predicted_to(observer_class, referenc
     measured = np.ones(len(log), dtype=bool)
     measured[200:205] = False
     gapped = log.copy()
-    gapped.loc[200:204, [cols.YAW_RATE, cols.LATERAL_ACCELERATION]] = np.nan
+    gapped.loc[200:204, [signal_names.YAW_RATE, signal_names.LATERAL_ACCELERATION]] = np.nan
     observer = observer_class(PAPER_VEHICLE)
     run = observer.run(gapped, measured=measured, reference=reference)
     assert not run.updated[200:205].any() and run.updated[205]
     assert np.isnan(run.innovations[200:205]).all()
     full = observer.run(log, reference=reference)
     np.testing.assert_array_equal(run.states[:200], full.states[:200])
-    signals = log[list(cols.LOG_COLUMNS)].to_numpy()
+    signals = log[list(signal_names.LOG_COLUMNS)].to_numpy()
     x = run.states[199]
     for k in range(200, 205):  # pure predictions, with the previous sample's input
         x, _, _ = observer.transition(x, signals[k - 1, 1], signals[k - 1, 2], 0.01)

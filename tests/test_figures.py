@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 from truthsim.output import figures
 from truthsim.pipeline import runner as bench
 from truthsim.pipeline.metrics import mahalanobis_cutoff
@@ -168,10 +168,10 @@ def test_sideslip_figure_plots_degrees_and_errors(result):
     case_run = _case_run(result, "sine-80kph")
     figure = figures.sideslip_figure(result, case_run)
     beta_ax, error_ax = figure.axes
-    truth = np.degrees(case_run.truth[cols.SIDESLIP].to_numpy())
+    truth = np.degrees(case_run.truth[signal_names.SIDESLIP].to_numpy())
     np.testing.assert_allclose(_lines(beta_ax, "truth")[0].get_ydata(), truth)
     for label, run in case_run.runs.items():
-        estimate = np.degrees(run.states[:, run.state_names.index(cols.SIDESLIP)])
+        estimate = np.degrees(run.states[:, run.state_names.index(signal_names.SIDESLIP)])
         np.testing.assert_allclose(_lines(beta_ax, label)[0].get_ydata(), estimate)
         np.testing.assert_allclose(_lines(error_ax, label)[0].get_ydata(), estimate - truth)
     assert "[deg]" in beta_ax.get_ylabel() and "[deg]" in error_ax.get_ylabel()
@@ -185,14 +185,14 @@ def test_stiffness_figure_bands_and_truth(result):
     figure = figures.stiffness_figure(result, case_run)
     front_ax, rear_ax = figure.axes
     run = case_run.runs["adaptive-ekf"]
-    i = run.state_names.index(cols.CORNERING_STIFFNESS_FRONT)
+    i = run.state_names.index(signal_names.CORNERING_STIFFNESS_FRONT)
     estimate = run.states[:, i] / 1e3
     np.testing.assert_allclose(_lines(front_ax, "adaptive-ekf")[0].get_ydata(), estimate)
     band = front_ax.collections[0].get_paths()[0].vertices[:, 1]
     three_sigma = 3.0 * np.sqrt(run.covariances[:, i, i]) / 1e3
     assert band.max() == pytest.approx(np.max(estimate + three_sigma))
     assert band.min() == pytest.approx(np.min(estimate - three_sigma))
-    truth = case_run.truth[cols.CORNERING_STIFFNESS_FRONT].to_numpy() / 1e3
+    truth = case_run.truth[signal_names.CORNERING_STIFFNESS_FRONT].to_numpy() / 1e3
     np.testing.assert_allclose(_lines(front_ax, "truth (reference)")[0].get_ydata(), truth)
     assert "kN/rad" in front_ax.get_ylabel() and "kN/rad" in rear_ax.get_ylabel()
     assert not _lines(front_ax, "instantaneous")  # the linear truth has no secant / tangent
@@ -209,20 +209,20 @@ def test_measurements_figure_filtered_lateral_acceleration(result):
     figure = figures.measurements_figure(result, case_run)
     r_ax, ay_ax = figure.axes
     np.testing.assert_allclose(
-        _lines(ay_ax, "measured")[0].get_ydata(), case_run.log[cols.LATERAL_ACCELERATION]
+        _lines(ay_ax, "measured")[0].get_ydata(), case_run.log[signal_names.LATERAL_ACCELERATION]
     )
     np.testing.assert_allclose(
-        _lines(r_ax, "measured")[0].get_ydata(), np.degrees(case_run.log[cols.YAW_RATE])
+        _lines(r_ax, "measured")[0].get_ydata(), np.degrees(case_run.log[signal_names.YAW_RATE])
     )
     run = case_run.runs["adaptive-ekf"]
-    beta_rate = run.states[:, run.state_names.index(cols.SIDESLIP_RATE)]
-    r = run.states[:, run.state_names.index(cols.YAW_RATE)]
-    expected = case_run.log[cols.SPEED].to_numpy() * (beta_rate + r)
+    beta_rate = run.states[:, run.state_names.index(signal_names.SIDESLIP_RATE)]
+    r = run.states[:, run.state_names.index(signal_names.YAW_RATE)]
+    expected = case_run.log[signal_names.SPEED].to_numpy() * (beta_rate + r)
     filtered = _lines(ay_ax, "adaptive-ekf")[0].get_ydata()
     np.testing.assert_allclose(filtered, expected)
     # and it is a filtered signal: closer to the truth than the accelerometer (σ 0.5 m/s²)
     after = run.time >= 1.0
-    truth = case_run.truth[cols.LATERAL_ACCELERATION].to_numpy()
+    truth = case_run.truth[signal_names.LATERAL_ACCELERATION].to_numpy()
     assert np.sqrt(np.mean((filtered - truth)[after] ** 2)) < 0.25
 
 
@@ -251,7 +251,7 @@ def test_tyre_curves_only_on_the_seven_dof_truth(result):
     np.testing.assert_allclose(_lines(front_ax, "Magic Formula")[0].get_ydata(), force)
     linear = _lines(front_ax, "linear")[0]
     slope = np.polyfit(np.radians(linear.get_xdata()), linear.get_ydata() * 1e3, 1)[0]
-    assert slope == pytest.approx(-truth[cols.CORNERING_STIFFNESS_FRONT].iloc[0])
+    assert slope == pytest.approx(-truth[signal_names.CORNERING_STIFFNESS_FRONT].iloc[0])
     # the force opposes the slip angle (ISO sign convention) where the tyre is loaded
     slip = truth["slip_angle_front [rad]"].to_numpy()
     loaded = np.abs(slip) > 0.2 * np.max(np.abs(slip))
@@ -265,8 +265,8 @@ def test_stiffness_sweep_one_line_per_step_case(result):
         assert sorted(plotted) == sorted(STEP_LABELS), name
     case_run = _case_run(result, "step-50kph")
     run = case_run.runs["adaptive-ekf"]
-    estimate = run.states[:, run.state_names.index(cols.CORNERING_STIFFNESS_FRONT)]
-    truth = case_run.truth[cols.CORNERING_STIFFNESS_FRONT].to_numpy()
+    estimate = run.states[:, run.state_names.index(signal_names.CORNERING_STIFFNESS_FRONT)]
+    truth = case_run.truth[signal_names.CORNERING_STIFFNESS_FRONT].to_numpy()
     line = _lines(figure.axes[0], "step-50kph")[0]
     np.testing.assert_allclose(line.get_ydata(), 100.0 * (estimate - truth) / truth)
     assert line.get_ydata()[0] == pytest.approx(-30.0, abs=1e-6)  # started 30 % low

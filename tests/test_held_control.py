@@ -10,7 +10,7 @@ import pytest
 
 from maneuvers import SinePassing, StepSteer
 from maneuvers.base import VehiclePose
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 from truthsim.errors import SimulationError
 from truthsim.models.base import (
     COMMON_TRUTH_COLUMNS,
@@ -60,7 +60,7 @@ class HeldInputIntegrator(TruthModel):
 
     def truth(self, time, states, steer_angle, target_speed) -> pd.DataFrame:
         frame = pd.DataFrame({name: np.zeros(time.size) for name in COMMON_TRUTH_COLUMNS})
-        frame[cols.TIME] = time
+        frame[signal_names.TIME] = time
         for i, name in enumerate(("x0", "x1", "x2")):
             frame[name] = states[:, i]
         return frame
@@ -107,9 +107,13 @@ def test_retargeted_run_matches_one_solve_ivp_call_per_interval() -> None:
     fast = simulate(TwoTrackModel(VEHICLE), maneuver, VEHICLE.steering_ratio)
     tight = TwoTrackModel(VEHICLE, solver=SolverSettings("Radau", rtol=1e-9, atol=1e-11))
     reference = simulate(tight, maneuver, VEHICLE.steering_ratio)
-    yaw_rate_error = np.degrees(np.abs(fast[cols.YAW_RATE] - reference[cols.YAW_RATE]))
-    sideslip_error = np.degrees(np.abs(fast[cols.SIDESLIP] - reference[cols.SIDESLIP]))
-    assert np.max(np.degrees(np.abs(reference[cols.YAW_RATE]))) > 15.0
+    yaw_rate_error = np.degrees(
+        np.abs(fast[signal_names.YAW_RATE] - reference[signal_names.YAW_RATE])
+    )
+    sideslip_error = np.degrees(
+        np.abs(fast[signal_names.SIDESLIP] - reference[signal_names.SIDESLIP])
+    )
+    assert np.max(np.degrees(np.abs(reference[signal_names.YAW_RATE]))) > 15.0
     assert np.max(yaw_rate_error) < 2e-4  # deg/s
     assert np.max(sideslip_error) < 5e-5  # deg
 

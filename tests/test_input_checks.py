@@ -27,7 +27,7 @@ from observers.logs.tables import LogError
 from tests.cli_runner import run_truthsim
 from truthsim import cli, cli_commands
 from truthsim.config import read_yaml
-from truthsim.core import signal_names as cols
+from truthsim.core.signal_names import LATERAL_ACCELERATION, SPEED, STEER_ANGLE, TIME, YAW_RATE
 from truthsim.core.yaml_files import parse_yaml
 from truthsim.errors import ConfigError
 from truthsim.pipeline.suite import ObserverEntry, load_suite, parse_seeds, sampling_warnings
@@ -225,7 +225,9 @@ def _findings(path: Path, check: str) -> list:
     return [f for f in truthsim.check_log(path, "fixed-ekf") if f.check == check]
 
 
-@pytest.mark.parametrize("column", [cols.STEER_ANGLE, cols.YAW_RATE, cols.LATERAL_ACCELERATION])
+@pytest.mark.parametrize(
+    "column", [STEER_ANGLE, YAW_RATE, LATERAL_ACCELERATION]
+)
 @pytest.mark.parametrize("value", [0.0, 0.3])
 def test_a_channel_exactly_constant_while_driving_is_an_error(tmp_path, drive, column, value):
     dead = drive.copy()
@@ -240,21 +242,21 @@ def test_a_channel_exactly_constant_while_driving_is_an_error(tmp_path, drive, c
 
 def test_all_three_dead_at_speed_are_three_errors(tmp_path, drive):
     dead = drive.copy()
-    dead[[cols.STEER_ANGLE, cols.YAW_RATE, cols.LATERAL_ACCELERATION]] = 0.0
+    dead[[STEER_ANGLE, YAW_RATE, LATERAL_ACCELERATION]] = 0.0
     with pytest.raises(PlausibilityError, match="3 plausibility check"):
         truthsim.check_log(_write(dead, tmp_path), "fixed-ekf")
 
 
 @pytest.mark.parametrize(
     ("columns", "seconds", "level"),
-    [((cols.YAW_RATE,), 6.0, WARNING),
-     ((cols.YAW_RATE, cols.LATERAL_ACCELERATION), 8.0, WARNING),  # a frozen inertial unit
-     ((cols.STEER_ANGLE,), 7.0, WARNING),
-     ((cols.STEER_ANGLE,), 4.0, OK)],
+    [((YAW_RATE,), 6.0, WARNING),
+     ((YAW_RATE, LATERAL_ACCELERATION), 8.0, WARNING),  # a frozen inertial unit
+     ((STEER_ANGLE,), 7.0, WARNING),
+     ((STEER_ANGLE,), 4.0, OK)],
 )  # fmt: skip
 def test_a_channel_stuck_for_seconds_is_a_warning(tmp_path, drive, columns, seconds, level):
     stuck = drive.copy()
-    held = (stuck[cols.TIME] >= 5.0) & (stuck[cols.TIME] <= 5.0 + seconds)
+    held = (stuck[TIME] >= 5.0) & (stuck[TIME] <= 5.0 + seconds)
     stuck.loc[held, list(columns)] = 0.0
     found = {f.column: f for f in _findings(_write(stuck, tmp_path), "live channel")}
     for column in columns:
@@ -265,7 +267,7 @@ def test_a_channel_stuck_for_seconds_is_a_warning(tmp_path, drive, columns, seco
 
 
 def test_a_live_simulated_log_passes_and_constant_speed_is_no_finding(tmp_path, drive):
-    assert drive[cols.SPEED].nunique() == 1  # the linear truth holds its speed exactly
+    assert drive[SPEED].nunique() == 1  # the linear truth holds its speed exactly
     found = _findings(_write(drive, tmp_path), "live channel")
     assert [f.level for f in found] == [OK, OK, OK]
     assert all("longest exactly repeated value 0 s" in f.message for f in found)
@@ -282,7 +284,7 @@ def test_the_track_log_keeps_its_channels_live():
 
 def test_a_reversing_log_is_not_blamed_on_a_speed_unit(tmp_path, drive):
     reversing = drive.copy()
-    reversing[cols.SPEED] = np.linspace(10.0, -10.0, len(drive))
+    reversing[SPEED] = np.linspace(10.0, -10.0, len(drive))
     with pytest.raises(PlausibilityError) as caught:
         truthsim.check_log(_write(reversing, tmp_path), "fixed-ekf")
     message = str(caught.value)
@@ -295,7 +297,7 @@ def test_a_reversing_log_is_not_blamed_on_a_speed_unit(tmp_path, drive):
 
 def test_the_speed_sign_warning_says_reversing(tmp_path, drive):
     backwards = drive.copy()
-    backwards.loc[backwards[cols.TIME] > 18.0, cols.SPEED] = -2.0
+    backwards.loc[backwards[TIME] > 18.0, SPEED] = -2.0
     (finding,) = _findings(_write(backwards, tmp_path), "speed sign")
     assert finding.level == WARNING
     assert "negative speed, the car reverses there" in finding.message

@@ -19,7 +19,7 @@ from observers.estimators.learned_sideslip import (
 )
 from observers.model import SingleTrackParameters
 from observers.truth_free.consistency import consistency
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 from truthsim.errors import ConfigError
 from truthsim.pipeline.metrics import score
 from truthsim.study.training import LabelledRun, TrainingData, fit, mirrored, write_model
@@ -58,9 +58,9 @@ def model_file(tmp_path_factory) -> str:
 
 
 def frame_of(signals: np.ndarray, beta: np.ndarray | None = None) -> pd.DataFrame:
-    frame = pd.DataFrame(signals, columns=list(cols.LOG_COLUMNS))
+    frame = pd.DataFrame(signals, columns=list(signal_names.LOG_COLUMNS))
     if beta is not None:
-        frame[cols.TRUE_PREFIX + cols.SIDESLIP] = beta
+        frame[signal_names.TRUE_PREFIX + signal_names.SIDESLIP] = beta
     return frame
 
 
@@ -138,7 +138,7 @@ def test_no_covariance_leaves_the_metrics_that_need_one_empty(model_file):
     signals, beta = synthetic_signals(seed=5)
     observer = LearnedSideslip.from_settings(VEHICLE, {"model": model_file})
     run = observer.run(frame_of(signals))
-    metrics = score(run, {cols.SIDESLIP: beta})
+    metrics = score(run, {signal_names.SIDESLIP: beta})
     assert metrics["beta_rmse_deg"] < 0.1
     for name in ("mahalanobis_outlier_share", "nis_outlier_share", "yaw_rate_rmse_deg_s",
                  "cf_mean_rel_error_pct"):  # fmt: skip
@@ -197,7 +197,7 @@ def test_a_log_of_another_sample_rate_is_refused(model_file):
 def test_the_model_carries_its_metadata(model_file):
     model = load_model(model_file)
     meta = model.metadata
-    assert meta["signals"][0] == cols.STEER_ANGLE and meta["sample_rate_hz"] == RATE
+    assert meta["signals"][0] == signal_names.STEER_ANGLE and meta["sample_rate_hz"] == RATE
     assert meta["window_s"] == 1.0 and meta["training_data"] == "three synthetic weaving runs"
     assert meta["truthsim_version"] and "ResidualBoosting" in meta["regressor"]
     assert joblib.load(model_file)["format"] == MODEL_FORMAT

@@ -22,7 +22,14 @@ from observers.logs.resample import GAP, PREDICTED, REINITIALISED
 from observers.logs.tables import LogError
 from observers.truth_free.consistency import nis_band, window_mean
 from tests.cli_runner import run_truthsim
-from truthsim.core import signal_names as cols
+from truthsim.core.signal_names import (
+    LATERAL_ACCELERATION,
+    SIDESLIP,
+    SPEED,
+    STEER_ANGLE,
+    TIME,
+    YAW_RATE,
+)
 from truthsim.vehicle import load_vehicle
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -62,11 +69,11 @@ def test_a_foreign_log_through_its_map_gives_the_numbers_of_our_own(tmp_path, cl
     sign, undone by the map: the estimates equal those on our own format to the last digits."""
     log = pd.read_csv(clean_log)
     foreign = pd.DataFrame({
-        "time_ms": 1000 * log[cols.TIME],
-        "SW_pos_obd": 16.0 * np.degrees(log[cols.STEER_ANGLE]),
-        "speedo_obd": 3.6 * log[cols.SPEED],
-        "yawRate": -np.degrees(log[cols.YAW_RATE]),
-        "ayCG": log[cols.LATERAL_ACCELERATION] / 9.80665,
+        "time_ms": 1000 * log[TIME],
+        "SW_pos_obd": 16.0 * np.degrees(log[STEER_ANGLE]),
+        "speedo_obd": 3.6 * log[SPEED],
+        "yawRate": -np.degrees(log[YAW_RATE]),
+        "ayCG": log[LATERAL_ACCELERATION] / 9.80665,
         "beta": np.degrees(log["true_sideslip [rad]"]),
     })  # fmt: skip
     path = _write(foreign, tmp_path, "foreign.csv")
@@ -112,25 +119,27 @@ def test_a_bad_channel_map_names_the_entry(edit, fragment):
 
 
 def test_a_map_naming_a_channel_the_file_lacks_says_which(tmp_path, clean_log):
-    bad = {**FOREIGN_MAP, "time": {"channel": cols.TIME, "unit": "s"}}
+    bad = {**FOREIGN_MAP, "time": {"channel": TIME, "unit": "s"}}
     with pytest.raises(ChannelMapError, match=r"no channel 'SW_pos_obd'.*the file has t \[s\]"):
         truthsim.check_log(clean_log, channels=bad)
 
 
 def test_date_time_stamps_are_seconds_since_the_first(tmp_path, clean_log):
     log = pd.read_csv(clean_log)
-    stamps = pd.Timestamp("2014-02-22 10:00") + pd.to_timedelta(log[cols.TIME], unit="s")
-    frame = log.assign(**{cols.TIME: stamps.dt.strftime("%Y-%m-%d %H:%M:%S.%f")})
+    stamps = pd.Timestamp("2014-02-22 10:00") + pd.to_timedelta(log[TIME], unit="s")
+    frame = log.assign(**{TIME: stamps.dt.strftime("%Y-%m-%d %H:%M:%S.%f")})
     path = _write(frame, tmp_path)
     channels = {
-        "time": {"channel": cols.TIME, "unit": "datetime"},
+        "time": {"channel": TIME, "unit": "datetime"},
         "signals": {name: {"channel": column, "unit": column.split("[")[1].rstrip("]")}
-                    for name, column in (("steer_angle", cols.STEER_ANGLE), ("speed", cols.SPEED),
-                                         ("yaw_rate", cols.YAW_RATE),
-                                         ("lateral_acceleration", cols.LATERAL_ACCELERATION))},
+                    for name, column in (("steer_angle", STEER_ANGLE), ("speed", SPEED),
+                                         ("yaw_rate", YAW_RATE),
+                                         ("lateral_acceleration", LATERAL_ACCELERATION))},
     }  # fmt: skip
     result = truthsim.estimate(path, "fixed-ekf", "paper-sedan", channels=channels)
-    np.testing.assert_allclose(result.run.time, log[cols.TIME] - log[cols.TIME][0], atol=1e-6)
+    np.testing.assert_allclose(
+        result.run.time, log[TIME] - log[TIME][0], atol=1e-6
+    )
     with pytest.raises(LogError, match=r"date-times need time: \{channel: t \[s\], unit: datetime"):
         truthsim.check_log(path)  # without the map: the hint
 
@@ -150,31 +159,31 @@ def _nan_run(values: np.ndarray, start: int, length: int) -> np.ndarray:
 
 #: (wrong log, the check that must fire, its level, a fragment of the message)
 WRONG_LOGS = {
-    "yaw rate in deg/s": (cols.YAW_RATE, np.degrees, "yaw_rate range", ERROR, "deg/s"),
-    "steer angle in deg": (cols.STEER_ANGLE, np.degrees, "steer_angle range", ERROR, "degrees"),
-    "speed in km/h": (cols.SPEED, lambda v: 3.6 * v, "a_y against u·r", ERROR, "km/h"),
-    "speed far above 120 m/s": (cols.SPEED, lambda v: 7 * v, "speed range", ERROR, "120 m/s"),
-    "a_y sign flipped": (cols.LATERAL_ACCELERATION, np.negative, "a_y against u·r", ERROR,
+    "yaw rate in deg/s": (YAW_RATE, np.degrees, "yaw_rate range", ERROR, "deg/s"),
+    "steer angle in deg": (STEER_ANGLE, np.degrees, "steer_angle range", ERROR, "degrees"),
+    "speed in km/h": (SPEED, lambda v: 3.6 * v, "a_y against u·r", ERROR, "km/h"),
+    "speed far above 120 m/s": (SPEED, lambda v: 7 * v, "speed range", ERROR, "120 m/s"),
+    "a_y sign flipped": (LATERAL_ACCELERATION, np.negative, "a_y against u·r", ERROR,
                          "opposite signs"),
-    "a_y in g": (cols.LATERAL_ACCELERATION, lambda v: v / 9.80665, "a_y against u·r", ERROR,
+    "a_y in g": (LATERAL_ACCELERATION, lambda v: v / 9.80665, "a_y against u·r", ERROR,
                  "lateral acceleration in g"),
-    "a_y beyond 3 g": (cols.LATERAL_ACCELERATION, lambda v: v + 40.0, "lateral_acceleration "
+    "a_y beyond 3 g": (LATERAL_ACCELERATION, lambda v: v + 40.0, "lateral_acceleration "
                        "range", ERROR, "below 29.4 m/s^2"),
-    "steer sign flipped": (cols.STEER_ANGLE, np.negative, "steer sign", ERROR,
+    "steer sign flipped": (STEER_ANGLE, np.negative, "steer sign", ERROR,
                            "turns against the yaw rate"),
-    "steering-wheel angle": (cols.STEER_ANGLE, lambda v: 16 * v, "steering-wheel angle", ERROR,
+    "steering-wheel angle": (STEER_ANGLE, lambda v: 16 * v, "steering-wheel angle", ERROR,
                              "steering_ratio"),
-    "negative speed": (cols.SPEED, np.negative, "speed sign", ERROR, "is negative"),
-    "below the minimum speed throughout": (cols.SPEED, lambda v: np.full_like(v, 2.0),
+    "negative speed": (SPEED, np.negative, "speed sign", ERROR, "is negative"),
+    "below the minimum speed throughout": (SPEED, lambda v: np.full_like(v, 2.0),
                                            "minimum speed", ERROR, "hold its prior"),
-    "below the minimum speed mostly": (cols.SPEED, lambda v: np.where(np.arange(v.size) < 700,
+    "below the minimum speed mostly": (SPEED, lambda v: np.where(np.arange(v.size) < 700,
                                        2.0, v), "minimum speed", WARNING, "69.9 %"),
-    "time in ms": (cols.TIME, lambda v: 1000 * v, "sample interval", ERROR, "looks like ms"),
-    "time in µs": (cols.TIME, lambda v: 1e6 * v, "sample interval", ERROR, "looks like us"),
-    "time in ns": (cols.TIME, lambda v: 1e9 * v, "sample interval", ERROR, "looks like ns"),
-    "100 s sample interval": (cols.TIME, lambda v: 10000 * v, "sample interval", ERROR,
+    "time in ms": (TIME, lambda v: 1000 * v, "sample interval", ERROR, "looks like ms"),
+    "time in µs": (TIME, lambda v: 1e6 * v, "sample interval", ERROR, "looks like us"),
+    "time in ns": (TIME, lambda v: 1e9 * v, "sample interval", ERROR, "looks like ns"),
+    "100 s sample interval": (TIME, lambda v: 10000 * v, "sample interval", ERROR,
                               "median sample interval 100 s"),
-    "NaN run": (cols.YAW_RATE, lambda v: _nan_run(v, 300, 40), "missing samples", WARNING,
+    "NaN run": (YAW_RATE, lambda v: _nan_run(v, 300, 40), "missing samples", WARNING,
                 "40 missing (NaN or empty) sample(s)"),
     "partly-NaN truth": ("true_sideslip [rad]", lambda v: _nan_run(v, 500, 450), "truth",
                          WARNING, "NaN; the metrics score the other"),
@@ -227,7 +236,7 @@ def test_partly_nan_truth_is_scored_on_the_rest_and_says_how_much(tmp_path, clea
     half = _wrong(log, "true_sideslip [rad]", lambda v: _nan_run(v, 500, 501))
     result = truthsim.estimate(_write(half, tmp_path), "adaptive-ekf", "paper-sedan")
     full = truthsim.estimate(clean_log, "adaptive-ekf", "paper-sedan")
-    valid, scored = result.scored_samples[cols.SIDESLIP]
+    valid, scored = result.scored_samples[SIDESLIP]
     assert (valid, scored) == (500, 400)  # rows 0-499 valid, the first 1 s not scored
     assert math.isfinite(result.metrics["beta_rmse_deg"])
     assert result.metrics["beta_rmse_deg"] != full.metrics["beta_rmse_deg"]
@@ -262,7 +271,7 @@ def test_short_gaps_are_predicted_through_and_long_ones_re_initialise(tmp_path, 
     full = truthsim.estimate(clean_log, "adaptive-ekf", "paper-sedan")
     after = (time > 3.045) & (time < 3.5)
     without = np.isin(np.round(full.run.time, 6), np.round(time[after], 6))
-    beta = list(result.run.state_names).index(cols.SIDESLIP)
+    beta = list(result.run.state_names).index(SIDESLIP)
     difference = result.run.states[after, beta] - full.run.states[without, beta]
     assert np.degrees(np.max(np.abs(difference))) < 0.01
     # after the long gap the observer starts again from its prior
@@ -277,7 +286,9 @@ def test_short_gaps_are_predicted_through_and_long_ones_re_initialise(tmp_path, 
 def test_jitter_is_resampled_onto_the_observer_grid(tmp_path, clean_log):
     log = pd.read_csv(clean_log)
     rng = np.random.default_rng(3)
-    jittered = log.assign(**{cols.TIME: log[cols.TIME] + rng.uniform(-2e-3, 2e-3, len(log))})
+    jittered = log.assign(
+        **{TIME: log[TIME] + rng.uniform(-2e-3, 2e-3, len(log))}
+    )
     result = truthsim.estimate(_write(jittered, tmp_path), "adaptive-ekf", "paper-sedan")
     steps = np.diff(result.run.time)
     assert result.prepared.resampled and np.allclose(steps, 0.01)
@@ -299,7 +310,7 @@ def _write_mdf(path: Path, log: pd.DataFrame, names: dict[str, tuple[str, str, f
     """Each signal at its own rate (every k-th sample of the 100 Hz log), with a unit."""
     asammdf = pytest.importorskip("asammdf")
     mdf = asammdf.MDF(version="4.10")
-    time = log[cols.TIME].to_numpy()
+    time = log[TIME].to_numpy()
     for column, (name, unit, factor, every) in names.items():
         rows = slice(0, None, every)
         mdf.append([asammdf.Signal(factor * log[column].to_numpy()[rows], time[rows], name=name,
@@ -312,29 +323,29 @@ def test_an_mdf4_file_at_mixed_rates_with_our_names_needs_no_map(tmp_path, clean
     log = pd.read_csv(clean_log)
     path = tmp_path / "log.mf4"
     _write_mdf(path, log, {
-        cols.STEER_ANGLE: ("steer_angle", "rad", 1.0, 2),  # 50 Hz
-        cols.SPEED: ("speed", "km/h", 3.6, 10),  # 10 Hz, in km/h: converted by its unit
-        cols.YAW_RATE: ("yaw_rate", "rad/s", 1.0, 1),  # 100 Hz
-        cols.LATERAL_ACCELERATION: ("lateral_acceleration", "m/s^2", 1.0, 1),
+        STEER_ANGLE: ("steer_angle", "rad", 1.0, 2),  # 50 Hz
+        SPEED: ("speed", "km/h", 3.6, 10),  # 10 Hz, in km/h: converted by its unit
+        YAW_RATE: ("yaw_rate", "rad/s", 1.0, 1),  # 100 Hz
+        LATERAL_ACCELERATION: ("lateral_acceleration", "m/s^2", 1.0, 1),
         "true_sideslip [rad]": ("true_sideslip", "rad", 1.0, 1),
     })  # fmt: skip
     result = truthsim.estimate(path, "adaptive-ekf", "paper-sedan")
     clean = truthsim.estimate(clean_log, "adaptive-ekf", "paper-sedan")
     assert result.prepared.resampled and not result.prepared.gaps
-    assert result.prepared.intervals[cols.SPEED] == pytest.approx(0.1)
+    assert result.prepared.intervals[SPEED] == pytest.approx(0.1)
     assert np.allclose(np.diff(result.run.time), 0.01)
     assert abs(result.metrics["beta_rmse_deg"] - clean.metrics["beta_rmse_deg"]) < 0.02
-    assert cols.SIDESLIP in result.scored_samples
+    assert SIDESLIP in result.scored_samples
 
 
 def test_an_mdf4_file_with_foreign_names_reads_through_a_map(tmp_path, clean_log):
     log = pd.read_csv(clean_log)
     path = tmp_path / "drive.mf4"
     _write_mdf(path, log, {
-        cols.STEER_ANGLE: ("SW_pos_obd", "deg", 16 * 180 / math.pi, 1),
-        cols.SPEED: ("speedo_obd", "km/h", 3.6, 5),
-        cols.YAW_RATE: ("yawRate", "deg/s", -180 / math.pi, 1),
-        cols.LATERAL_ACCELERATION: ("ayCG", "g", 1 / 9.80665, 1),
+        STEER_ANGLE: ("SW_pos_obd", "deg", 16 * 180 / math.pi, 1),
+        SPEED: ("speedo_obd", "km/h", 3.6, 5),
+        YAW_RATE: ("yawRate", "deg/s", -180 / math.pi, 1),
+        LATERAL_ACCELERATION: ("ayCG", "g", 1 / 9.80665, 1),
     })  # fmt: skip
     channels = {key: value for key, value in FOREIGN_MAP.items() if key == "signals"}
     result = truthsim.estimate(path, "fixed-ekf", "paper-sedan", channels=channels)
@@ -407,7 +418,7 @@ def _truthsim(*args: str, cwd: Path) -> subprocess.CompletedProcess:
 
 
 def test_the_script_refuses_a_wrong_log_in_one_line_and_writes_nothing(tmp_path, clean_log):
-    path = _write(_wrong(pd.read_csv(clean_log), cols.LATERAL_ACCELERATION, np.negative),
+    path = _write(_wrong(pd.read_csv(clean_log), LATERAL_ACCELERATION, np.negative),
                   tmp_path)  # fmt: skip
     done = _truthsim("estimate", "--log", str(path), "--vehicle", "paper-sedan", "--observer",
                      "fixed-ekf", "--out", "est", "--quiet", cwd=tmp_path)  # fmt: skip
@@ -419,7 +430,7 @@ def test_the_script_refuses_a_wrong_log_in_one_line_and_writes_nothing(tmp_path,
 
 
 def test_the_script_with_a_map_strict_and_a_nan_run(tmp_path, clean_log):
-    log = _wrong(pd.read_csv(clean_log), cols.YAW_RATE, lambda v: _nan_run(v, 300, 3))
+    log = _wrong(pd.read_csv(clean_log), YAW_RATE, lambda v: _nan_run(v, 300, 3))
     path = _write(log, tmp_path)
     base = ["estimate", "--log", str(path), "--vehicle", "paper-sedan", "--observer",
             "fixed-ekf", "--no-figures", "--quiet"]  # fmt: skip
@@ -455,14 +466,14 @@ def test_mdf4_channels_that_do_not_overlap_in_time_are_one_line(tmp_path, clean_
     path = tmp_path / "apart.mf4"
     early, late = log.iloc[:400], log.iloc[500:].reset_index(drop=True)
     _write_mdf(path, early, {
-        cols.STEER_ANGLE: ("steer_angle", "rad", 1.0, 1),
-        cols.SPEED: ("speed", "m/s", 1.0, 1),
-        cols.YAW_RATE: ("yaw_rate", "rad/s", 1.0, 1),
+        STEER_ANGLE: ("steer_angle", "rad", 1.0, 1),
+        SPEED: ("speed", "m/s", 1.0, 1),
+        YAW_RATE: ("yaw_rate", "rad/s", 1.0, 1),
     })  # fmt: skip
     asammdf = pytest.importorskip("asammdf")
     with asammdf.MDF(path) as mdf:
-        mdf.append([asammdf.Signal(late[cols.LATERAL_ACCELERATION].to_numpy(),
-                                   late[cols.TIME].to_numpy(), name="lateral_acceleration",
+        mdf.append([asammdf.Signal(late[LATERAL_ACCELERATION].to_numpy(),
+                                   late[TIME].to_numpy(), name="lateral_acceleration",
                                    unit="m/s^2")])  # fmt: skip
         mdf.save(path, overwrite=True)
     with pytest.raises(LogError, match="do not overlap in time"):

@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 
 from maneuvers import StepSteer
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 from truthsim.errors import ConfigError, SimulationError
 from truthsim.models.base import ControlInput
 from truthsim.models.registry import make_truth_model
@@ -125,7 +125,7 @@ def test_road_friction_one_is_todays_truth():
     )
     assert len(truth) == 801  # the whole manoeuvre: the 0.95 g step does not lose control
     # tyre-regimes' 100 deg step (results.csv of main: 0.947827 g at seed 1)
-    peak = float(np.max(np.abs(truth[cols.LATERAL_ACCELERATION]))) / GRAVITY
+    peak = float(np.max(np.abs(truth[signal_names.LATERAL_ACCELERATION]))) / GRAVITY
     assert peak == pytest.approx(0.9478, abs=2e-3)
 
 
@@ -142,10 +142,10 @@ def test_a_step_beyond_the_grip_of_a_wet_road_ends_in_a_recorded_loss_of_control
     assert 1.0 < outcome.time < 2.5  # after the ramp (0.5-0.65 s), within about 1 s
     assert "axle sliding" in outcome.reason
     assert str(outcome).startswith(f"lost control at t = {outcome.time:.2f} s: ")
-    assert truth[cols.TIME].iloc[-1] == pytest.approx(outcome.time)
+    assert truth[signal_names.TIME].iloc[-1] == pytest.approx(outcome.time)
     assert len(truth) == round(outcome.time * 100) + 1
     assert np.all(np.isfinite(truth.to_numpy()))
-    peak = float(np.max(np.abs(truth[cols.LATERAL_ACCELERATION]))) / GRAVITY
+    peak = float(np.max(np.abs(truth[signal_names.LATERAL_ACCELERATION]))) / GRAVITY
     assert 0.3 < peak < 0.4  # what the wet road gives, not what the steering asked
     # friction use is relative to the scaled peak: the tyres are at their limit
     utilisation = truth[list(model.signals.friction_utilisation)].to_numpy()
@@ -183,7 +183,7 @@ def test_the_loss_of_control_check_sees_the_truths_slip_angles(ackermann):
     for k in (0, 60, 150, len(truth) - 1):
         row = truth.iloc[k]
         slip = model._wheel_slip_angles(
-            row[cols.SPEED], row["lateral_velocity [m/s]"], row[cols.YAW_RATE],
+            row[signal_names.SPEED], row["lateral_velocity [m/s]"], row[signal_names.YAW_RATE],
             row["steer_angle_command [rad]"],
         )  # fmt: skip
         expected = [row[f"slip_angle_{wheel} [rad]"] for wheel in ("fl", "fr", "rl", "rr")]
@@ -210,7 +210,7 @@ def test_in_a_batch_one_run_losing_control_leaves_the_others_alone():
     for together, alone in zip(batch, singles, strict=True):
         assert len(together.truth) == len(alone.truth) or together.outcome.lost_control
         rows = min(len(together.truth), len(alone.truth))
-        for column, tolerance in ((cols.YAW_RATE, 1e-4), (cols.SIDESLIP, 1e-5)):
+        for column, tolerance in ((signal_names.YAW_RATE, 1e-4), (signal_names.SIDESLIP, 1e-5)):
             difference = np.abs(
                 together.truth[column].to_numpy()[:rows] - alone.truth[column].to_numpy()[:rows]
             )
@@ -335,7 +335,7 @@ def test_a_suite_with_road_friction_through_the_installed_script(tmp_path, batch
     # the observers were scored on the truth up to the loss of control
     series = pd.read_csv(out / "timeseries" / "wet-step" / "seed-1" / "log_and_truth.csv")
     lost_at = float(wet["outcome"].split("t = ")[1].split(" s")[0])
-    assert series[cols.TIME].iloc[-1] == pytest.approx(lost_at, abs=0.006)
+    assert series[signal_names.TIME].iloc[-1] == pytest.approx(lost_at, abs=0.006)
     assert np.isfinite(wet["beta_rmse_deg"])
     report = (out / "results.md").read_text()
     assert "- warning: case `wet-step`, seed 1: lost control at t = 1." in report

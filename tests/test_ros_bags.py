@@ -19,7 +19,7 @@ from observers.logs.resample import PREDICTED, REINITIALISED
 from observers.logs.sources import read_source
 from observers.logs.tables import LogError
 from tests.cli_runner import run_truthsim
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 
 rosbag2 = pytest.importorskip("rosbags.rosbag2")
 typesys = pytest.importorskip("rosbags.typesys")
@@ -141,16 +141,16 @@ def test_a_bag_reads_each_topic_at_its_rate_with_exact_values(bags, clean_log):
     by_column = {channel.column: channel for channel in source.signals}
     assert not source.shared_time
     assert "header stamps" in source.time_description and "receive" in source.time_description
-    t = log[cols.TIME].to_numpy()
-    yaw = by_column[cols.YAW_RATE]
-    assert np.array_equal(yaw.values, log[cols.YAW_RATE].to_numpy())  # bit for bit
+    t = log[signal_names.TIME].to_numpy()
+    yaw = by_column[signal_names.YAW_RATE]
+    assert np.array_equal(yaw.values, log[signal_names.YAW_RATE].to_numpy())  # bit for bit
     assert np.allclose(yaw.time, t, atol=1e-9)  # header stamps: the log's own time
-    speed = by_column[cols.SPEED]
+    speed = by_column[signal_names.SPEED]
     assert speed.time.size == math.ceil(len(log) / 5)
-    assert np.array_equal(speed.values, log[cols.SPEED].to_numpy()[::5])
-    steer = by_column[cols.STEER_ANGLE]  # receive time: 3 ms after the stamp
+    assert np.array_equal(speed.values, log[signal_names.SPEED].to_numpy()[::5])
+    steer = by_column[signal_names.STEER_ANGLE]  # receive time: 3 ms after the stamp
     assert np.allclose(steer.time, t[::2] + LATENCY * 1e-9, atol=1e-9)
-    assert np.allclose(steer.values, log[cols.STEER_ANGLE].to_numpy()[::2], rtol=1e-12)
+    assert np.allclose(steer.values, log[signal_names.STEER_ANGLE].to_numpy()[::2], rtol=1e-12)
     (sideslip,) = source.truth
     assert np.array_equal(sideslip.values, log["true_sideslip [rad]"].to_numpy())
 
@@ -165,10 +165,10 @@ def test_mcap_and_sqlite3_bags_give_the_same_estimate_as_the_csv(bags, clean_log
     clean = truthsim.estimate(clean_log, "adaptive-ekf", "paper-sedan")
     mcap, db3 = runs["mcap"], runs["sqlite3"]
     assert mcap.prepared.resampled and not mcap.prepared.gaps
-    assert mcap.prepared.intervals[cols.SPEED] == pytest.approx(0.05)
+    assert mcap.prepared.intervals[signal_names.SPEED] == pytest.approx(0.05)
     assert np.array_equal(mcap.run.states, db3.run.states)
     assert abs(mcap.metrics["beta_rmse_deg"] - clean.metrics["beta_rmse_deg"]) < 0.005
-    assert cols.SIDESLIP in mcap.scored_samples
+    assert signal_names.SIDESLIP in mcap.scored_samples
     assert not [f for f in mcap.findings if f.level != "ok" and f.check != "sampling"]
 
 
@@ -185,12 +185,12 @@ def test_receive_time_is_the_recorders_clock(bags):
     receive = {**BAG_MAP, "time": {"source": "receive"}}
     header = read_source(bags["mcap"], channel_map_from_mapping(BAG_MAP))
     received = read_source(bags["mcap"], channel_map_from_mapping(receive))
-    yaw_h = next(c for c in header.signals if c.column == cols.YAW_RATE)
-    yaw_r = next(c for c in received.signals if c.column == cols.YAW_RATE)
+    yaw_h = next(c for c in header.signals if c.column == signal_names.YAW_RATE)
+    yaw_r = next(c for c in received.signals if c.column == signal_names.YAW_RATE)
     # both relative to the bag's first time on that clock, so equal here; the steer topic
     # (receive time in both maps) is 3 ms after the header-stamped IMU in the header map
     assert np.allclose(yaw_r.time, yaw_h.time, atol=1e-9)
-    steer_h = next(c for c in header.signals if c.column == cols.STEER_ANGLE)
+    steer_h = next(c for c in header.signals if c.column == signal_names.STEER_ANGLE)
     assert steer_h.time[0] == pytest.approx(LATENCY * 1e-9, abs=1e-9)
 
 
@@ -352,7 +352,9 @@ def test_a_bags_inputs_section_feeds_a_replay(bags, clean_log):
     source = read_source(bags["mcap"], channel_map)
     by_column = {channel.column: channel for channel in source.inputs}
     left = by_column["steer_angle_front_left [rad]"]  # the steering topic: 16 δ in deg
-    assert np.allclose(left.values, 16.0 * log[cols.STEER_ANGLE].to_numpy()[::2], rtol=1e-12)
+    assert np.allclose(
+        left.values, 16.0 * log[signal_names.STEER_ANGLE].to_numpy()[::2], rtol=1e-12
+    )
     right = by_column["steer_angle_front_right [rad]"]  # the twist's v_y field: 0.1
     assert right.time.size == math.ceil(len(log) / 5) and np.all(right.values == 0.1)
     assert np.array_equal(by_column["longitudinal_acceleration [m/s^2]"].values,

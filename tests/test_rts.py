@@ -18,7 +18,7 @@ from observers.estimators.track_ekf import TrackEKF, TrackEKFSettings
 from tests.conftest import PAPER_VEHICLE
 from tests.real_log import STANFORD_TRACK_CAR, read_real_log, sideslip_rmse_deg
 from tests.test_cli import truthsim
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 
 DT = 0.01
 TRANSITION = np.array([[1.0, DT], [-0.2 * DT, 1.0 - 0.5 * DT]])  # a damped oscillator
@@ -67,11 +67,11 @@ def _linear_log(n: int = 200) -> tuple[pd.DataFrame, np.ndarray]:
     measured = np.array(measured)
     log = pd.DataFrame(
         {
-            cols.TIME: np.arange(n) * DT,
-            cols.STEER_ANGLE: np.zeros(n),
-            cols.SPEED: np.full(n, 20.0),
-            cols.YAW_RATE: measured[:, 0],
-            cols.LATERAL_ACCELERATION: measured[:, 1],
+            signal_names.TIME: np.arange(n) * DT,
+            signal_names.STEER_ANGLE: np.zeros(n),
+            signal_names.SPEED: np.full(n, 20.0),
+            signal_names.YAW_RATE: measured[:, 0],
+            signal_names.LATERAL_ACCELERATION: measured[:, 1],
         }
     )
     return log, np.array(truth)
@@ -81,7 +81,7 @@ def _batch_least_squares(log: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
     """Minimise the joint negative log-likelihood of all states at once (prior, dynamics,
     measurements): the information matrix Λ and x̂ = Λ⁻¹ η; the smoother must give x̂ and
     the diagonal blocks of Λ⁻¹."""
-    z = log[[cols.YAW_RATE, cols.LATERAL_ACCELERATION]].to_numpy()
+    z = log[[signal_names.YAW_RATE, signal_names.LATERAL_ACCELERATION]].to_numpy()
     n, m = z.shape[0], 2
     information = np.zeros((n * m, n * m))
     vector = np.zeros(n * m)
@@ -153,7 +153,7 @@ def test_smoothed_track_ekf_on_the_real_log(prior, expected):
     log = read_real_log()
     observer = TrackEKF(STANFORD_TRACK_CAR, TrackEKFSettings(initial_stiffness_fraction=prior))
     run = smooth(observer, log)
-    time, truth = log[cols.TIME].to_numpy(), log["true_sideslip [rad]"].to_numpy()
+    time, truth = log[signal_names.TIME].to_numpy(), log["true_sideslip [rad]"].to_numpy()
     rmse = sideslip_rmse_deg(time, run.states[:, 0], truth, time[0] + 1.0, math.inf)
     assert rmse == pytest.approx(expected, abs=0.005)
     sigma_filter = observer.run(log).standard_deviations()[:, 0]
@@ -175,7 +175,7 @@ def test_estimate_smooth_flag_writes_the_smoothed_run(tmp_path):
         outputs[bool(flag)] = pd.read_csv(out / "track-ekf.csv")
     filtered, smoothed = outputs[False], outputs[True]
     # the last sample is the filter's, earlier ones differ and have narrower 3σ bounds
-    beta, upper = cols.SIDESLIP, "sideslip_upper_3sigma [rad]"
+    beta, upper = signal_names.SIDESLIP, "sideslip_upper_3sigma [rad]"
     assert smoothed[beta].iloc[-1] == pytest.approx(filtered[beta].iloc[-1], rel=1e-9)
     assert np.max(np.abs(smoothed[beta] - filtered[beta])) > 1e-4
     assert np.all(smoothed[upper] - smoothed[beta] <= filtered[upper] - filtered[beta] + 1e-12)
@@ -204,7 +204,7 @@ def test_smoothing_the_paper_filter_on_the_real_log():
     from observers.estimators.adaptive_ekf import AdaptiveEKF
 
     log = read_real_log()
-    time, truth = log[cols.TIME].to_numpy(), log["true_sideslip [rad]"].to_numpy()
+    time, truth = log[signal_names.TIME].to_numpy(), log["true_sideslip [rad]"].to_numpy()
     observer = AdaptiveEKF(STANFORD_TRACK_CAR)
     causal = sideslip_rmse_deg(time, observer.run(log).states[:, 0], truth, time[0] + 1, math.inf)
     smoothed = smooth(observer, log).states[:, 0]

@@ -17,7 +17,15 @@ import pytest
 import truthsim
 from maneuvers import SinePassing, StepSteer
 from truthsim.cli import main
-from truthsim.core import signal_names as cols
+from truthsim.core.signal_names import (
+    LATERAL_ACCELERATION,
+    SIDESLIP,
+    SPEED,
+    STEER_ANGLE,
+    TIME,
+    YAW_ACCELERATION,
+    YAW_RATE,
+)
 from truthsim.errors import ConfigError
 from truthsim.models.base import ROAD_BANK_ANGLE, ROLL_ANGLE, ControlInput, RoadBank
 from truthsim.models.registry import make_truth_model
@@ -52,13 +60,13 @@ def synthetic_truth(
     amplitude = 0.3
     return pd.DataFrame(
         {
-            cols.TIME: time,
-            cols.SIDESLIP: 0.01 * np.sin(omega * time),
-            cols.YAW_RATE: amplitude * np.sin(omega * time),
-            cols.LATERAL_ACCELERATION: 3.0 * np.cos(omega * time),
-            cols.YAW_ACCELERATION: amplitude * omega * np.cos(omega * time),
-            cols.STEER_ANGLE: 0.02 * np.sin(omega * time),
-            cols.SPEED: 20.0 + time,
+            TIME: time,
+            SIDESLIP: 0.01 * np.sin(omega * time),
+            YAW_RATE: amplitude * np.sin(omega * time),
+            LATERAL_ACCELERATION: 3.0 * np.cos(omega * time),
+            YAW_ACCELERATION: amplitude * omega * np.cos(omega * time),
+            STEER_ANGLE: 0.02 * np.sin(omega * time),
+            SPEED: 20.0 + time,
         }
     )
 
@@ -79,11 +87,15 @@ def test_without_the_new_errors_the_log_is_the_old_model_bit_for_bit():
         settings.gyro_noise_std, settings.accelerometer_noise_std,
         settings.steer_angle_noise_std, settings.speed_noise_std,
     ))  # fmt: skip
-    np.testing.assert_array_equal(log[cols.STEER_ANGLE], truth[cols.STEER_ANGLE] + steer)
-    np.testing.assert_array_equal(log[cols.SPEED], truth[cols.SPEED] + speed)
-    np.testing.assert_array_equal(log[cols.YAW_RATE], truth[cols.YAW_RATE] + 0.01 + gyro)
     np.testing.assert_array_equal(
-        log[cols.LATERAL_ACCELERATION], truth[cols.LATERAL_ACCELERATION] + 0.2 + acc
+        log[STEER_ANGLE], truth[STEER_ANGLE] + steer
+    )
+    np.testing.assert_array_equal(log[SPEED], truth[SPEED] + speed)
+    np.testing.assert_array_equal(
+        log[YAW_RATE], truth[YAW_RATE] + 0.01 + gyro
+    )
+    np.testing.assert_array_equal(
+        log[LATERAL_ACCELERATION], truth[LATERAL_ACCELERATION] + 0.2 + acc
     )
     assert scoring_reference(truth, settings, (3, 4, 1)) is truth
 
@@ -93,10 +105,10 @@ def test_every_error_on_is_deterministic_for_a_seed():
     truth = synthetic_truth()
     first, again, other = (measure(truth, settings, seed=s) for s in (5, 5, 6))
     assert first.equals(again)
-    assert not np.array_equal(first[cols.YAW_RATE], other[cols.YAW_RATE])
+    assert not np.array_equal(first[YAW_RATE], other[YAW_RATE])
     np.testing.assert_array_equal(
-        scoring_reference(truth, settings, 5)[cols.SIDESLIP],
-        scoring_reference(truth, settings, 5)[cols.SIDESLIP],
+        scoring_reference(truth, settings, 5)[SIDESLIP],
+        scoring_reference(truth, settings, 5)[SIDESLIP],
     )
 
 
@@ -107,29 +119,34 @@ def test_steer_offset_is_added_to_the_commanded_angle():
     truth = synthetic_truth()
     log = measure(truth, SensorSettings(steer_angle_offset=math.radians(0.4)), seed=1)
     np.testing.assert_allclose(
-        log[cols.STEER_ANGLE] - truth[cols.STEER_ANGLE], math.radians(0.4), rtol=0, atol=1e-15
+        log[STEER_ANGLE] - truth[STEER_ANGLE],
+        math.radians(0.4),
+        rtol=0,
+        atol=1e-15,
     )
 
 
 def test_latency_shifts_a_sine_by_omega_times_the_latency():
     omega = 2.0
     truth = synthetic_truth(omega=omega)
-    time = truth[cols.TIME].to_numpy()
+    time = truth[TIME].to_numpy()
     on_grid = measure(truth, SensorSettings(gyro_noise_std=0.0, gyro_latency=0.05), seed=1)
     late = time >= 0.05
     np.testing.assert_allclose(  # 5 samples: exact on the grid
-        on_grid[cols.YAW_RATE][late], 0.3 * np.sin(omega * (time[late] - 0.05)), atol=1e-14
+        on_grid[YAW_RATE][late], 0.3 * np.sin(omega * (time[late] - 0.05)), atol=1e-14
     )
-    assert np.all(on_grid[cols.YAW_RATE][~late] == truth[cols.YAW_RATE].iloc[0])  # held
+    assert np.all(
+        on_grid[YAW_RATE][~late] == truth[YAW_RATE].iloc[0]
+    )  # held
     # off the grid: linear interpolation, within A ω² Δt² / 8 of the shifted sine
     latency = 0.0137
     log = measure(truth, SensorSettings(gyro_noise_std=0.0, gyro_latency=latency), seed=1)
     late = time >= latency
-    error = log[cols.YAW_RATE][late] - 0.3 * np.sin(omega * (time[late] - latency))
+    error = log[YAW_RATE][late] - 0.3 * np.sin(omega * (time[late] - latency))
     assert np.max(np.abs(error)) <= 0.3 * omega**2 * 0.01**2 / 8 + 1e-15
     # the phase of the sine measured by least squares on sin, cos: ω τ
     design = np.column_stack([np.sin(omega * time[late]), np.cos(omega * time[late])])
-    (a, b), *_ = np.linalg.lstsq(design, log[cols.YAW_RATE][late].to_numpy(), rcond=None)
+    (a, b), *_ = np.linalg.lstsq(design, log[YAW_RATE][late].to_numpy(), rcond=None)
     assert math.atan2(-b, a) == pytest.approx(omega * latency, rel=1e-4)
     # every channel has its own latency
     each = SensorSettings(
@@ -138,7 +155,7 @@ def test_latency_shifts_a_sine_by_omega_times_the_latency():
     )  # fmt: skip
     log = measure(truth, each, seed=1)
     for column, lag in (
-        (cols.STEER_ANGLE, 2), (cols.SPEED, 3), (cols.LATERAL_ACCELERATION, 4), (cols.YAW_RATE, 0),
+        (STEER_ANGLE, 2), (SPEED, 3), (LATERAL_ACCELERATION, 4), (YAW_RATE, 0),
     ):  # fmt: skip
         np.testing.assert_allclose(
             log[column].to_numpy()[lag:], truth[column].to_numpy()[: len(truth) - lag], atol=1e-12
@@ -147,7 +164,7 @@ def test_latency_shifts_a_sine_by_omega_times_the_latency():
 
 def test_bias_random_walk_variance_grows_as_sigma_squared_t():
     truth = synthetic_truth(duration=20.0, rate=50.0)
-    time = truth[cols.TIME].to_numpy()
+    time = truth[TIME].to_numpy()
     density_gyro = math.radians(0.05)  # rad/s/√s
     settings = SensorSettings(
         gyro_noise_std=0.0, accelerometer_noise_std=0.0, gyro_bias=0.002,
@@ -159,8 +176,10 @@ def test_bias_random_walk_variance_grows_as_sigma_squared_t():
     acc = np.empty((seeds, time.size))
     for seed in range(seeds):
         log = measure(truth, settings, seed=seed)
-        gyro[seed] = log[cols.YAW_RATE] - truth[cols.YAW_RATE]
-        acc[seed] = log[cols.LATERAL_ACCELERATION] - truth[cols.LATERAL_ACCELERATION]
+        gyro[seed] = log[YAW_RATE] - truth[YAW_RATE]
+        acc[seed] = (
+            log[LATERAL_ACCELERATION] - truth[LATERAL_ACCELERATION]
+        )
     assert np.all(gyro[:, 0] == pytest.approx(0.002)) and np.all(acc[:, 0] == pytest.approx(-0.1))
     # sample variance of 600 draws: relative standard error √(2/599) = 5.8 %; 4 σ bands
     for errors, density, constant in ((gyro, density_gyro, 0.002), (acc, 0.02, -0.1)):
@@ -176,31 +195,31 @@ def test_bias_random_walk_variance_grows_as_sigma_squared_t():
 
 def test_lever_arm_adds_x_times_yaw_acceleration_and_minus_y_times_yaw_rate_squared():
     truth = synthetic_truth()
-    yaw_rate, yaw_acceleration = truth[cols.YAW_RATE], truth[cols.YAW_ACCELERATION]
+    yaw_rate, yaw_acceleration = truth[YAW_RATE], truth[YAW_ACCELERATION]
     settings = SensorSettings(
         gyro_noise_std=0.0, accelerometer_noise_std=0.0, accelerometer_position_x=1.2,
         accelerometer_position_y=-0.4,
     )  # fmt: skip
     log = measure(truth, settings, seed=1)
-    expected = truth[cols.LATERAL_ACCELERATION] + 1.2 * yaw_acceleration + 0.4 * yaw_rate**2
-    np.testing.assert_allclose(log[cols.LATERAL_ACCELERATION], expected, rtol=0, atol=1e-14)
+    expected = truth[LATERAL_ACCELERATION] + 1.2 * yaw_acceleration + 0.4 * yaw_rate**2
+    np.testing.assert_allclose(log[LATERAL_ACCELERATION], expected, rtol=0, atol=1e-14)
     # without a yaw_acceleration column: central differences of r, error ≤ x A ω³ Δt² / 6
     # inside (one-sided at the two ends: ≤ x A ω² Δt / 2)
-    bare = truth.drop(columns=[cols.YAW_ACCELERATION])
+    bare = truth.drop(columns=[YAW_ACCELERATION])
     log = measure(bare, settings, seed=1)
-    error = np.abs(log[cols.LATERAL_ACCELERATION] - expected).to_numpy()
+    error = np.abs(log[LATERAL_ACCELERATION] - expected).to_numpy()
     assert np.max(error[1:-1]) <= 1.2 * 0.3 * 2.0**3 * 0.01**2 / 6 * 1.01
     assert np.max(error[[0, -1]]) <= 1.2 * 0.3 * 2.0**2 * 0.01 / 2 * 1.01
 
 
 def test_roll_and_bank_add_their_gravity_share():
     truth = synthetic_truth()
-    roll = 0.04 * np.cos(2.0 * truth[cols.TIME])
+    roll = 0.04 * np.cos(2.0 * truth[TIME])
     bank = math.radians(-3.0)
     tilted = truth.assign(**{ROLL_ANGLE: roll, ROAD_BANK_ANGLE: bank})
     log = measure(tilted, QUIET, seed=1)
     np.testing.assert_allclose(
-        log[cols.LATERAL_ACCELERATION] - truth[cols.LATERAL_ACCELERATION],
+        log[LATERAL_ACCELERATION] - truth[LATERAL_ACCELERATION],
         GRAVITY * np.sin(roll + bank), rtol=0, atol=1e-14,
     )  # fmt: skip
     # the figure: about 0.17 m/s² per degree of roll
@@ -213,15 +232,19 @@ def test_sideslip_reference_error_leaves_the_truth_and_the_sensor_draws_alone():
         {"sideslip_reference_bias_deg": 0.15, "sideslip_reference_noise_std_deg": 0.1}
     )
     reference = scoring_reference(truth, settings, (7, 1))
-    error = np.degrees(reference[cols.SIDESLIP] - truth[cols.SIDESLIP])
+    error = np.degrees(reference[SIDESLIP] - truth[SIDESLIP])
     assert error.mean() == pytest.approx(0.15, abs=4 * 0.1 / math.sqrt(len(truth)))
     assert error.std() == pytest.approx(0.1, rel=0.05)
-    assert truth[cols.SIDESLIP].equals(synthetic_truth(duration=100.0)[cols.SIDESLIP])
-    assert reference.drop(columns=[cols.SIDESLIP]).equals(truth.drop(columns=[cols.SIDESLIP]))
+    assert truth[SIDESLIP].equals(
+        synthetic_truth(duration=100.0)[SIDESLIP]
+    )
+    assert reference.drop(columns=[SIDESLIP]).equals(
+        truth.drop(columns=[SIDESLIP])
+    )
     assert measure(truth, settings, (7, 1)).equals(measure(truth, SensorSettings(), (7, 1)))
     # its own stream: not the gyro's noise
-    gyro_noise = measure(truth, SensorSettings(gyro_noise_std=1.0), (7, 1))[cols.YAW_RATE]
-    assert abs(np.corrcoef(gyro_noise - truth[cols.YAW_RATE], error)[0, 1]) < 0.05
+    gyro_noise = measure(truth, SensorSettings(gyro_noise_std=1.0), (7, 1))[YAW_RATE]
+    assert abs(np.corrcoef(gyro_noise - truth[YAW_RATE], error)[0, 1]) < 0.05
 
 
 # ---------------------------------------------------------------- keys at the edge
@@ -394,13 +417,15 @@ def test_steady_state_on_a_bank_with_zero_steer_matches_the_closed_form(banked_s
     car, model, truth = banked_straight_run
     bank = math.radians(3.0)
     last = truth.iloc[-1]
-    speed = last[cols.SPEED]
+    speed = last[SPEED]
     # steady: v̇_y = ṙ = 0, the tyres carry f_y = v_x r + g sin θ and no yaw moment
-    assert abs(last[cols.YAW_ACCELERATION]) < 1e-6
+    assert abs(last[YAW_ACCELERATION]) < 1e-6
     lateral_forces = sum(last[f"lateral_force_{w} [N]"] for w in ("fl", "fr", "rl", "rr"))
-    specific_force = last[cols.LATERAL_ACCELERATION] + GRAVITY * math.sin(bank)
+    specific_force = last[LATERAL_ACCELERATION] + GRAVITY * math.sin(bank)
     assert lateral_forces == pytest.approx(car.mass * specific_force, rel=1e-6)
-    assert last[cols.LATERAL_ACCELERATION] == pytest.approx(speed * last[cols.YAW_RATE], rel=1e-6)
+    assert last[LATERAL_ACCELERATION] == pytest.approx(
+        speed * last[YAW_RATE], rel=1e-6
+    )
     # the linear single-track closed form with the static axle stiffness C_f, C_r:
     # K = M (b/C_f − a/C_r) / L, r = −K v g sin θ / (L + K v²), f_y = g sin θ L / (L + K v²)
     front, rear = model.static_cornering_stiffness()
@@ -409,7 +434,7 @@ def test_steady_state_on_a_bank_with_zero_steer_matches_the_closed_form(banked_s
     yaw_rate = -gradient * speed * GRAVITY * math.sin(bank) / (length + gradient * speed**2)
     force = GRAVITY * math.sin(bank) * length / (length + gradient * speed**2)
     assert gradient > 0 and yaw_rate < 0  # an understeering car turns down the slope
-    assert last[cols.YAW_RATE] == pytest.approx(yaw_rate, rel=0.01)  # measured: 0.2 %
+    assert last[YAW_RATE] == pytest.approx(yaw_rate, rel=0.01)  # measured: 0.2 %
     assert specific_force == pytest.approx(force, rel=0.002)  # measured: 0.03 %
     # the columns: bank and roll φ = K f_y / g (right side down for f_y > 0)
     assert np.all(truth[ROAD_BANK_ANGLE] == bank)
@@ -417,8 +442,9 @@ def test_steady_state_on_a_bank_with_zero_steer_matches_the_closed_form(banked_s
     assert last[ROLL_ANGLE] > 0
     # what a body-fixed accelerometer reads: a_y + g sin(φ + θ)
     log = measure(truth, QUIET, seed=1)
-    assert log[cols.LATERAL_ACCELERATION].iloc[-1] == pytest.approx(
-        last[cols.LATERAL_ACCELERATION] + GRAVITY * math.sin(last[ROLL_ANGLE] + bank), rel=1e-12
+    assert log[LATERAL_ACCELERATION].iloc[-1] == pytest.approx(
+        last[LATERAL_ACCELERATION] + GRAVITY * math.sin(last[ROLL_ANGLE] + bank),
+        rel=1e-12,
     )
     # the loads followed the specific force, not the kinematic a_y
     loop = truth["load_transfer_lateral_acceleration_lag [m/s^2]"].iloc[-1]
@@ -441,7 +467,7 @@ def test_a_banked_batch_of_one_is_the_single_run():
     single = simulate(model, run.maneuver, RATIO, run.settings)
     assert batched.equals(single)
     flat = simulate(TwoTrackModel(VEHICLE), run.maneuver, RATIO, run.settings)
-    assert single[cols.YAW_RATE].iloc[-1] != flat[cols.YAW_RATE].iloc[-1]
+    assert single[YAW_RATE].iloc[-1] != flat[YAW_RATE].iloc[-1]
 
 
 def test_other_truth_models_refuse_a_bank():
@@ -469,20 +495,26 @@ def test_simulate_cli_takes_sensors_and_bank_and_writes_the_reference(tmp_path, 
         road_bank_angle_deg=2.0,
     )  # fmt: skip
     np.testing.assert_allclose(
-        log["true_" + cols.SIDESLIP], truth[cols.SIDESLIP] + math.radians(0.2), atol=1e-12
+        log["true_" + SIDESLIP],
+        truth[SIDESLIP] + math.radians(0.2),
+        atol=1e-12,
     )
     np.testing.assert_allclose(log["true_" + ROAD_BANK_ANGLE], math.radians(2.0))
     np.testing.assert_allclose(  # no roll gradient: only the bank's share
-        log[cols.LATERAL_ACCELERATION],
-        truth[cols.LATERAL_ACCELERATION] + GRAVITY * math.sin(math.radians(2.0)), atol=1e-9,
+        log[LATERAL_ACCELERATION],
+        truth[LATERAL_ACCELERATION] + GRAVITY * math.sin(math.radians(2.0)), atol=1e-9,
     )  # fmt: skip
     api_log = truthsim.measure(
         truth, seed=(3, 1), gyro_noise_std_deg_s=0, accelerometer_noise_std_m_s2=0
     )
-    np.testing.assert_allclose(log[cols.YAW_RATE], api_log[cols.YAW_RATE], atol=1e-12)
+    np.testing.assert_allclose(
+        log[YAW_RATE], api_log[YAW_RATE], atol=1e-12
+    )
     reference = truthsim.scoring_reference(truth, seed=(3, 1), sideslip_reference_bias_deg=0.2)
-    np.testing.assert_allclose(log["true_" + cols.SIDESLIP], reference[cols.SIDESLIP], atol=1e-12)
-    np.testing.assert_allclose(log[EXACT_SIDESLIP], truth[cols.SIDESLIP], atol=1e-12)
+    np.testing.assert_allclose(
+        log["true_" + SIDESLIP], reference[SIDESLIP], atol=1e-12
+    )
+    np.testing.assert_allclose(log[EXACT_SIDESLIP], truth[SIDESLIP], atol=1e-12)
 
 
 def test_simulate_cli_bad_sensor_key_is_one_line(tmp_path, capsys):
@@ -504,15 +536,15 @@ def test_a_bank_trace_reaches_the_truth_column_and_the_accelerometer(tmp_path):
         "step-steer", truth="two-track-7dof", speed_kph=50, steering_wheel_angle_deg=0,
         duration_s=1.5, road_bank_trace="bank.csv", base_dir=tmp_path, steer_noise_std_deg=0,
     )  # fmt: skip
-    time = truth[cols.TIME].to_numpy()
+    time = truth[TIME].to_numpy()
     expected = np.radians(np.minimum(4.0 * time, 4.0))
     np.testing.assert_allclose(truth[ROAD_BANK_ANGLE], expected, atol=1e-15)
     log = measure(truth, QUIET, seed=1)
     np.testing.assert_allclose(
-        log[cols.LATERAL_ACCELERATION] - truth[cols.LATERAL_ACCELERATION],
+        log[LATERAL_ACCELERATION] - truth[LATERAL_ACCELERATION],
         GRAVITY * np.sin(expected), atol=1e-12,
     )  # fmt: skip
-    assert truth[cols.SIDESLIP].iloc[-1] < 0  # the car slides down the slope, to the right
+    assert truth[SIDESLIP].iloc[-1] < 0  # the car slides down the slope, to the right
 
 
 def test_simulate_cli_refuses_a_bank_on_a_linear_truth(tmp_path, capsys):
@@ -552,9 +584,11 @@ def test_suite_scores_against_the_reference_and_its_time_series_say_so(tmp_path)
     assert plain.reference is None and ins.reference is not None
     series = pd.read_csv(tmp_path / "out/timeseries/ins/seed-1/log_and_truth.csv")
     np.testing.assert_allclose(
-        series["true_" + cols.SIDESLIP] - series[EXACT_SIDESLIP], math.radians(bias), atol=1e-12
+        series["true_" + SIDESLIP] - series[EXACT_SIDESLIP],
+        math.radians(bias),
+        atol=1e-12,
     )
-    np.testing.assert_allclose(series[EXACT_SIDESLIP], ins.truth[cols.SIDESLIP], atol=1e-15)
+    np.testing.assert_allclose(series[EXACT_SIDESLIP], ins.truth[SIDESLIP], atol=1e-15)
     plain_series = pd.read_csv(tmp_path / "out/timeseries/plain/seed-1/log_and_truth.csv")
     assert EXACT_SIDESLIP not in plain_series
     run = ins.runs["fixed-ekf"]
@@ -576,7 +610,7 @@ def test_roll_from_the_roll_stiffness_is_the_moment_balance_about_the_ground():
     state = model.initial_state(25.0)
     state[1], state[2], state[12] = -0.3, 0.3, 7.0
     truth = model.truth(np.zeros(1), state[None, :], np.array([0.02]), np.array([25.0]))
-    phi, force = truth[ROLL_ANGLE].iloc[0], truth[cols.LATERAL_ACCELERATION].iloc[0]
+    phi, force = truth[ROLL_ANGLE].iloc[0], truth[LATERAL_ACCELERATION].iloc[0]
     assert 80000.0 * phi == pytest.approx(mass * height * (force + GRAVITY * phi), rel=1e-12)
     data["two_track"]["roll_stiffness"] = 7000.0  # below M g h = 7554 N m/rad
     with pytest.raises(ConfigError, match=r"roll_stiffness = 7000 N m/rad: expected more than"):

@@ -19,7 +19,7 @@ from observers.estimators.track_ekf import (
     tanh_axle_force,
 )
 from tests.real_log import HALF_SPLIT, STANFORD_TRACK_CAR, read_real_log, sideslip_rmse_deg
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 
 #: a state at the limit: β 3 deg, r 0.5 rad/s, CF, CR near nominal, μ 1.4, offsets
 STATE_AT_THE_LIMIT = np.array([0.05, 0.5, 65000.0, 110000.0, 1.4, 0.07, 0.0003])
@@ -84,11 +84,11 @@ def test_straight_driving_holds_stiffness_and_its_sigma():
     rng = np.random.default_rng(7)
     log = pd.DataFrame(
         {
-            cols.TIME: np.arange(n) * 0.01,
-            cols.STEER_ANGLE: rng.normal(0.0, 2e-4, n),
-            cols.SPEED: np.full(n, 40.0),
-            cols.YAW_RATE: rng.normal(0.0, math.radians(0.5), n),
-            cols.LATERAL_ACCELERATION: rng.normal(0.0, 0.2, n),
+            signal_names.TIME: np.arange(n) * 0.01,
+            signal_names.STEER_ANGLE: rng.normal(0.0, 2e-4, n),
+            signal_names.SPEED: np.full(n, 40.0),
+            signal_names.YAW_RATE: rng.normal(0.0, math.radians(0.5), n),
+            signal_names.LATERAL_ACCELERATION: rng.normal(0.0, 0.2, n),
         }
     )
     observer = _observer(initial_stiffness_fraction=0.7)
@@ -134,7 +134,7 @@ def test_real_log_sideslip_rmse_from_either_prior(prior):
     Regression to ±0.005 deg; both priors end at the same stiffness."""
     log = read_real_log()
     run = _observer(initial_stiffness_fraction=prior).run(log)
-    time, truth = log[cols.TIME].to_numpy(), log["true_sideslip [rad]"].to_numpy()
+    time, truth = log[signal_names.TIME].to_numpy(), log["true_sideslip [rad]"].to_numpy()
     beta = run.states[:, 0]
     measured = (
         sideslip_rmse_deg(time, beta, truth, time[0] + 1.0, math.inf),

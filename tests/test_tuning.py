@@ -27,7 +27,7 @@ from observers.logs.tables import with_truth
 from observers.truth_free.divergence import Divergence
 from truthsim.cli import held_settings, main
 from truthsim.config import read_settings_file
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 from truthsim.errors import ConfigError
 from truthsim.pipeline.metrics import MetricSettings
 from truthsim.pipeline.suite import suite_from_mapping
@@ -127,7 +127,7 @@ def _run(time, innovations, covariances, sideslip, updated=None) -> ObserverRun:
     n = len(time)
     return ObserverRun(
         observer="test",
-        state_names=(cols.SIDESLIP, cols.YAW_RATE),
+        state_names=(signal_names.SIDESLIP, signal_names.YAW_RATE),
         time=np.asarray(time, float),
         states=np.column_stack([sideslip, np.zeros(n)]),
         covariances=np.repeat(np.eye(2)[None], n, axis=0),
@@ -146,7 +146,7 @@ def test_objectives_against_a_hand_computation():
     covariances = [np.eye(2)] * 2 + [np.diag([2.0, 0.5]), 4 * np.eye(2), np.eye(2)]
     sideslip = np.radians([5.0, 5.0, 1.0, -2.0, 5.0])
     run = _run(time, innovations, covariances, sideslip, [True, True, True, True, False])
-    truth = {cols.SIDESLIP: np.zeros(5)}
+    truth = {signal_names.SIDESLIP: np.zeros(5)}
     settings = MetricSettings()
     # update 1: log det = log(2 · 0.5) = 0, NIS = 1/2 + 1/0.5 = 2.5;
     # update 2: log det = log 16, NIS = 4/4 = 1
@@ -179,7 +179,7 @@ def short_log(tmp_path_factory) -> Path:
 def log_without_truth(short_log) -> Path:
     frame = pd.read_csv(short_log)
     path = short_log.with_name("no-truth.csv")
-    frame[list(cols.LOG_COLUMNS)].to_csv(path, index=False)
+    frame[list(signal_names.LOG_COLUMNS)].to_csv(path, index=False)
     return path
 
 

@@ -15,7 +15,7 @@ from maneuvers.base import VehiclePose
 from maneuvers.open_loop import SinePassing, SteeringTrace
 from observers.logs.tables import with_truth
 from truthsim.cli import main
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 from truthsim.errors import ConfigError
 from truthsim.models.base import STEER_ANGLE_COMMAND
 from truthsim.models.two_track import TwoTrackModel
@@ -81,15 +81,17 @@ def test_replay_of_a_simulated_log_reproduces_its_truth(sedan_log):
     vehicle = load_vehicle("paper-sedan")
     inputs = read_replay_inputs(path)
     twin = replay_truth(vehicle, inputs)
-    error_r = np.degrees(np.abs(twin[cols.YAW_RATE] - truth[cols.YAW_RATE]))
-    error_beta = np.degrees(np.abs(twin[cols.SIDESLIP] - truth[cols.SIDESLIP]))
-    error_ay = np.abs(twin[cols.LATERAL_ACCELERATION] - truth[cols.LATERAL_ACCELERATION])
+    error_r = np.degrees(np.abs(twin[signal_names.YAW_RATE] - truth[signal_names.YAW_RATE]))
+    error_beta = np.degrees(np.abs(twin[signal_names.SIDESLIP] - truth[signal_names.SIDESLIP]))
+    error_ay = np.abs(
+        twin[signal_names.LATERAL_ACCELERATION] - truth[signal_names.LATERAL_ACCELERATION]
+    )
     # the replay's speed follows the log's speed (feed-forward of its rate) where the
     # simulation held the target: within 0.3 % of the peak yaw rate (about 25 deg/s)
     assert error_r.max() < 0.08  # deg/s
     assert error_beta.max() < 0.02  # deg
     assert error_ay.max() < 0.05  # m/s^2
-    assert np.degrees(truth[cols.YAW_RATE].abs().max()) > 10.0
+    assert np.degrees(truth[signal_names.YAW_RATE].abs().max()) > 10.0
 
 
 @pytest.mark.slow
@@ -99,8 +101,8 @@ def test_fast_path_matches_the_adaptive_replay(sedan_log):
     inputs = read_replay_inputs(path)
     adaptive = replay_truth(vehicle, inputs)
     fast = fast_truth(Twin(vehicle, SensorErrors()), inputs)
-    assert np.degrees(np.max(np.abs(fast["yaw_rate"] - adaptive[cols.YAW_RATE]))) < 1e-3
-    ay_error = np.abs(fast["lateral_acceleration"] - adaptive[cols.LATERAL_ACCELERATION])
+    assert np.degrees(np.max(np.abs(fast["yaw_rate"] - adaptive[signal_names.YAW_RATE]))) < 1e-3
+    ay_error = np.abs(fast["lateral_acceleration"] - adaptive[signal_names.LATERAL_ACCELERATION])
     assert ay_error.max() < 1e-3
 
 
@@ -146,9 +148,9 @@ def test_lateral_lever_arm_and_steer_gain_closed_form():
     settings = SensorSettings(gyro_noise_std=0.0, accelerometer_noise_std=0.0,
                               steer_angle_gain=1.25, steer_angle_offset=0.002)  # fmt: skip
     truth = truthsim.simulate("sine-passing", speed_kph=60, seed=1)
-    command = STEER_ANGLE_COMMAND if STEER_ANGLE_COMMAND in truth else cols.STEER_ANGLE
+    command = STEER_ANGLE_COMMAND if STEER_ANGLE_COMMAND in truth else signal_names.STEER_ANGLE
     steer_true = truth[command].to_numpy()
-    measured = measure(truth, settings, seed=1)[cols.STEER_ANGLE].to_numpy()
+    measured = measure(truth, settings, seed=1)[signal_names.STEER_ANGLE].to_numpy()
     assert np.allclose(measured, 1.25 * steer_true + 0.002, atol=1e-15)
     assert sensor_settings_from_mapping({"steer_angle_gain": 1.25}).steer_angle_gain == 1.25
     with pytest.raises(ConfigError, match="steer_angle_gain"):
@@ -161,9 +163,16 @@ def test_twin_log_carries_random_walks_and_the_ins_like_reference():
     is what it was (the new draws come after the white noise)."""
     n = 20001
     time = np.arange(n) * 0.01
-    truth = pd.DataFrame({cols.TIME: time, cols.SPEED: np.full(n, 20.0),
-                          cols.YAW_RATE: np.zeros(n), cols.LATERAL_ACCELERATION: np.zeros(n),
-                          cols.YAW_ACCELERATION: np.zeros(n), cols.SIDESLIP: np.full(n, 0.01)})
+    truth = pd.DataFrame(
+        {
+            signal_names.TIME: time,
+            signal_names.SPEED: np.full(n, 20.0),
+            signal_names.YAW_RATE: np.zeros(n),
+            signal_names.LATERAL_ACCELERATION: np.zeros(n),
+            signal_names.YAW_ACCELERATION: np.zeros(n),
+            signal_names.SIDESLIP: np.full(n, 0.01),
+        }
+    )
     inputs = ReplayInputs(
         time=time, steer_angle=np.zeros(n), steer_angle_difference=np.zeros(n),
         speed=np.full(n, 20.0), speed_rate=np.zeros(n), yaw_rate=np.zeros(n),
@@ -171,14 +180,14 @@ def test_twin_log_carries_random_walks_and_the_ins_like_reference():
     )  # fmt: skip
     quiet = SensorSettings(gyro_noise_std=0.0, accelerometer_noise_std=0.0)
     plain = twin_log(truth, inputs, SensorErrors(), quiet, seed=4)
-    assert np.all(plain[cols.YAW_RATE] == 0.0) and EXACT_SIDESLIP not in plain
+    assert np.all(plain[signal_names.YAW_RATE] == 0.0) and EXACT_SIDESLIP not in plain
     walking = dataclasses.replace(quiet, gyro_bias_random_walk=0.002,
                                   accelerometer_bias_random_walk=0.01,
                                   sideslip_reference_bias=math.radians(0.1),
                                   sideslip_reference_noise_std=math.radians(0.05))  # fmt: skip
     logs = [twin_log(truth, inputs, SensorErrors(), walking, seed=s) for s in range(40)]
-    end_gyro = np.array([log[cols.YAW_RATE].iloc[-1] for log in logs])
-    end_accel = np.array([log[cols.LATERAL_ACCELERATION].iloc[-1] for log in logs])
+    end_gyro = np.array([log[signal_names.YAW_RATE].iloc[-1] for log in logs])
+    end_accel = np.array([log[signal_names.LATERAL_ACCELERATION].iloc[-1] for log in logs])
     # Var W(200 s) = σ² 200: within the 40 samples' sampling error (±25 % on the std)
     assert np.std(end_gyro) == pytest.approx(0.002 * math.sqrt(200.0), rel=0.3)
     assert np.std(end_accel) == pytest.approx(0.01 * math.sqrt(200.0), rel=0.3)
@@ -322,7 +331,7 @@ def test_replay_writes_a_log_that_estimate_reads(tmp_path, sedan_log):
     assert main(["replay", "--log", str(path), "--vehicle", "paper-sedan", "--out", str(out),
                  "--no-figures"]) == 0  # fmt: skip
     twin = pd.read_csv(out / "twin.csv")
-    assert list(twin.columns[:5]) == list(cols.LOG_COLUMNS)
+    assert list(twin.columns[:5]) == list(signal_names.LOG_COLUMNS)
     assert "true_sideslip [rad]" in twin.columns
     fit = pd.read_csv(out / "fit.csv")
     beta = fit[(fit.signal == "sideslip [deg]") & (fit.band == "all")].iloc[0]
@@ -375,7 +384,7 @@ def test_calibrate_writes_a_vehicle_every_command_reads(tmp_path, sedan_log):
 
     path, _ = sedan_log
     log = pd.read_csv(path)
-    log[cols.YAW_RATE] += math.radians(0.5)
+    log[signal_names.YAW_RATE] += math.radians(0.5)
     biased = tmp_path / "biased.csv"
     log.to_csv(biased, index=False)
     out = tmp_path / "car" / "twin.yaml"
@@ -425,7 +434,7 @@ def test_a_fit_at_its_bound_is_refused(tmp_path, sedan_log):
 
     path, _ = sedan_log
     log = pd.read_csv(path)
-    log[cols.YAW_RATE] += math.radians(10.0)
+    log[signal_names.YAW_RATE] += math.radians(10.0)
     biased = tmp_path / "biased.csv"
     log.to_csv(biased, index=False)
     out = tmp_path / "car" / "twin.yaml"

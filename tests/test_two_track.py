@@ -18,7 +18,7 @@ import pytest
 
 from maneuvers import DoubleLaneChange, Maneuver, SinePassing, StepSteer
 from maneuvers.base import VehiclePose
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 from truthsim.errors import ConfigError, SimulationError
 from truthsim.models.base import POSITION_X, POSITION_Y, YAW_ANGLE, ControlInput, SolverSettings
 from truthsim.models.single_track import LinearSingleTrack
@@ -123,9 +123,9 @@ def test_vertical_loads_stay_non_negative_and_sum_to_weight_at_wheel_lift(
 
 def test_steady_turn_load_transfer_matches_closed_form(steady_turn: pd.DataFrame) -> None:
     final = steady_turn.iloc[-1]
-    lateral_acceleration = final[cols.LATERAL_ACCELERATION]
+    lateral_acceleration = final[signal_names.LATERAL_ACCELERATION]
     assert lateral_acceleration > 0.4 * GRAVITY  # a real turn, not a straight line
-    assert abs(final[cols.YAW_ACCELERATION]) < 1e-4  # steady
+    assert abs(final[signal_names.YAW_ACCELERATION]) < 1e-4  # steady
     # ΔF_z per wheel = M a_y h share / t (outer = right wheel gains in a left turn)
     h, share = TWO_TRACK.cg_height, TWO_TRACK.roll_stiffness_front_share
     moment = VEHICLE.mass * lateral_acceleration * h
@@ -142,7 +142,7 @@ def test_steady_turn_load_transfer_matches_closed_form(steady_turn: pd.DataFrame
 
 def test_truth_frame_has_every_documented_column(sine_run: pd.DataFrame) -> None:
     expected = [
-        *cols.CORE_TRUTH_COLUMNS,
+        *signal_names.CORE_TRUTH_COLUMNS,
         LONGITUDINAL_ACCELERATION,
         POSITION_X,
         POSITION_Y,
@@ -172,11 +172,11 @@ def test_truth_frame_has_every_documented_column(sine_run: pd.DataFrame) -> None
 
 def test_truth_signals_are_consistent(sine_run: pd.DataFrame, model: TwoTrackModel) -> None:
     front, rear = model.static_cornering_stiffness()
-    np.testing.assert_array_equal(sine_run[cols.CORNERING_STIFFNESS_FRONT], front)
-    np.testing.assert_array_equal(sine_run[cols.CORNERING_STIFFNESS_REAR], rear)
-    vx = sine_run[cols.SPEED].to_numpy()
+    np.testing.assert_array_equal(sine_run[signal_names.CORNERING_STIFFNESS_FRONT], front)
+    np.testing.assert_array_equal(sine_run[signal_names.CORNERING_STIFFNESS_REAR], rear)
+    vx = sine_run[signal_names.SPEED].to_numpy()
     vy = sine_run["lateral_velocity [m/s]"].to_numpy()
-    np.testing.assert_allclose(sine_run[cols.SIDESLIP], np.arctan(vy / vx), rtol=1e-12)
+    np.testing.assert_allclose(sine_run[signal_names.SIDESLIP], np.arctan(vy / vx), rtol=1e-12)
     # straight running at t = 0: the tangent stiffness is the static Kya (at alpha = -SHy)
     first = sine_run.iloc[0]
     assert first[CORNERING_STIFFNESS_FRONT_TANGENT] == pytest.approx(front, rel=0.01)
@@ -193,11 +193,11 @@ def test_rate_columns_are_the_derivatives_of_the_state_columns(
     # Once the steering is held (the step's ramp ends at 0.65 s), the signals are smooth and
     # the central difference of the sideslip and yaw-rate columns matches the rate columns.
     step = 0.01
-    time = steady_turn[cols.TIME].to_numpy()
+    time = steady_turn[signal_names.TIME].to_numpy()
     held = (time[1:-1] > 0.7) & (time[1:-1] < 2.0)
     for rate, signal in (
-        (cols.SIDESLIP_RATE, cols.SIDESLIP),
-        (cols.YAW_ACCELERATION, cols.YAW_RATE),
+        (signal_names.SIDESLIP_RATE, signal_names.SIDESLIP),
+        (signal_names.YAW_ACCELERATION, signal_names.YAW_RATE),
     ):
         values = steady_turn[signal].to_numpy()
         central = (values[2:] - values[:-2]) / (2.0 * step)
@@ -208,7 +208,7 @@ def test_rate_columns_are_the_derivatives_of_the_state_columns(
 
 
 def test_speed_hold_keeps_the_target_speed(sine_run: pd.DataFrame) -> None:
-    deviation = np.abs(sine_run[cols.SPEED] - SPEED_80)
+    deviation = np.abs(sine_run[signal_names.SPEED] - SPEED_80)
     assert deviation.max() < 0.5 / 3.6  # 0.5 km/h
 
 
@@ -238,7 +238,7 @@ def test_small_steer_matches_linear_single_track_with_actual_stiffness(
     # stiffness is the static Kya sum, so the 7-DOF must reduce to the bicycle model
     # (issue: within 3 %; measured well inside 1 %).
     two_track, linear = _small_step_responses(model)
-    for column in (cols.YAW_RATE, cols.SIDESLIP):
+    for column in (signal_names.YAW_RATE, signal_names.SIDESLIP):
         actual, reference = two_track[column].to_numpy(), linear[column].to_numpy()
         assert actual[-1] == pytest.approx(reference[-1], rel=0.01), column
         assert _relative_rms_difference(actual, reference) < 0.01, column
@@ -255,7 +255,7 @@ def test_linear_tyres_reproduce_the_linear_single_track_model() -> None:
         tyre_rear=LinearTyre(cornering_stiffness=0.5 * rear, slip_stiffness=8e4),
     )
     two_track, linear = _small_step_responses(plant)
-    for column in (cols.YAW_RATE, cols.SIDESLIP):
+    for column in (signal_names.YAW_RATE, signal_names.SIDESLIP):
         actual, reference = two_track[column].to_numpy(), linear[column].to_numpy()
         assert actual[-1] == pytest.approx(reference[-1], rel=1e-4), column
         assert _relative_rms_difference(actual, reference) < 0.005, column
@@ -265,10 +265,15 @@ def test_mirrored_steer_gives_mirrored_motion(model: TwoTrackModel) -> None:
     left = simulate(model, SinePassing(duration=2.0), VEHICLE.steering_ratio, QUIET)
     mirrored = SinePassing(duration=2.0, amplitude=-math.radians(60.0))
     right = simulate(model, mirrored, VEHICLE.steering_ratio, QUIET)
-    assert np.max(np.abs(left[cols.YAW_RATE])) > 0.2  # a real manoeuvre
-    for column in ("lateral_velocity [m/s]", cols.YAW_RATE, cols.SIDESLIP, POSITION_Y):
+    assert np.max(np.abs(left[signal_names.YAW_RATE])) > 0.2  # a real manoeuvre
+    for column in (
+        "lateral_velocity [m/s]",
+        signal_names.YAW_RATE,
+        signal_names.SIDESLIP,
+        POSITION_Y,
+    ):
         np.testing.assert_allclose(right[column], -left[column], rtol=0, atol=1e-9)
-    for column in (cols.SPEED, POSITION_X):
+    for column in (signal_names.SPEED, POSITION_X):
         np.testing.assert_allclose(right[column], left[column], rtol=0, atol=1e-9)
     np.testing.assert_allclose(
         right["vertical_load_fr [N]"], left["vertical_load_fl [N]"], rtol=1e-9
@@ -305,7 +310,7 @@ def test_driver_keeps_iso3888_1_lane_change_within_the_cones(model: TwoTrackMode
     )
     truth = simulate(model, maneuver, VEHICLE.steering_ratio)
     assert bench.cone_hits(maneuver, truth, VEHICLE) == 0  # the runner's own count
-    assert np.max(np.abs(truth[cols.SPEED] - maneuver.speed)) < 0.5 / 3.6
+    assert np.max(np.abs(truth[signal_names.SPEED] - maneuver.speed)) < 0.5 / 3.6
     np.testing.assert_allclose(truth[LOAD_COLUMNS].sum(axis=1), WEIGHT, rtol=1e-9)
 
 
@@ -340,11 +345,11 @@ def test_low_speed_start_stays_finite(model: TwoTrackModel, initial_speed: float
     maneuver = _Launch(initial_speed, target=5.0, steering_wheel=math.radians(45.0))
     truth = simulate(model, maneuver, VEHICLE.steering_ratio)
     assert np.all(np.isfinite(truth.to_numpy()))
-    speed = truth[cols.SPEED].to_numpy()
+    speed = truth[signal_names.SPEED].to_numpy()
     assert speed[-1] == pytest.approx(5.0, abs=0.3)  # it accelerated to the target
     slip_ratio = truth[[f"slip_ratio_{wheel} [-]" for wheel in WHEELS]].to_numpy()
     assert np.max(np.abs(slip_ratio)) < 0.5  # no blow-up of the slip at low speed
-    assert np.max(np.abs(truth[cols.YAW_RATE])) < 1.0
+    assert np.max(np.abs(truth[signal_names.YAW_RATE])) < 1.0
 
 
 class _NaNAfter(TwoTrackModel):

@@ -37,7 +37,7 @@ from observers.ukf import (
     sigma_points,
 )
 from tests.conftest import PAPER_VEHICLE
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 
 # --- a linear model and the Kalman filter it must equal --------------------------------------
 #: x = [p, q, s]: f(x) = A(u, Δt) x + B(Δt) δ, h = C x; constants chosen dense and coupled
@@ -123,11 +123,11 @@ def linear_log(n: int = 150, seed: int = 4) -> pd.DataFrame:
     speed[50:60] = 1.0
     log = pd.DataFrame(
         {
-            cols.TIME: time,
-            cols.STEER_ANGLE: 0.05 * np.sin(3.0 * time),
-            cols.SPEED: speed,
-            cols.YAW_RATE: rng.normal(0.0, 0.3, n),
-            cols.LATERAL_ACCELERATION: rng.normal(0.0, 1.0, n),
+            signal_names.TIME: time,
+            signal_names.STEER_ANGLE: 0.05 * np.sin(3.0 * time),
+            signal_names.SPEED: speed,
+            signal_names.YAW_RATE: rng.normal(0.0, 0.3, n),
+            signal_names.LATERAL_ACCELERATION: rng.normal(0.0, 1.0, n),
         }
     )
     return log
@@ -138,7 +138,7 @@ MEASURED[100:105] = False
 
 
 def _expected(log: pd.DataFrame) -> tuple[np.ndarray, ...]:
-    signals = np.array(log[list(cols.LOG_COLUMNS)].to_numpy(dtype=float))
+    signals = np.array(log[list(signal_names.LOG_COLUMNS)].to_numpy(dtype=float))
     signals[~MEASURED, 3:] = np.nan
     return kalman_filter(signals)
 
@@ -227,12 +227,12 @@ def _sensor_log(duration: float = 3.0, seed: int = 2, steer_deg: float = 3.0) ->
         truth[k] = beta, r, speed * (beta_dot + r)
     return pd.DataFrame(
         {
-            cols.TIME: time,
-            cols.STEER_ANGLE: steer,
-            cols.SPEED: np.full(time.size, speed),
-            cols.YAW_RATE: truth[:, 1] + rng.normal(0.0, math.radians(0.5), time.size),
-            cols.LATERAL_ACCELERATION: truth[:, 2] + rng.normal(0.0, 0.3, time.size),
-            cols.SIDESLIP: truth[:, 0],
+            signal_names.TIME: time,
+            signal_names.STEER_ANGLE: steer,
+            signal_names.SPEED: np.full(time.size, speed),
+            signal_names.YAW_RATE: truth[:, 1] + rng.normal(0.0, math.radians(0.5), time.size),
+            signal_names.LATERAL_ACCELERATION: truth[:, 2] + rng.normal(0.0, 0.3, time.size),
+            signal_names.SIDESLIP: truth[:, 0],
         }
     )
 
@@ -266,7 +266,7 @@ def _assert_same_run(fast: ObserverRun, reference: ObserverRun) -> None:
 
 def test_ukf_compiled_equals_python_and_is_deterministic(sine_log):
     log = sine_log.copy()
-    log.loc[100:119, cols.SPEED] = 2.0  # held below the minimum speed
+    log.loc[100:119, signal_names.SPEED] = 2.0  # held below the minimum speed
     measured = np.ones(len(log), dtype=bool)
     measured[150:160] = False
     ukf = AdaptiveUKF(PAPER_VEHICLE)
@@ -285,7 +285,7 @@ def test_ukf_tracks_sideslip_and_stays_consistent(sine_log):
     correlation matrix) and the run is not diverged."""
     ukf = AdaptiveUKF(PAPER_VEHICLE).run(sine_log)
     ekf = AdaptiveEKF(PAPER_VEHICLE).run(sine_log)
-    beta = sine_log[cols.SIDESLIP].to_numpy()
+    beta = sine_log[signal_names.SIDESLIP].to_numpy()
     scored = slice(100, None)
     ukf_rmse = math.degrees(np.sqrt(np.mean((ukf.states[scored, 0] - beta[scored]) ** 2)))
     ekf_rmse = math.degrees(np.sqrt(np.mean((ekf.states[scored, 0] - beta[scored]) ** 2)))
@@ -370,7 +370,7 @@ def cornering_log() -> pd.DataFrame:
 )  # fmt: skip
 def test_track_ukf_compiled_equals_python(cornering_log, settings):
     log = cornering_log.copy()
-    log.loc[60:69, cols.SPEED] = 2.0
+    log.loc[60:69, signal_names.SPEED] = 2.0
     measured = np.ones(len(log), dtype=bool)
     measured[150:155] = False
     ukf = TrackUKF.from_settings(PAPER_VEHICLE, settings)
@@ -391,7 +391,7 @@ def test_track_ukf_holds_what_its_settings_and_its_gating_hold(cornering_log):
         assert np.all(run.states[:, index] == run.states[0, index])
         assert not run.covariances[:, index, :].any()
     run = TrackUKF(PAPER_VEHICLE).run(cornering_log)
-    quiet = np.abs(cornering_log[cols.LATERAL_ACCELERATION].to_numpy()) < 1.0
+    quiet = np.abs(cornering_log[signal_names.LATERAL_ACCELERATION].to_numpy()) < 1.0
     steps = np.flatnonzero(quiet[1:] & quiet[:-1]) + 1
     assert steps.size > 5
     front = TRACK_STIFFNESS_FRONT
@@ -421,8 +421,8 @@ def test_both_are_registered_observers_with_stiffness_states():
     assert get_observer("ukf") is AdaptiveUKF
     assert get_observer("track-ukf") is TrackUKF
     for cls in (AdaptiveUKF, TrackUKF):
-        assert cols.CORNERING_STIFFNESS_FRONT in cls.state_names
-        assert cols.SIDESLIP == cls.state_names[0]
+        assert signal_names.CORNERING_STIFFNESS_FRONT in cls.state_names
+        assert signal_names.SIDESLIP == cls.state_names[0]
 
 
 def test_ukf_equals_filterpys_unscented_filter_on_the_same_model(sine_log):

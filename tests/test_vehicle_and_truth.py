@@ -9,7 +9,14 @@ import pytest
 
 from observers.model import steady_state_yaw_rate_gain
 from tests.conftest import PAPER_VEHICLE, SineSteer
-from truthsim.core import signal_names as cols
+from truthsim.core.signal_names import (
+    LATERAL_ACCELERATION,
+    LOG_COLUMNS,
+    SIDESLIP,
+    SIDESLIP_RATE,
+    SPEED,
+    YAW_RATE,
+)
 from truthsim.errors import ConfigError, SimulationError
 from truthsim.models.base import SolverSettings
 from truthsim.models.single_track import DiscreteLinearSingleTrack, LinearSingleTrack
@@ -90,21 +97,24 @@ def test_linear_truth_steady_state_yaw_gain(speed_kph):
     truth = simulate(
         LinearSingleTrack(PAPER_VEHICLE), HeldSteer(), 20.0, SimulationSettings(steer_noise_std=0)
     )
-    gain = truth[cols.YAW_RATE].iloc[-1] / steer
+    gain = truth[YAW_RATE].iloc[-1] / steer
     expected = steady_state_yaw_rate_gain(speed, PAPER_VEHICLE)
     assert gain == pytest.approx(expected, rel=1e-6)
     # and a_y = u r at steady state
-    assert truth[cols.LATERAL_ACCELERATION].iloc[-1] == pytest.approx(
-        speed * truth[cols.YAW_RATE].iloc[-1], rel=1e-6
+    assert truth[LATERAL_ACCELERATION].iloc[-1] == pytest.approx(
+        speed * truth[YAW_RATE].iloc[-1], rel=1e-6
     )
 
 
 def test_discrete_truth_is_the_observers_euler_model():
     truth = simulate(DiscreteLinearSingleTrack(PAPER_VEHICLE), SineSteer(duration=1.0), 20.0)
-    beta, rate = truth[cols.SIDESLIP].to_numpy(), truth[cols.SIDESLIP_RATE].to_numpy()
+    beta, rate = (
+        truth[SIDESLIP].to_numpy(),
+        truth[SIDESLIP_RATE].to_numpy(),
+    )
     np.testing.assert_allclose(beta[1:], beta[:-1] + 0.01 * rate[:-1], rtol=0, atol=1e-15)
     np.testing.assert_allclose(
-        truth[cols.LATERAL_ACCELERATION], truth[cols.SPEED] * (rate + truth[cols.YAW_RATE]),
+        truth[LATERAL_ACCELERATION], truth[SPEED] * (rate + truth[YAW_RATE]),
         rtol=1e-12,
     )  # fmt: skip
 
@@ -115,7 +125,9 @@ def test_continuous_and_discrete_truths_differ_by_the_euler_error():
     settings = SimulationSettings(steer_noise_std=0.0)
     continuous = simulate(LinearSingleTrack(PAPER_VEHICLE), SineSteer(), 20.0, settings)
     discrete = simulate(DiscreteLinearSingleTrack(PAPER_VEHICLE), SineSteer(), 20.0, settings)
-    difference = np.degrees(np.max(np.abs(continuous[cols.SIDESLIP] - discrete[cols.SIDESLIP])))
+    difference = np.degrees(
+        np.max(np.abs(continuous[SIDESLIP] - discrete[SIDESLIP]))
+    )
     assert 0.03 < difference < 0.3
 
 
@@ -129,19 +141,19 @@ def test_same_seed_same_truth_and_sensors_other_seed_differs():
 
     (t1, l1), (t2, l2), (_, l3) = run(7), run(7), run(8)
     assert t1.equals(t2) and l1.equals(l2)
-    assert not np.array_equal(l1[cols.YAW_RATE], l3[cols.YAW_RATE])
+    assert not np.array_equal(l1[YAW_RATE], l3[YAW_RATE])
 
 
 def test_sensor_noise_has_the_requested_statistics():
     truth = simulate(LinearSingleTrack(PAPER_VEHICLE), SineSteer(duration=25.0), 20.0)
     settings = SensorSettings(gyro_bias=math.radians(0.5))
     log = measure(truth, settings, seed=11)
-    gyro_error = log[cols.YAW_RATE] - truth[cols.YAW_RATE]
+    gyro_error = log[YAW_RATE] - truth[YAW_RATE]
     assert math.degrees(gyro_error.mean()) == pytest.approx(0.5, abs=0.05)
     assert math.degrees(gyro_error.std()) == pytest.approx(1.0, rel=0.05)
-    acc_error = log[cols.LATERAL_ACCELERATION] - truth[cols.LATERAL_ACCELERATION]
+    acc_error = log[LATERAL_ACCELERATION] - truth[LATERAL_ACCELERATION]
     assert acc_error.std() == pytest.approx(0.5, rel=0.05)
-    assert list(log.columns) == list(cols.LOG_COLUMNS)
+    assert list(log.columns) == list(LOG_COLUMNS)
 
 
 def test_solver_failure_surfaces_with_the_solver_message():

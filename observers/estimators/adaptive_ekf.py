@@ -37,7 +37,7 @@ from observers.model import (
     sensor_noise_covariance,
     stiffness_prior,
 )
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 
 
 @dataclass(frozen=True)
@@ -81,12 +81,12 @@ class AdaptiveEKF(ExtendedKalmanFilter):
     name = "adaptive-ekf"
     description = "augmented EKF of Reina & Messina (2019): β, r and axle cornering stiffness"
     state_names = (
-        cols.SIDESLIP,
-        cols.YAW_RATE,
-        cols.SIDESLIP_RATE,
-        cols.YAW_ACCELERATION,
-        cols.CORNERING_STIFFNESS_FRONT,
-        cols.CORNERING_STIFFNESS_REAR,
+        signal_names.SIDESLIP,
+        signal_names.YAW_RATE,
+        signal_names.SIDESLIP_RATE,
+        signal_names.YAW_ACCELERATION,
+        signal_names.CORNERING_STIFFNESS_FRONT,
+        signal_names.CORNERING_STIFFNESS_REAR,
     )
     Settings = AdaptiveEKFSettings
     compiled_model = "observers.kernels.compiled:ADAPTIVE_EKF"

@@ -76,7 +76,7 @@ from observers.ekf import ExtendedKalmanFilter
 from observers.estimators.adaptive_ekf import AdaptiveEKFSettings
 from observers.kernels.single_track import vehicle_record, zoh_measurement, zoh_transition
 from observers.model import sensor_noise_covariance, stiffness_prior
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 
 
 class AdaptiveEKFZOH(ExtendedKalmanFilter):
@@ -86,10 +86,10 @@ class AdaptiveEKFZOH(ExtendedKalmanFilter):
     name = "adaptive-ekf-zoh"
     description = "adaptive EKF with an exact zero-order-hold discretisation (not the paper's)"
     state_names = (
-        cols.SIDESLIP,
-        cols.YAW_RATE,
-        cols.CORNERING_STIFFNESS_FRONT,
-        cols.CORNERING_STIFFNESS_REAR,
+        signal_names.SIDESLIP,
+        signal_names.YAW_RATE,
+        signal_names.CORNERING_STIFFNESS_FRONT,
+        signal_names.CORNERING_STIFFNESS_REAR,
     )
     Settings = AdaptiveEKFSettings
     compiled_model = "observers.kernels.compiled:ADAPTIVE_EKF_ZOH"

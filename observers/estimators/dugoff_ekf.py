@@ -70,7 +70,7 @@ from observers.model import (
     sensor_noise_covariance,
     stiffness_prior,
 )
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 
 #: gravitational acceleration used for the static axle loads [m/s²]
 GRAVITY = 9.81
@@ -143,13 +143,13 @@ class DugoffEKF(ExtendedKalmanFilter):
     name = "dugoff-ekf"
     description = "augmented EKF with Dugoff axle tyres: β, r, axle cornering stiffness and μ"
     state_names = (
-        cols.SIDESLIP,
-        cols.YAW_RATE,
-        cols.SIDESLIP_RATE,
-        cols.YAW_ACCELERATION,
-        cols.CORNERING_STIFFNESS_FRONT,
-        cols.CORNERING_STIFFNESS_REAR,
-        cols.FRICTION_COEFFICIENT,
+        signal_names.SIDESLIP,
+        signal_names.YAW_RATE,
+        signal_names.SIDESLIP_RATE,
+        signal_names.YAW_ACCELERATION,
+        signal_names.CORNERING_STIFFNESS_FRONT,
+        signal_names.CORNERING_STIFFNESS_REAR,
+        signal_names.FRICTION_COEFFICIENT,
     )
     Settings = DugoffEKFSettings
     compiled_model = "observers.kernels.compiled:DUGOFF_EKF"

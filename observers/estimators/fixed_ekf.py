@@ -27,7 +27,7 @@ from observers.model import (
     STIFFNESS_FRACTION_BOUNDS,
     sensor_noise_covariance,
 )
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 
 
 @dataclass(frozen=True)
@@ -58,7 +58,12 @@ class FixedStiffnessEKF(ExtendedKalmanFilter):
 
     name = "fixed-ekf"
     description = "conventional EKF on [β, r, β̇, ṙ] with fixed stiffness (default 20 % low)"
-    state_names = (cols.SIDESLIP, cols.YAW_RATE, cols.SIDESLIP_RATE, cols.YAW_ACCELERATION)
+    state_names = (
+        signal_names.SIDESLIP,
+        signal_names.YAW_RATE,
+        signal_names.SIDESLIP_RATE,
+        signal_names.YAW_ACCELERATION,
+    )
     Settings = FixedEKFSettings
     compiled_model = "observers.kernels.compiled:FIXED_EKF"
 

@@ -47,14 +47,19 @@ from numpy.lib.stride_tricks import sliding_window_view
 
 from observers.base import Estimate, Observer, ObserverRun, ObserverSettingsError, Sample, setting
 from observers.model import SingleTrackParameters
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 
 NAME = "learned-sideslip"
 #: the ``format`` entry of a model file
 MODEL_FORMAT = "truthsim-learned-sideslip/1"
 #: the signals a model reads, in the order of :data:`truthsim.core.signal_names.LOG_COLUMNS` after
 # time
-SIGNALS = (cols.STEER_ANGLE, cols.SPEED, cols.YAW_RATE, cols.LATERAL_ACCELERATION)
+SIGNALS = (
+    signal_names.STEER_ANGLE,
+    signal_names.SPEED,
+    signal_names.YAW_RATE,
+    signal_names.LATERAL_ACCELERATION,
+)
 #: length of the short window of the moving means and slopes [s]
 SHORT_WINDOW = 0.2
 #: gravitational acceleration, the scale of the lateral-acceleration powers [m/s²]
@@ -277,7 +282,7 @@ class LearnedSideslip(Observer):
         "sideslip regressed on a causal window of δ, u, r, a_y (a model from truthsim train; "
         "extra 'learn'); no covariance"
     )
-    state_names = (cols.SIDESLIP,)
+    state_names = (signal_names.SIDESLIP,)
     measurement_names = ()
     Settings = LearnedSideslipSettings
     path_settings = ("model",)

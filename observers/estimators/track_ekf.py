@@ -104,10 +104,10 @@ from observers.model import (
     sensor_noise_covariance,
     stiffness_prior,
 )
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 
-ACCELEROMETER_OFFSET = cols.ACCELEROMETER_OFFSET
-STEER_OFFSET = cols.STEER_OFFSET
+ACCELEROMETER_OFFSET = signal_names.ACCELEROMETER_OFFSET
+STEER_OFFSET = signal_names.STEER_OFFSET
 TYRE_MODELS = ("algebraic", "tanh", "linear")
 #: indices into the state (:mod:`observers.kernels.track`)
 STEER_OFF = track.STEER_OFFSET
@@ -238,11 +238,11 @@ class TrackEKF(ExtendedKalmanFilter):
         "offsets, stiffness held on straights"
     )
     state_names = (
-        cols.SIDESLIP,
-        cols.YAW_RATE,
-        cols.CORNERING_STIFFNESS_FRONT,
-        cols.CORNERING_STIFFNESS_REAR,
-        cols.FRICTION_COEFFICIENT,
+        signal_names.SIDESLIP,
+        signal_names.YAW_RATE,
+        signal_names.CORNERING_STIFFNESS_FRONT,
+        signal_names.CORNERING_STIFFNESS_REAR,
+        signal_names.FRICTION_COEFFICIENT,
         ACCELEROMETER_OFFSET,
         STEER_OFFSET,
     )

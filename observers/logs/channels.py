@@ -55,7 +55,7 @@ from pathlib import Path
 from typing import Any
 
 from observers.logs.tables import LogError
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 from truthsim.core.checks import near_miss, positive
 
 #: factor to SI for each unit a quantity may be given in, by the kind of quantity
@@ -78,21 +78,21 @@ TIME_SOURCES = ("header", "receive")
 
 #: the measured signals (short name -> log column) and the kind of each
 SIGNALS: dict[str, tuple[str, str]] = {
-    "steer_angle": (cols.STEER_ANGLE, "angle"),
-    "speed": (cols.SPEED, "speed"),
-    "yaw_rate": (cols.YAW_RATE, "angular rate"),
-    "lateral_acceleration": (cols.LATERAL_ACCELERATION, "acceleration"),
+    "steer_angle": (signal_names.STEER_ANGLE, "angle"),
+    "speed": (signal_names.SPEED, "speed"),
+    "yaw_rate": (signal_names.YAW_RATE, "angular rate"),
+    "lateral_acceleration": (signal_names.LATERAL_ACCELERATION, "acceleration"),
 }
 #: the truth quantities a map may name (short name -> observer state column) and their kinds
 TRUTH: dict[str, tuple[str, str]] = {
-    "sideslip": (cols.SIDESLIP, "angle"),
-    "yaw_rate": (cols.YAW_RATE, "angular rate"),
-    "lateral_acceleration": (cols.LATERAL_ACCELERATION, "acceleration"),
-    "sideslip_rate": (cols.SIDESLIP_RATE, "angular rate"),
-    "yaw_acceleration": (cols.YAW_ACCELERATION, "angular acceleration"),
-    "cornering_stiffness_front": (cols.CORNERING_STIFFNESS_FRONT, "stiffness"),
-    "cornering_stiffness_rear": (cols.CORNERING_STIFFNESS_REAR, "stiffness"),
-    "friction_coefficient": (cols.FRICTION_COEFFICIENT, "ratio"),
+    "sideslip": (signal_names.SIDESLIP, "angle"),
+    "yaw_rate": (signal_names.YAW_RATE, "angular rate"),
+    "lateral_acceleration": (signal_names.LATERAL_ACCELERATION, "acceleration"),
+    "sideslip_rate": (signal_names.SIDESLIP_RATE, "angular rate"),
+    "yaw_acceleration": (signal_names.YAW_ACCELERATION, "angular acceleration"),
+    "cornering_stiffness_front": (signal_names.CORNERING_STIFFNESS_FRONT, "stiffness"),
+    "cornering_stiffness_rear": (signal_names.CORNERING_STIFFNESS_REAR, "stiffness"),
+    "friction_coefficient": (signal_names.FRICTION_COEFFICIENT, "ratio"),
 }
 
 
@@ -339,7 +339,7 @@ def map_from_units(
     for name, (column, kind) in TRUTH.items():
         if column not in state_names:
             continue
-        candidates = [cols.TRUE_PREFIX + name]
+        candidates = [signal_names.TRUE_PREFIX + name]
         if name not in SIGNALS:
             candidates.append(name)
         for candidate in candidates:
@@ -347,9 +347,9 @@ def map_from_units(
             if spec is not None:
                 truth.append(spec)
                 break
-    time_channel = next((c for c in (cols.TIME, "t", "time") if c in channel_units), None)
+    time_channel = next((c for c in (signal_names.TIME, "t", "time") if c in channel_units), None)
     time_unit = "s"
-    if time_channel not in (None, cols.TIME):
+    if time_channel not in (None, signal_names.TIME):
         unit = channel_units[time_channel] or "s"
         time_unit = unit if unit in TIME_UNITS else "s"
     return ChannelMap(time_channel, time_unit, tuple(signals), tuple(truth), source)
@@ -365,7 +365,11 @@ def _by_name(
 ) -> ChannelSpec | None:
     short = short or name
     unit_of_column = column.partition(" [")[2].rstrip("]")
-    full = (cols.TRUE_PREFIX + column) if short.startswith(cols.TRUE_PREFIX) else column
+    full = (
+        (signal_names.TRUE_PREFIX + column)
+        if short.startswith(signal_names.TRUE_PREFIX)
+        else column
+    )
     if full in channel_units:
         return ChannelSpec(name, column, full, unit_of_column)
     if short in channel_units:

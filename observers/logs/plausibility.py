@@ -36,7 +36,7 @@ import numpy as np
 from observers.logs.resample import PreparedLog, median_interval, missing_runs
 from observers.logs.sources import SourceLog
 from observers.logs.tables import LogError
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 
 ERROR, WARNING, OK = "error", "warning", "ok"
 G = 9.80665  # m/s^2
@@ -58,7 +58,7 @@ REVERSING_SPEED = 0.5  # m/s: a speed below minus this is driving backwards
 DEAD_MIN_DURATION = 2.0  # s driven: a channel exactly constant over at least this is an error
 STUCK_DURATION = 5.0  # s: a channel exactly repeating one value this long while driving: warning
 #: the channels a moving car cannot hold exactly constant (the speed can: a cruise, a simulation)
-LIVE_CHANNELS = (cols.STEER_ANGLE, cols.YAW_RATE, cols.LATERAL_ACCELERATION)
+LIVE_CHANNELS = (signal_names.STEER_ANGLE, signal_names.YAW_RATE, signal_names.LATERAL_ACCELERATION)
 
 
 @dataclass(frozen=True)
@@ -89,7 +89,7 @@ def check_source(source: SourceLog, observer_time_step: float) -> list[Finding]:
     time_column = source.time_description
     if source.shared_time:  # one time column: one finding for it
         time = source.signals[0].time
-        findings.append(_interval_finding(cols.TIME, time_column, median_interval(time),
+        findings.append(_interval_finding(signal_names.TIME, time_column, median_interval(time),
                                           observer_time_step, time_column))  # fmt: skip
     for channel in source.signals:
         valid = ~np.isnan(channel.values)
@@ -169,17 +169,17 @@ def check_signals(
     """Units, signs and ranges of the signals on the observer's grid (module docstring).
     wheelbase L [m]; min_speed [m/s]: below it the observer holds its estimate."""
     frame = prepared.frame
-    speed = frame[cols.SPEED].to_numpy()
-    yaw_rate = frame[cols.YAW_RATE].to_numpy()
-    steer = frame[cols.STEER_ANGLE].to_numpy()
-    lateral = frame[cols.LATERAL_ACCELERATION].to_numpy()
+    speed = frame[signal_names.SPEED].to_numpy()
+    yaw_rate = frame[signal_names.YAW_RATE].to_numpy()
+    steer = frame[signal_names.STEER_ANGLE].to_numpy()
+    lateral = frame[signal_names.LATERAL_ACCELERATION].to_numpy()
     findings = _speed_findings(speed, min_speed)
     findings.append(
         _magnitude(
             yaw_rate,
             99.0,
             MAX_YAW_RATE,
-            cols.YAW_RATE,
+            signal_names.YAW_RATE,
             "rad/s",
             "a log in deg/s? give unit: deg/s in the channel map",
         )
@@ -189,17 +189,17 @@ def check_signals(
             steer,
             99.0,
             MAX_STEER_ANGLE,
-            cols.STEER_ANGLE,
+            signal_names.STEER_ANGLE,
             "rad",
             "a log in degrees, or the steering-wheel angle? give unit: deg "
             "or steering_ratio in the channel map",
         )
     )
     findings.append(_magnitude(lateral, 99.9, MAX_LATERAL_ACCELERATION,
-                               cols.LATERAL_ACCELERATION, "m/s^2",
+                               signal_names.LATERAL_ACCELERATION, "m/s^2",
                                "beyond 3 g: is the unit right?"))  # fmt: skip
     moving = speed >= max(min_speed, 1.0)
-    time = frame[cols.TIME].to_numpy()
+    time = frame[signal_names.TIME].to_numpy()
     findings.extend(_live_channel_finding(time, frame[c].to_numpy(), moving, speed, c)
                     for c in LIVE_CHANNELS)  # fmt: skip
     reversing = float(np.mean(speed < -REVERSING_SPEED))
@@ -208,7 +208,7 @@ def check_signals(
     findings.extend(_steer_findings(steer[moving], yaw_rate[moving], speed[moving], wheelbase))
     if prepared.resampled:
         findings.append(Finding(
-            OK, "sampling", cols.TIME,
+            OK, "sampling", signal_names.TIME,
             f"resampled by linear interpolation onto a {prepared.time_step:g} s grid "
             f"(median intervals: {_intervals(prepared)})",
         ))  # fmt: skip
@@ -217,14 +217,14 @@ def check_signals(
             Finding(
                 OK,
                 "sampling",
-                cols.TIME,
+                signal_names.TIME,
                 f"steady {prepared.time_step:.4g} s interval, used as it is",
             )
         )
         if not (observer_time_step / COARSE_INTERVAL_FACTOR <= prepared.time_step
                 <= COARSE_INTERVAL_FACTOR * observer_time_step):  # fmt: skip
             findings.append(Finding(
-                WARNING, "sample interval", cols.TIME,
+                WARNING, "sample interval", signal_names.TIME,
                 f"the observer runs at the log's interval {prepared.time_step:.4g} s, far from "
                 f"its own {observer_time_step:g} s",
             ))  # fmt: skip
@@ -248,7 +248,7 @@ def _intervals(prepared: PreparedLog) -> str:
 
 
 def _speed_findings(speed: np.ndarray, min_speed: float) -> list[Finding]:
-    column = cols.SPEED
+    column = signal_names.SPEED
     findings = []
     median = float(np.median(speed))
     if median < 0:
@@ -383,7 +383,7 @@ def _kinematic_finding(
     """a_y against u·r (module docstring) on the samples driven forward. On a log that also
     reverses (``reversing_share`` of the samples below -0.5 m/s) a slope off 1 is not read
     as a unit mistake: the speed itself is then the suspect."""
-    column = cols.LATERAL_ACCELERATION
+    column = signal_names.LATERAL_ACCELERATION
     check = "a_y against u·r"
     cornering = np.abs(speed_times_yaw_rate) > MIN_CORNERING
     if cornering.sum() < 50:
@@ -420,7 +420,7 @@ def _kinematic_finding(
 def _steer_findings(
     steer: np.ndarray, yaw_rate: np.ndarray, speed: np.ndarray, wheelbase: float
 ) -> list[Finding]:
-    column = cols.STEER_ANGLE
+    column = signal_names.STEER_ANGLE
     kinematic = wheelbase * yaw_rate / speed
     turning = np.abs(kinematic) > 0.005  # rad: corners tighter than R = L / 0.005
     if turning.sum() < 50:
@@ -469,7 +469,7 @@ def check_truth(prepared: PreparedLog, scored: np.ndarray | None = None) -> list
     samples the metrics would score (after the adaptation window, updated), all if None."""
     findings = []
     for name, values in prepared.truth().items():
-        column = cols.TRUE_PREFIX + name
+        column = signal_names.TRUE_PREFIX + name
         mask = np.ones(values.size, dtype=bool) if scored is None else scored
         finite = np.isfinite(values)
         share = float(np.mean(finite[mask])) if mask.any() else 0.0

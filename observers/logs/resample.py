@@ -40,7 +40,7 @@ import pandas as pd
 
 from observers.logs.sources import SourceChannel, SourceLog
 from observers.logs.tables import LogError
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 from truthsim.core.checks import positive
 
 #: the column of the estimates that marks samples after a gap (module docstring)
@@ -120,14 +120,14 @@ class PreparedLog:
 
     def signals(self) -> np.ndarray:
         """The (n, 5) array of :data:`truthsim.core.signal_names.LOG_COLUMNS`."""
-        return self.frame[list(cols.LOG_COLUMNS)].to_numpy(dtype=float)
+        return self.frame[list(signal_names.LOG_COLUMNS)].to_numpy(dtype=float)
 
     def truth(self) -> dict[str, np.ndarray]:
         """Truth by observer state name (``sideslip [rad]``), NaN where missing."""
         return {
-            c.removeprefix(cols.TRUE_PREFIX): self.frame[c].to_numpy()
+            c.removeprefix(signal_names.TRUE_PREFIX): self.frame[c].to_numpy()
             for c in self.frame.columns
-            if c.startswith(cols.TRUE_PREFIX)
+            if c.startswith(signal_names.TRUE_PREFIX)
         }
 
 
@@ -161,7 +161,7 @@ def prepare_log(
         valid = ~np.isnan(channel.values)
         intervals[channel.column] = median_interval(channel.time[valid])
     if source.shared_time and not missing and _steady(source.signals[0].time, settings):
-        columns = {cols.TIME: source.signals[0].time}
+        columns = {signal_names.TIME: source.signals[0].time}
         for channel in (*source.signals, *source.truth):
             columns[channel.column] = channel.values
         frame = pd.DataFrame(columns, copy=False)  # the source's arrays, not a copy
@@ -222,7 +222,7 @@ def _resample(
         after = np.searchsorted(grid, gap.end)
         if after < count:
             marks[after] = REINITIALISED
-    frame = {cols.TIME: grid}
+    frame = {signal_names.TIME: grid}
     for channel, ok in valid:
         frame[channel.column] = np.interp(grid, channel.time[ok], channel.values[ok])
     for channel in source.truth:

@@ -36,7 +36,7 @@ import numpy as np
 
 from observers.logs.channels import ChannelMap, ChannelMapError, ChannelSpec
 from observers.logs.tables import LogError
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 from truthsim.core.checks import near_miss
 
 #: file name endings of a ROS 2 bag stored as one file
@@ -154,12 +154,12 @@ def read_bag(path: Path, channel_map: ChannelMap | None):
             time, values = time[order], values[order]
         _require_increasing(time, spec, path)
         values = np.where(np.isfinite(values), values, np.nan)
-        column = cols.TRUE_PREFIX + spec.column if truth else spec.column
+        column = signal_names.TRUE_PREFIX + spec.column if truth else spec.column
         factor = spec.factor
         return column, spec.channel, time, values if factor == 1.0 else values * factor
 
     signals = tuple(channel(spec, False) for spec in channel_map.signals)
-    signals = tuple(sorted(signals, key=lambda s: cols.LOG_COLUMNS.index(s[0])))
+    signals = tuple(sorted(signals, key=lambda s: signal_names.LOG_COLUMNS.index(s[0])))
     truth = tuple(channel(spec, True) for spec in channel_map.truth)
     inputs = tuple(channel(spec, False) for spec in channel_map.inputs)
     clocks = {spec.time_source or channel_map.time_source for spec in specs}

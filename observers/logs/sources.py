@@ -36,7 +36,7 @@ from observers.logs.channels import (
 )
 from observers.logs.ros_bags import is_ros_bag, read_bag
 from observers.logs.tables import LogError, check_csv_header, read_table, require_parquet_engine
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 from truthsim.core.checks import near_miss
 
 MDF_SUFFIXES = (".mf4", ".mdf")
@@ -122,10 +122,10 @@ def _read_table(path: Path, channel_map: ChannelMap | None, state_names: tuple[s
     if channel_map is None:
         channel_map = map_from_units({name: None for name in header}, state_names, str(path))
         if channel_map is None:
-            missing = [c for c in cols.LOG_COLUMNS if c not in header]
+            missing = [c for c in signal_names.LOG_COLUMNS if c not in header]
             raise LogError(
                 f"{path}: missing column(s) {', '.join(repr(c) for c in missing)}; a log needs "
-                f"{', '.join(repr(c) for c in cols.LOG_COLUMNS)} — or a channel map "
+                f"{', '.join(repr(c) for c in signal_names.LOG_COLUMNS)} — or a channel map "
                 "(--channels MAP.yaml) that names the file's own channels and units"
             )
     if channel_map.time_channel is None:
@@ -144,7 +144,7 @@ def _read_table(path: Path, channel_map: ChannelMap | None, state_names: tuple[s
     _require_increasing(time, channel_map.time_channel, path, header_lines)
     signals = tuple(_table_channel(frame, spec, time, path, header_lines) for spec in
                     channel_map.signals)  # fmt: skip
-    signals = tuple(sorted(signals, key=lambda s: cols.LOG_COLUMNS.index(s.column)))
+    signals = tuple(sorted(signals, key=lambda s: signal_names.LOG_COLUMNS.index(s.column)))
     truth = tuple(
         _table_channel(frame, spec, time, path, header_lines, truth=True)
         for spec in channel_map.truth
@@ -246,7 +246,7 @@ def _table_channel(
             f"{path}: {kind} {spec.channel!r}, {where}: value {raw.iloc[row]!r} is not a number"
         )
     values = np.where(np.isfinite(values), values, np.nan)  # ±inf: as missing as an empty cell
-    column = cols.TRUE_PREFIX + spec.column if truth else spec.column
+    column = signal_names.TRUE_PREFIX + spec.column if truth else spec.column
     factor = spec.factor
     return SourceChannel(column, spec.channel, time, values if factor == 1.0 else values * factor)
 
@@ -284,7 +284,7 @@ def _read_mdf(path: Path, channel_map: ChannelMap | None, state_names: tuple[str
                 + (" ..." if len(names) > 12 else "")
             )
         signals = tuple(_mdf_channel(mdf, spec, path) for spec in channel_map.signals)
-        signals = tuple(sorted(signals, key=lambda s: cols.LOG_COLUMNS.index(s.column)))
+        signals = tuple(sorted(signals, key=lambda s: signal_names.LOG_COLUMNS.index(s.column)))
         truth = tuple(_mdf_channel(mdf, spec, path, truth=True) for spec in channel_map.truth)
         inputs = tuple(_mdf_channel(mdf, spec, path) for spec in channel_map.inputs)
     finally:
@@ -295,7 +295,7 @@ def _read_mdf(path: Path, channel_map: ChannelMap | None, state_names: tuple[str
 
 
 #: channel names an MDF4 file without a map may use (with their units stored beside them)
-_OUR_NAMES = set(SIGNALS) | set(TRUTH) | {cols.TRUE_PREFIX + name for name in TRUTH}
+_OUR_NAMES = set(SIGNALS) | set(TRUTH) | {signal_names.TRUE_PREFIX + name for name in TRUTH}
 
 
 def _open_mdf(reader: type, path: Path) -> Any:
@@ -350,6 +350,6 @@ def _mdf_channel(mdf, spec: ChannelSpec, path: Path, truth: bool = False) -> Sou
         raise LogError(f"{path}: channel {spec.channel!r} is not a scalar channel")
     _require_increasing(time, f"{spec.channel} (master time)", path, None)
     values = np.where(np.isfinite(values), values, np.nan)
-    column = cols.TRUE_PREFIX + spec.column if truth else spec.column
+    column = signal_names.TRUE_PREFIX + spec.column if truth else spec.column
     factor = spec.factor
     return SourceChannel(column, spec.channel, time, values if factor == 1.0 else values * factor)

@@ -32,7 +32,7 @@ from scipy.stats import chi2
 
 from observers.base import ObserverRun
 from observers.model import SingleTrackParameters
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 
 WINDOW = 1.0  # s
 CONFIDENCE = 0.95
@@ -136,9 +136,9 @@ def consistency(
         segments = _segments(time, above, mean, time_step)
         share_above = float(np.mean(above[updated])) if updated.any() else math.nan
 
-    beta = run.states[:, run.state_names.index(cols.SIDESLIP)]
-    if cols.YAW_RATE in run.state_names:
-        yaw_rate = run.states[:, run.state_names.index(cols.YAW_RATE)]
+    beta = run.states[:, run.state_names.index(signal_names.SIDESLIP)]
+    if signal_names.YAW_RATE in run.state_names:
+        yaw_rate = run.states[:, run.state_names.index(signal_names.YAW_RATE)]
     else:  # an observer that estimates only β: the slip angles take the measured yaw rate
         yaw_rate = signals[:, 3]
     steer, speed = signals[:, 1], signals[:, 2]
@@ -151,7 +151,7 @@ def consistency(
             float(np.mean(np.abs(slip[updated]) >= EXCITATION_SLIP)) if updated.any() else math.nan
         )
     learning = {}
-    for name in (cols.CORNERING_STIFFNESS_FRONT, cols.CORNERING_STIFFNESS_REAR):
+    for name in (signal_names.CORNERING_STIFFNESS_FRONT, signal_names.CORNERING_STIFFNESS_REAR):
         if name in run.state_names:
             i = run.state_names.index(name)
             variance = run.covariances[:, i, i]

@@ -58,7 +58,7 @@ import numpy as np
 
 from observers.base import ObserverRun
 from observers.model import SingleTrackParameters
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 
 #: length of the NIS window of rule 4 [s]
 NIS_WINDOW = 5.0
@@ -99,14 +99,15 @@ class StateBound:
 
 #: the physical envelope of rule 2 (module docstring)
 ENVELOPE: tuple[StateBound, ...] = (
-    StateBound(cols.SIDESLIP, -math.pi / 2, math.pi / 2, "|β| < 90 deg while moving forward"),
-    StateBound(cols.CORNERING_STIFFNESS_FRONT, 0.0, 10.0,
+    StateBound(signal_names.SIDESLIP, -math.pi / 2, math.pi / 2,
+               "|β| < 90 deg while moving forward"),
+    StateBound(signal_names.CORNERING_STIFFNESS_FRONT, 0.0, 10.0,
                "0 < CF < 10 × the nominal front axle stiffness", "front"),
-    StateBound(cols.CORNERING_STIFFNESS_REAR, 0.0, 10.0,
+    StateBound(signal_names.CORNERING_STIFFNESS_REAR, 0.0, 10.0,
                "0 < CR < 10 × the nominal rear axle stiffness", "rear"),
-    StateBound(cols.FRICTION_COEFFICIENT, 0.0, 5.0, "0 < μ < 5"),
-    StateBound(cols.ACCELEROMETER_OFFSET, -GRAVITY / 2, GRAVITY / 2, "|b_ay| < g/2"),
-    StateBound(cols.STEER_OFFSET, -math.radians(10.0), math.radians(10.0), "|δ0| < 10 deg"),
+    StateBound(signal_names.FRICTION_COEFFICIENT, 0.0, 5.0, "0 < μ < 5"),
+    StateBound(signal_names.ACCELEROMETER_OFFSET, -GRAVITY / 2, GRAVITY / 2, "|b_ay| < g/2"),
+    StateBound(signal_names.STEER_OFFSET, -math.radians(10.0), math.radians(10.0), "|δ0| < 10 deg"),
 )  # fmt: skip
 
 

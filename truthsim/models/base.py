@@ -30,7 +30,7 @@ import pandas as pd
 
 from maneuvers.base import VehiclePose
 from observers.model import SingleTrackParameters
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 from truthsim.core.checks import positive
 from truthsim.errors import ConfigError
 
@@ -53,7 +53,7 @@ ROLL_ANGLE = "roll_angle [rad]"
 #: road's right side lower), written by a truth model driven on a banked road
 ROAD_BANK_ANGLE = "road_bank_angle [rad]"
 #: the columns of every truth frame: the core truth, the pose, then the loop's inputs
-COMMON_TRUTH_COLUMNS = cols.CORE_TRUTH_COLUMNS + (POSITION_X, POSITION_Y, YAW_ANGLE)
+COMMON_TRUTH_COLUMNS = signal_names.CORE_TRUTH_COLUMNS + (POSITION_X, POSITION_Y, YAW_ANGLE)
 
 
 @dataclass(frozen=True)

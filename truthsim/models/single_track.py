@@ -22,7 +22,7 @@ import pandas as pd
 
 from maneuvers.base import VehiclePose
 from observers.model import SingleTrackParameters, single_track_derivatives
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 from truthsim.models.base import (
     POSITION_X,
     POSITION_Y,
@@ -118,17 +118,17 @@ class LinearSingleTrack(TruthModel):
         n = time.size
         return pd.DataFrame(
             {
-                cols.TIME: time,
-                cols.SIDESLIP: beta,
-                cols.YAW_RATE: r,
+                signal_names.TIME: time,
+                signal_names.SIDESLIP: beta,
+                signal_names.YAW_RATE: r,
                 # a_y = v̇_y + u r with v_y = u β at constant u (docs/models/observers.md, h2)
-                cols.LATERAL_ACCELERATION: speed * (beta_dot + r),
-                cols.SIDESLIP_RATE: beta_dot,
-                cols.YAW_ACCELERATION: r_dot,
-                cols.STEER_ANGLE: steer_angle,
-                cols.SPEED: speed,
-                cols.CORNERING_STIFFNESS_FRONT: np.full(n, v.cornering_stiffness_front),
-                cols.CORNERING_STIFFNESS_REAR: np.full(n, v.cornering_stiffness_rear),
+                signal_names.LATERAL_ACCELERATION: speed * (beta_dot + r),
+                signal_names.SIDESLIP_RATE: beta_dot,
+                signal_names.YAW_ACCELERATION: r_dot,
+                signal_names.STEER_ANGLE: steer_angle,
+                signal_names.SPEED: speed,
+                signal_names.CORNERING_STIFFNESS_FRONT: np.full(n, v.cornering_stiffness_front),
+                signal_names.CORNERING_STIFFNESS_REAR: np.full(n, v.cornering_stiffness_rear),
                 POSITION_X: states[:, X],
                 POSITION_Y: states[:, Y],
                 YAW_ANGLE: states[:, YAW],

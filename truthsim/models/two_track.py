@@ -156,7 +156,7 @@ from scipy.optimize import brentq
 
 from maneuvers.base import VehiclePose
 from observers.model import SingleTrackParameters
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 from truthsim.core.checks import non_negative, positive
 from truthsim.errors import ConfigError
 from truthsim.models.base import (
@@ -247,7 +247,7 @@ AXLE_COLUMNS = {
 #: the truth frame of :meth:`TwoTrackModel.truth`, column by column (see its docstring)
 TRUTH_SIGNALS = TruthSignals(
     columns=(
-        *cols.CORE_TRUTH_COLUMNS,
+        *signal_names.CORE_TRUTH_COLUMNS,
         LONGITUDINAL_ACCELERATION,
         POSITION_X,
         POSITION_Y,
@@ -268,8 +268,8 @@ TRUTH_SIGNALS = TruthSignals(
             wheel_lateral_forces=tuple(f"lateral_force_{w} [N]" for w in wheels),
         )
         for axle, reference, wheels, (slip, secant, tangent) in (
-            ("front", cols.CORNERING_STIFFNESS_FRONT, WHEELS[:2], AXLE_COLUMNS["front"]),
-            ("rear", cols.CORNERING_STIFFNESS_REAR, WHEELS[2:], AXLE_COLUMNS["rear"]),
+            ("front", signal_names.CORNERING_STIFFNESS_FRONT, WHEELS[:2], AXLE_COLUMNS["front"]),
+            ("rear", signal_names.CORNERING_STIFFNESS_REAR, WHEELS[2:], AXLE_COLUMNS["rear"]),
         )
     },
     friction_utilisation=tuple(f"friction_utilisation_{wheel} [-]" for wheel in WHEELS),
@@ -724,16 +724,16 @@ class TwoTrackModel(TruthModel):
         n = time.size
 
         columns: dict[str, np.ndarray] = {
-            cols.TIME: np.asarray(time, dtype=float),
-            cols.SIDESLIP: np.arctan2(vy, vx),
-            cols.YAW_RATE: r,
-            cols.LATERAL_ACCELERATION: lateral_acceleration,
-            cols.SIDESLIP_RATE: (vx * vy_dot - vy * vx_dot) / speed_squared,
-            cols.YAW_ACCELERATION: rates[:, YAW_RATE],
-            cols.STEER_ANGLE: np.mean(wheels.steer_angle[:, :2], axis=1),
-            cols.SPEED: vx,
-            cols.CORNERING_STIFFNESS_FRONT: np.full(n, static_front),
-            cols.CORNERING_STIFFNESS_REAR: np.full(n, static_rear),
+            signal_names.TIME: np.asarray(time, dtype=float),
+            signal_names.SIDESLIP: np.arctan2(vy, vx),
+            signal_names.YAW_RATE: r,
+            signal_names.LATERAL_ACCELERATION: lateral_acceleration,
+            signal_names.SIDESLIP_RATE: (vx * vy_dot - vy * vx_dot) / speed_squared,
+            signal_names.YAW_ACCELERATION: rates[:, YAW_RATE],
+            signal_names.STEER_ANGLE: np.mean(wheels.steer_angle[:, :2], axis=1),
+            signal_names.SPEED: vx,
+            signal_names.CORNERING_STIFFNESS_FRONT: np.full(n, static_front),
+            signal_names.CORNERING_STIFFNESS_REAR: np.full(n, static_rear),
             LONGITUDINAL_ACCELERATION: vx_dot - vy * r,
             POSITION_X: states[:, POSITION_X_INDEX],
             POSITION_Y: states[:, POSITION_Y_INDEX],

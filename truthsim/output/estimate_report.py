@@ -23,7 +23,7 @@ from scipy.stats import chi2
 from observers.logs.plausibility import findings_markdown
 from observers.logs.resample import GAP
 from observers.truth_free.consistency import EXCITATION_SLIP, MIN_SEGMENT, WINDOW, Consistency
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 from truthsim.output.files import atomic_write, inside, write_frame, write_text
 from truthsim.pipeline.estimate import EstimateResult
 from truthsim.pipeline.metrics import OBSERVER_METRICS
@@ -65,7 +65,7 @@ def write_estimate(result: EstimateResult, folder: Path, *, figures: bool = True
 def consistency_markdown(result: EstimateResult, figure: Path | None) -> str:
     """The no-truth report (observers.truth_free.consistency) as markdown."""
     c = result.consistency
-    time, updated = c.time, result.estimates[cols.UPDATED]
+    time, updated = c.time, result.estimates[signal_names.UPDATED]
     duration = float(time[-1] - time[0]) if time.size > 1 else 0.0
     inconsistent = sum(s.duration for s in c.segments)
     lines = [
@@ -117,8 +117,8 @@ def consistency_markdown(result: EstimateResult, figure: Path | None) -> str:
         "|---|---:|---:|",
     ]
     learned = {
-        "front": c.learning.get(cols.CORNERING_STIFFNESS_FRONT),
-        "rear": c.learning.get(cols.CORNERING_STIFFNESS_REAR),
+        "front": c.learning.get(signal_names.CORNERING_STIFFNESS_FRONT),
+        "rear": c.learning.get(signal_names.CORNERING_STIFFNESS_REAR),
     }
     for axle in ("front", "rear"):
         share = learned[axle]

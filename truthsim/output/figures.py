@@ -56,7 +56,7 @@ from matplotlib.figure import Figure
 from maneuvers import StepSteer
 from observers.base import ObserverRun
 from observers.truth_free.divergence import DIVERGED
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 from truthsim.models.base import POSITION_X, POSITION_Y, AxleSignals
 from truthsim.output.files import atomic_write
 from truthsim.pipeline.metrics import (
@@ -79,8 +79,8 @@ CONFIDENCE = MetricSettings().confidence
 SETTLING_BAND_PCT = 100.0 * MetricSettings().settling_band
 #: axle -> (observer stiffness state, label)
 AXLES = {
-    "front": (cols.CORNERING_STIFFNESS_FRONT, "front"),
-    "rear": (cols.CORNERING_STIFFNESS_REAR, "rear"),
+    "front": (signal_names.CORNERING_STIFFNESS_FRONT, "front"),
+    "rear": (signal_names.CORNERING_STIFFNESS_REAR, "rear"),
 }
 #: the error metrics of the paper's Tables 2-3 (mean relative errors) and of docs/results/paper.md
 #: (RMSE),
@@ -318,12 +318,14 @@ def _format(value: float, decimals: int = 3) -> str:
 
 def sideslip_figure(result: BenchResult, case_run: CaseRun) -> Figure | None:
     """β of the truth and the observers, β error; plus r on the 7-DOF truth (Figs. 3, 7, 11)."""
-    truth_beta = _column(case_run.truth, cols.SIDESLIP)
-    runs = {k: r for k, r in _aligned_runs(case_run).items() if cols.SIDESLIP in r.state_names}
+    truth_beta = _column(case_run.truth, signal_names.SIDESLIP)
+    runs = {
+        k: r for k, r in _aligned_runs(case_run).items() if signal_names.SIDESLIP in r.state_names
+    }
     if truth_beta is None or not runs:
         return None
-    time = case_run.truth[cols.TIME].to_numpy(dtype=float)
-    truth_r = _column(case_run.truth, cols.YAW_RATE)
+    time = case_run.truth[signal_names.TIME].to_numpy(dtype=float)
+    truth_r = _column(case_run.truth, signal_names.YAW_RATE)
     with_r = _has_tyre_signals(case_run) and truth_r is not None
     colours = observer_colours(result)
     styles = observer_linestyles(result)
@@ -334,7 +336,7 @@ def sideslip_figure(result: BenchResult, case_run: CaseRun) -> Figure | None:
     _shade_adaptation_window(error_ax, result, time[0])
     error_ax.axhline(0.0, color="black", linewidth=0.8)
     for label, run in runs.items():
-        estimate = _state(run, cols.SIDESLIP)
+        estimate = _state(run, signal_names.SIDESLIP)
         settings = _settings_text(result, label)
         beta_ax.plot(
             run.time,
@@ -363,7 +365,7 @@ def sideslip_figure(result: BenchResult, case_run: CaseRun) -> Figure | None:
         r_ax = axes[2]
         r_ax.plot(time, np.degrees(truth_r), **TRUTH_STYLE)
         for label, run in runs.items():
-            estimate = _state(run, cols.YAW_RATE)
+            estimate = _state(run, signal_names.YAW_RATE)
             if estimate is None:
                 continue
             rmse = _format(_metric(case_run, label, "yaw_rate_rmse_deg_s"))
@@ -452,14 +454,14 @@ def stiffness_figure(result: BenchResult, case_run: CaseRun) -> Figure | None:
     runs = {
         label: run
         for label, run in _aligned_runs(case_run).items()
-        if cols.CORNERING_STIFFNESS_FRONT in run.state_names
-        or cols.CORNERING_STIFFNESS_REAR in run.state_names
+        if signal_names.CORNERING_STIFFNESS_FRONT in run.state_names
+        or signal_names.CORNERING_STIFFNESS_REAR in run.state_names
     }
     if not runs:
         return None
     colours = observer_colours(result)
     styles = observer_linestyles(result)
-    time = case_run.truth[cols.TIME].to_numpy(dtype=float)
+    time = case_run.truth[signal_names.TIME].to_numpy(dtype=float)
     figure, axes = _new_figure(2)
     for ax, (axle, (name, text)) in zip(axes, AXLES.items(), strict=True):
         symbol = "$C_F$" if axle == "front" else "$C_R$"
@@ -537,12 +539,12 @@ def stiffness_figure(result: BenchResult, case_run: CaseRun) -> Figure | None:
 def measurements_figure(result: BenchResult, case_run: CaseRun) -> Figure | None:
     """Measured and filtered yaw rate and lateral acceleration, and the truth (Fig. 6)."""
     log = case_run.log
-    measured_r = _column(log, cols.YAW_RATE)
-    measured_ay = _column(log, cols.LATERAL_ACCELERATION)
-    speed = _column(log, cols.SPEED)
+    measured_r = _column(log, signal_names.YAW_RATE)
+    measured_ay = _column(log, signal_names.LATERAL_ACCELERATION)
+    speed = _column(log, signal_names.SPEED)
     if measured_r is None or measured_ay is None or speed is None:
         return None
-    log_time = log[cols.TIME].to_numpy(dtype=float)
+    log_time = log[signal_names.TIME].to_numpy(dtype=float)
     runs = {
         k: r
         for k, r in case_run.runs.items()
@@ -553,16 +555,16 @@ def measurements_figure(result: BenchResult, case_run: CaseRun) -> Figure | None
     figure, (r_ax, ay_ax) = _new_figure(2)
     r_ax.plot(log_time, np.degrees(measured_r), **MEASURED_STYLE, label="measured (gyro)")
     ay_ax.plot(log_time, measured_ay, **MEASURED_STYLE, label="measured (accelerometer)")
-    time = case_run.truth[cols.TIME].to_numpy(dtype=float)
-    truth_r = _column(case_run.truth, cols.YAW_RATE)
-    truth_ay = _column(case_run.truth, cols.LATERAL_ACCELERATION)
+    time = case_run.truth[signal_names.TIME].to_numpy(dtype=float)
+    truth_r = _column(case_run.truth, signal_names.YAW_RATE)
+    truth_ay = _column(case_run.truth, signal_names.LATERAL_ACCELERATION)
     if truth_r is not None:
         r_ax.plot(time, np.degrees(truth_r), **TRUTH_STYLE)
     if truth_ay is not None:
         ay_ax.plot(time, truth_ay, **TRUTH_STYLE)
     for label, run in runs.items():
-        r = _state(run, cols.YAW_RATE)
-        beta_rate = _state(run, cols.SIDESLIP_RATE)
+        r = _state(run, signal_names.YAW_RATE)
+        beta_rate = _state(run, signal_names.SIDESLIP_RATE)
         if r is not None:
             r_ax.plot(
                 run.time,
@@ -743,7 +745,10 @@ def stiffness_sweep_figure(result: BenchResult) -> Figure | None:
             continue
         for label, run in _aligned_runs(case_run).items():
             pair = []
-            for name in (cols.CORNERING_STIFFNESS_FRONT, cols.CORNERING_STIFFNESS_REAR):
+            for name in (
+                signal_names.CORNERING_STIFFNESS_FRONT,
+                signal_names.CORNERING_STIFFNESS_REAR,
+            ):
                 estimate, truth = _state(run, name), _column(case_run.truth, name)
                 pair.append(
                     None

@@ -34,7 +34,7 @@ from observers.logs.resample import GapSettings, median_interval, prepare_log
 from observers.logs.sources import SourceLog, read_source
 from observers.model import SingleTrackParameters
 from observers.truth_free.divergence import find_divergence, status_columns
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 from truthsim.errors import ConfigError
 from truthsim.models.base import TruthSignals
 from truthsim.pipeline.metrics import MetricSettings, RunContext, result_values
@@ -172,19 +172,27 @@ def run_log_case(
         runs[entry.label] = run
         metrics[entry.label] = result_values(context, divergence is not None)
     prepared = prepared_by_step[min(prepared_by_step)] if prepared_by_step else None
-    log = prepared.frame[list(cols.LOG_COLUMNS)].copy() if prepared is not None else pd.DataFrame()
-    truth_frame = pd.DataFrame({cols.TIME: log[cols.TIME].to_numpy()} if len(log) else {})
+    log = (
+        prepared.frame[list(signal_names.LOG_COLUMNS)].copy()
+        if prepared is not None
+        else pd.DataFrame()
+    )
+    truth_frame = pd.DataFrame(
+        {signal_names.TIME: log[signal_names.TIME].to_numpy()} if len(log) else {}
+    )
     if prepared is not None:
         for name, values in prepared.truth().items():
             truth_frame[name] = values
-    duration = float(log[cols.TIME].iloc[-1] - log[cols.TIME].iloc[0]) if len(log) else 0.0
+    duration = (
+        float(log[signal_names.TIME].iloc[-1] - log[signal_names.TIME].iloc[0]) if len(log) else 0.0
+    )
     maneuver: maneuvers.Maneuver = LogManeuver(duration)  # type: ignore[assignment]
     return LogTruthModel(parameters), truth_frame, log, runs, metrics, maneuver
 
 
 def log_case_values(frame: pd.DataFrame) -> dict[str, float | str]:
     """The case columns of a log case's rows (module docstring)."""
-    peak = float(np.max(np.abs(frame[cols.LATERAL_ACCELERATION].to_numpy(dtype=float))))
+    peak = float(np.max(np.abs(frame[signal_names.LATERAL_ACCELERATION].to_numpy(dtype=float))))
     return {
         "truth": LOG_TRUTH,
         "peak_lateral_acceleration_g": peak / GRAVITY,

@@ -46,7 +46,7 @@ import numpy as np
 import pandas as pd
 
 from observers.base import ObserverRun
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 from truthsim.core.checks import near_miss, non_negative
 from truthsim.errors import ConfigError
 from truthsim.models.base import TruthSignals
@@ -300,8 +300,8 @@ def _case_value(name: str) -> Callable[[RunContext], float | str]:
 
 # ---------------------------------------------------------------------------- the table
 
-_SIDESLIP, _YAW_RATE = cols.SIDESLIP, cols.YAW_RATE
-_CF, _CR = cols.CORNERING_STIFFNESS_FRONT, cols.CORNERING_STIFFNESS_REAR
+_SIDESLIP, _YAW_RATE = signal_names.SIDESLIP, signal_names.YAW_RATE
+_CF, _CR = signal_names.CORNERING_STIFFNESS_FRONT, signal_names.CORNERING_STIFFNESS_REAR
 _WITH = "observers that estimate {}"
 
 #: every result column after the keys, in the order of results.csv (module docstring)

@@ -23,7 +23,7 @@ from observers.base import Observer, ObserverRun
 from observers.estimators.many_logs import run_many
 from observers.installed import get_observer
 from observers.truth_free.divergence import find_divergence, status_columns
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 from truthsim.errors import ConfigError, SimulationError
 from truthsim.models.base import POSITION_X, POSITION_Y, YAW_ANGLE, RoadBank, TruthModel
 from truthsim.models.registry import make_truth_model
@@ -379,7 +379,7 @@ def case_values(
 
 def peak_lateral_acceleration_g(truth: pd.DataFrame) -> float:
     """max |a_y| of a truth frame [g]."""
-    return float(np.max(np.abs(truth[cols.LATERAL_ACCELERATION]))) / GRAVITY
+    return float(np.max(np.abs(truth[signal_names.LATERAL_ACCELERATION]))) / GRAVITY
 
 
 def peak_friction_utilisation(truth_model: TruthModel, truth: pd.DataFrame) -> float:

@@ -54,7 +54,7 @@ import numpy as np
 import pandas as pd
 
 from observers.logs.tables import with_truth
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 from truthsim.models.base import ROAD_BANK_ANGLE, ROLL_ANGLE, STEER_ANGLE_COMMAND
 from truthsim.sensor_settings import (
     SENSOR_KEYS,
@@ -99,15 +99,19 @@ def measure(truth: pd.DataFrame, settings: SensorSettings, seed: int | tuple) ->
     gyro_walk_steps = rng.standard_normal(max(n - 1, 0))
     accelerometer_walk_steps = rng.standard_normal(max(n - 1, 0))
 
-    time = truth[cols.TIME].to_numpy(dtype=float)
-    steer = truth[STEER_ANGLE_COMMAND] if STEER_ANGLE_COMMAND in truth else truth[cols.STEER_ANGLE]
+    time = truth[signal_names.TIME].to_numpy(dtype=float)
+    steer = (
+        truth[STEER_ANGLE_COMMAND]
+        if STEER_ANGLE_COMMAND in truth
+        else truth[signal_names.STEER_ANGLE]
+    )
     steer = delayed(time, steer.to_numpy(), settings.steer_angle_latency)
     if settings.steer_angle_gain != 1.0:
         steer = settings.steer_angle_gain * steer
     if settings.steer_angle_offset != 0.0:
         steer = steer + settings.steer_angle_offset
-    speed = delayed(time, truth[cols.SPEED].to_numpy(), settings.speed_latency)
-    yaw_rate = delayed(time, truth[cols.YAW_RATE].to_numpy(), settings.gyro_latency)
+    speed = delayed(time, truth[signal_names.SPEED].to_numpy(), settings.speed_latency)
+    yaw_rate = delayed(time, truth[signal_names.YAW_RATE].to_numpy(), settings.gyro_latency)
     gyro_bias = settings.gyro_bias + random_walk(
         time, settings.gyro_bias_random_walk, gyro_walk_steps
     )
@@ -119,11 +123,13 @@ def measure(truth: pd.DataFrame, settings: SensorSettings, seed: int | tuple) ->
     )
     return pd.DataFrame(
         {
-            cols.TIME: truth[cols.TIME].to_numpy(),
-            cols.STEER_ANGLE: steer + steer_noise,
-            cols.SPEED: speed + speed_noise,
-            cols.YAW_RATE: yaw_rate + gyro_bias + gyro_noise,
-            cols.LATERAL_ACCELERATION: specific_force + accelerometer_bias + accelerometer_noise,
+            signal_names.TIME: truth[signal_names.TIME].to_numpy(),
+            signal_names.STEER_ANGLE: steer + steer_noise,
+            signal_names.SPEED: speed + speed_noise,
+            signal_names.YAW_RATE: yaw_rate + gyro_bias + gyro_noise,
+            signal_names.LATERAL_ACCELERATION: specific_force
+            + accelerometer_bias
+            + accelerometer_noise,
         }
     )
 
@@ -134,12 +140,12 @@ def lateral_specific_force(truth: pd.DataFrame, settings: SensorSettings) -> np.
     ``yaw_acceleration`` column, else :func:`numpy.gradient` of r on the time grid (second-
     order central differences, one-sided at the ends). φ, θ: the ``roll_angle`` and
     ``road_bank_angle`` columns where the truth frame has them."""
-    force = truth[cols.LATERAL_ACCELERATION].to_numpy(dtype=float)
+    force = truth[signal_names.LATERAL_ACCELERATION].to_numpy(dtype=float)
     x_s, y_s = settings.accelerometer_position_x, settings.accelerometer_position_y
     if x_s != 0.0:
         force = force + x_s * yaw_acceleration(truth)
     if y_s != 0.0:
-        yaw_rate = truth[cols.YAW_RATE].to_numpy(dtype=float)
+        yaw_rate = truth[signal_names.YAW_RATE].to_numpy(dtype=float)
         force = force - y_s * yaw_rate * yaw_rate
     tilt_columns = [c for c in (ROLL_ANGLE, ROAD_BANK_ANGLE) if c in truth]
     if tilt_columns:
@@ -151,10 +157,10 @@ def lateral_specific_force(truth: pd.DataFrame, settings: SensorSettings) -> np.
 def yaw_acceleration(truth: pd.DataFrame) -> np.ndarray:
     """ṙ [rad/s^2]: the truth's ``yaw_acceleration`` column, else central differences of the
     yaw rate on the time grid (:func:`numpy.gradient`, exact for a quadratic r(t))."""
-    if cols.YAW_ACCELERATION in truth:
-        return truth[cols.YAW_ACCELERATION].to_numpy(dtype=float)
-    time = truth[cols.TIME].to_numpy(dtype=float)
-    yaw_rate = truth[cols.YAW_RATE].to_numpy(dtype=float)
+    if signal_names.YAW_ACCELERATION in truth:
+        return truth[signal_names.YAW_ACCELERATION].to_numpy(dtype=float)
+    time = truth[signal_names.TIME].to_numpy(dtype=float)
+    yaw_rate = truth[signal_names.YAW_RATE].to_numpy(dtype=float)
     if time.size < 2:
         return np.zeros_like(yaw_rate)
     return np.gradient(yaw_rate, time)
@@ -194,7 +200,9 @@ def scoring_reference(
     rng = np.random.default_rng((*entries, REFERENCE_STREAM))
     noise = rng.normal(0.0, noise_std, len(truth))
     reference = truth.copy()
-    reference[cols.SIDESLIP] = truth[cols.SIDESLIP].to_numpy(dtype=float) + bias + noise
+    reference[signal_names.SIDESLIP] = (
+        truth[signal_names.SIDESLIP].to_numpy(dtype=float) + bias + noise
+    )
     return reference
 
 
@@ -208,7 +216,7 @@ def log_with_reference(
     itself, the true sideslip as :data:`EXACT_SIDESLIP` (not read as truth by any scoring)."""
     written = with_truth(log, reference)
     if reference is not truth:
-        written[EXACT_SIDESLIP] = truth[cols.SIDESLIP].to_numpy()
+        written[EXACT_SIDESLIP] = truth[signal_names.SIDESLIP].to_numpy()
     return written
 
 

@@ -25,7 +25,7 @@ import numpy as np
 import pandas as pd
 
 from maneuvers import Maneuver, SteeringTrace
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 from truthsim.models.base import TARGET_SPEED, TruthModel
 from truthsim.vehicle import GRAVITY
 
@@ -44,14 +44,14 @@ def truth_warnings(
     """Sentences on what the run did beyond its model's range, and on a steering trace
     (``maneuver``) finer than the truth's sample grid (module docstring)."""
     warnings = []
-    time = truth[cols.TIME].to_numpy(dtype=float)
+    time = truth[signal_names.TIME].to_numpy(dtype=float)
     if isinstance(maneuver, SteeringTrace) and time.size > 1:
         warning = aliasing_warning(maneuver, float(np.median(np.diff(time))))
         if warning:
             warnings.append(warning)
     limit = truth_model.max_lateral_acceleration
     if limit is not None:
-        lateral = np.abs(truth[cols.LATERAL_ACCELERATION].to_numpy(dtype=float))
+        lateral = np.abs(truth[signal_names.LATERAL_ACCELERATION].to_numpy(dtype=float))
         beyond = np.flatnonzero(lateral > limit)
         if beyond.size:
             warnings.append(
@@ -61,7 +61,7 @@ def truth_warnings(
             )
     if TARGET_SPEED in truth:
         target = truth[TARGET_SPEED].to_numpy(dtype=float)
-        speed = truth[cols.SPEED].to_numpy(dtype=float)
+        speed = truth[signal_names.SPEED].to_numpy(dtype=float)
         gap = speed - target
         off = np.abs(gap) > np.maximum(SPEED_GAP_LIMIT, SPEED_GAP_SHARE * np.abs(target))
         start = _first_run_longer_than(time, off, SPEED_GAP_TIME)

@@ -28,7 +28,7 @@ import numpy as np
 import pandas as pd
 
 from maneuvers import RampSteer
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 from truthsim.core.checks import number, positive
 from truthsim.errors import ConfigError
 from truthsim.models.base import TruthModel
@@ -83,12 +83,12 @@ def understeer_gradient(
             f"lateral-acceleration window [{min_lateral_acceleration!r}, "
             f"{max_lateral_acceleration!r}] m/s^2: expected 0 <= min < max"
         )
-    for column in (cols.STEER_ANGLE, cols.LATERAL_ACCELERATION, cols.SPEED):
+    for column in (signal_names.STEER_ANGLE, signal_names.LATERAL_ACCELERATION, signal_names.SPEED):
         if column not in truth.columns:
             raise ConfigError(f"understeer_gradient: the run has no column {column!r}")
-    steer = truth[cols.STEER_ANGLE].to_numpy(dtype=float)
-    lateral_acceleration = truth[cols.LATERAL_ACCELERATION].to_numpy(dtype=float)
-    speed = truth[cols.SPEED].to_numpy(dtype=float)
+    steer = truth[signal_names.STEER_ANGLE].to_numpy(dtype=float)
+    lateral_acceleration = truth[signal_names.LATERAL_ACCELERATION].to_numpy(dtype=float)
+    speed = truth[signal_names.SPEED].to_numpy(dtype=float)
     magnitude = np.abs(lateral_acceleration)
     window = (magnitude >= min_lateral_acceleration) & (magnitude <= max_lateral_acceleration)
     if np.count_nonzero(window) < 10:
@@ -181,7 +181,7 @@ def measure_understeer_gradient(
     positive("steering_rate", steering_rate, "rad/s", error=ConfigError)
     maneuver = RampSteer(speed=speed, rate=steering_rate, duration=duration, start_time=start_time)
     truth = simulate(truth_model, maneuver, steering_ratio, SimulationSettings(steer_noise_std=0.0))
-    reached = float(np.max(np.abs(truth[cols.LATERAL_ACCELERATION])))
+    reached = float(np.max(np.abs(truth[signal_names.LATERAL_ACCELERATION])))
     if reached < max_lateral_acceleration:
         raise ConfigError(
             f"understeer: the ramp ({math.degrees(steering_rate):.1f} deg/s at the steering "

@@ -36,14 +36,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from observers.base import ObserverRun
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 from truthsim.pipeline.metrics import mahalanobis_distance
 
 #: two-sided acceptance probability of the intervals
 CONFIDENCE = 0.95
 #: the vehicle states of the second ANEES (every observer estimates them; the truth of the
 #: stiffness states is the truth model's static reference, not an instantaneous value)
-VEHICLE_STATES = (cols.SIDESLIP, cols.YAW_RATE)
+VEHICLE_STATES = (signal_names.SIDESLIP, signal_names.YAW_RATE)
 
 
 @dataclass(frozen=True)

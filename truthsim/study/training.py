@@ -42,7 +42,7 @@ from observers.estimators.learned_sideslip import (
 from observers.logs.channels import ChannelMap, load_channel_map
 from observers.logs.resample import median_interval, prepare_log
 from observers.logs.sources import read_source
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 from truthsim.errors import ConfigError
 from truthsim.output.files import atomic_write
 from truthsim.pipeline.log_cases import span_rows
@@ -109,9 +109,9 @@ def log_run(
     channel_map = (
         load_channel_map(channels) if isinstance(channels, str | Path) else channels
     )
-    source = read_source(path, channel_map, (cols.SIDESLIP,))
+    source = read_source(path, channel_map, (signal_names.SIDESLIP,))
     truth = {channel.column for channel in source.truth}
-    column = cols.TRUE_PREFIX + cols.SIDESLIP
+    column = signal_names.TRUE_PREFIX + signal_names.SIDESLIP
     if column not in truth:
         raise ConfigError(
             f"--data {path}: no sideslip truth channel to learn from (the channel map's "
@@ -119,9 +119,9 @@ def log_run(
         )
     prepared = prepare_log(source, median_interval(source.signals[0].time))
     frame = prepared.frame
-    time = frame[cols.TIME].to_numpy(dtype=float)
+    time = frame[signal_names.TIME].to_numpy(dtype=float)
     rows = span_rows(time, from_s, to_s, f"--data {path}")
-    signals = frame[list(cols.LOG_COLUMNS)].to_numpy(dtype=float)[rows]
+    signals = frame[list(signal_names.LOG_COLUMNS)].to_numpy(dtype=float)[rows]
     rate = round(1.0 / prepared.time_step, 6)
     return LabelledRun(
         Path(path).name, signals, frame[column].to_numpy(dtype=float)[rows], wheelbase, rate,
@@ -156,8 +156,8 @@ def suite_runs(suite: Any, progress: Callable[[str], None] | None = None) -> lis
             reference = scoring_reference(result.truth, settings, sensor_seed)
             runs.append(LabelledRun(
                 f"{case.name}/seed {seed}",
-                log[list(cols.LOG_COLUMNS)].to_numpy(dtype=float),
-                reference[cols.SIDESLIP].to_numpy(dtype=float),
+                log[list(signal_names.LOG_COLUMNS)].to_numpy(dtype=float),
+                reference[signal_names.SIDESLIP].to_numpy(dtype=float),
                 truth_model.observer_parameters().wheelbase,
                 suite.sample_rate,
             ))  # fmt: skip
@@ -194,8 +194,8 @@ def study_runs(study: Any, progress: Callable[[str], None] | None = None) -> lis
             reference = scoring_reference(result.truth, sensors, sensor_seed)
             runs.append(LabelledRun(
                 f"{point.label}/seed {seed}",
-                log[list(cols.LOG_COLUMNS)].to_numpy(dtype=float),
-                reference[cols.SIDESLIP].to_numpy(dtype=float),
+                log[list(signal_names.LOG_COLUMNS)].to_numpy(dtype=float),
+                reference[signal_names.SIDESLIP].to_numpy(dtype=float),
                 truth_model.observer_parameters().wheelbase,
                 study.sample_rate,
             ))  # fmt: skip

@@ -25,7 +25,7 @@ from observers.estimators.gapped_runs import run_with_gaps
 from observers.logs.channels import ChannelMap
 from observers.logs.resample import PreparedLog
 from observers.model import SingleTrackParameters
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 from truthsim.errors import ConfigError
 from truthsim.pipeline.estimate import check_log
 from truthsim.pipeline.suite import Suite
@@ -53,7 +53,7 @@ class TuningCase:
 
     @property
     def has_sideslip_truth(self) -> bool:
-        values = self.truth.get(cols.SIDESLIP)
+        values = self.truth.get(signal_names.SIDESLIP)
         return values is not None and bool(np.isfinite(values).any())
 
 
@@ -78,7 +78,7 @@ def log_case(
     from truthsim.twin.replay import span_mask
 
     prepared, _ = check_log(path, observer, channels)
-    time = prepared.frame[cols.TIME].to_numpy(dtype=float)
+    time = prepared.frame[signal_names.TIME].to_numpy(dtype=float)
     keep = span_mask(time, from_s, to_s, str(path))
     span = dataclasses.replace(
         prepared,

@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from observers.base import ObserverRun
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 from truthsim.core.checks import near_miss
 from truthsim.errors import ConfigError
 from truthsim.pipeline.metrics import MetricSettings, RunContext, rmse_deg
@@ -43,7 +43,7 @@ from truthsim.pipeline.metrics import MetricSettings, RunContext, rmse_deg
 
 def beta_rmse(run: ObserverRun, truth: Mapping[str, np.ndarray], settings: MetricSettings) -> float:
     """The β RMSE [deg] of the run's scored samples against ``truth[sideslip]``."""
-    return rmse_deg(RunContext(run, truth, settings), cols.SIDESLIP)
+    return rmse_deg(RunContext(run, truth, settings), signal_names.SIDESLIP)
 
 
 def _scored_innovations(

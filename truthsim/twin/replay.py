@@ -48,7 +48,7 @@ import pandas as pd
 from observers.logs.channels import ChannelMap, load_channel_map
 from observers.logs.resample import median_interval, prepare_log
 from observers.logs.sources import read_source
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 from truthsim.errors import ConfigError, SimulationError
 from truthsim.models.base import (
     STEER_ANGLE_COMMAND,
@@ -183,13 +183,18 @@ def read_replay_inputs(
     """The replay's inputs from a log file through its channel map (module docstring)."""
     channel_map = channels if isinstance(channels, ChannelMap) or channels is None else (
         load_channel_map(channels))  # fmt: skip
-    source = read_source(log, channel_map, (cols.SIDESLIP,))
+    source = read_source(log, channel_map, (signal_names.SIDESLIP,))
     time_step = median_interval(source.signals[0].time)
     prepared = prepare_log(source, time_step)
     frame = prepared.frame
-    time = frame[cols.TIME].to_numpy(dtype=float)
-    signals = {c: frame[c].to_numpy(dtype=float) for c in cols.LOG_COLUMNS}
-    for name in (cols.STEER_ANGLE, cols.SPEED, cols.YAW_RATE, cols.LATERAL_ACCELERATION):
+    time = frame[signal_names.TIME].to_numpy(dtype=float)
+    signals = {c: frame[c].to_numpy(dtype=float) for c in signal_names.LOG_COLUMNS}
+    for name in (
+        signal_names.STEER_ANGLE,
+        signal_names.SPEED,
+        signal_names.YAW_RATE,
+        signal_names.LATERAL_ACCELERATION,
+    ):
         bad = np.flatnonzero(~np.isfinite(signals[name]))
         if bad.size:
             raise ConfigError(
@@ -211,21 +216,21 @@ def read_replay_inputs(
             f"steer: each front wheel, {spec_of[left].channel} and {spec_of[right].channel}"
         )
     else:
-        steer = signals[cols.STEER_ANGLE]
+        steer = signals[signal_names.STEER_ANGLE]
         difference = np.zeros_like(steer)
-        described.append(f"steer: {spec_of[cols.STEER_ANGLE].channel} on both front wheels")
-    speed = signals[cols.SPEED]
+        described.append(f"steer: {spec_of[signal_names.STEER_ANGLE].channel} on both front wheels")
+    speed = signals[signal_names.SPEED]
     along = "longitudinal_acceleration [m/s^2]"
     if along in inputs:
         speed_rate = inputs[along]
-        described.append(f"speed: {spec_of[cols.SPEED].channel}, fed forward by "
+        described.append(f"speed: {spec_of[signal_names.SPEED].channel}, fed forward by "
                          f"{spec_of[along].channel}")  # fmt: skip
     else:
         speed_rate = np.gradient(speed, time)
         described.append(
-            f"speed: {spec_of[cols.SPEED].channel}, fed forward by its central difference"
+            f"speed: {spec_of[signal_names.SPEED].channel}, fed forward by its central difference"
         )
-    sideslip_column = cols.TRUE_PREFIX + cols.SIDESLIP
+    sideslip_column = signal_names.TRUE_PREFIX + signal_names.SIDESLIP
     sideslip = frame[sideslip_column].to_numpy(dtype=float) if sideslip_column in frame else None
     return ReplayInputs(
         time=time,
@@ -233,8 +238,8 @@ def read_replay_inputs(
         steer_angle_difference=difference,
         speed=speed,
         speed_rate=speed_rate,
-        yaw_rate=signals[cols.YAW_RATE],
-        lateral_acceleration=signals[cols.LATERAL_ACCELERATION],
+        yaw_rate=signals[signal_names.YAW_RATE],
+        lateral_acceleration=signals[signal_names.LATERAL_ACCELERATION],
         sideslip=sideslip,
         source=str(log),
         described=tuple(described),
@@ -355,10 +360,10 @@ def sensor_readings(
 def twin_readings(truth: pd.DataFrame, errors: SensorErrors) -> tuple[np.ndarray, np.ndarray]:
     """:func:`sensor_readings` of a truth frame."""
     return sensor_readings(
-        truth[cols.TIME].to_numpy(),
-        truth[cols.YAW_RATE].to_numpy(),
-        truth[cols.LATERAL_ACCELERATION].to_numpy(),
-        truth[cols.YAW_ACCELERATION].to_numpy(),
+        truth[signal_names.TIME].to_numpy(),
+        truth[signal_names.YAW_RATE].to_numpy(),
+        truth[signal_names.LATERAL_ACCELERATION].to_numpy(),
+        truth[signal_names.YAW_ACCELERATION].to_numpy(),
         errors,
     )
 
@@ -380,7 +385,7 @@ def twin_log(
     gyro's and the accelerometer's walk steps (so a log without walks is unchanged)."""
     rng = np.random.default_rng(seed)
     n = len(truth)
-    time = truth[cols.TIME].to_numpy(dtype=float)
+    time = truth[signal_names.TIME].to_numpy(dtype=float)
     gyro, accelerometer = twin_readings(truth, errors)
     steer_noise = rng.normal(0.0, noise.steer_angle_noise_std, n)
     speed_noise = rng.normal(0.0, noise.speed_noise_std, n)
@@ -395,11 +400,11 @@ def twin_log(
         )
     log = pd.DataFrame(
         {
-            cols.TIME: time,
-            cols.STEER_ANGLE: inputs.steer_angle + steer_noise,
-            cols.SPEED: truth[cols.SPEED].to_numpy() + speed_noise,
-            cols.YAW_RATE: gyro + gyro_noise,
-            cols.LATERAL_ACCELERATION: accelerometer + accelerometer_noise,
+            signal_names.TIME: time,
+            signal_names.STEER_ANGLE: inputs.steer_angle + steer_noise,
+            signal_names.SPEED: truth[signal_names.SPEED].to_numpy() + speed_noise,
+            signal_names.YAW_RATE: gyro + gyro_noise,
+            signal_names.LATERAL_ACCELERATION: accelerometer + accelerometer_noise,
         }
     )
     return log_with_reference(log, truth, scoring_reference(truth, noise, seed))
@@ -473,7 +478,7 @@ def overlay_figure(inputs: ReplayInputs, truth: pd.DataFrame, yaw_rate, lateral_
     if inputs.sideslip is not None:
         panels.append(
             ("sideslip β [deg]", np.degrees(inputs.sideslip),
-             np.degrees(truth[cols.SIDESLIP].to_numpy()))
+             np.degrees(truth[signal_names.SIDESLIP].to_numpy()))
         )  # fmt: skip
     for ax, (label, measured, twin) in zip(axes, panels, strict=True):
         ax.plot(t, measured, color="0.3", lw=0.8, label="measured (log)")
@@ -517,7 +522,9 @@ def run_replay(
     noise = noise if noise is not None else sensor_settings_for(vehicle)
     truth = replay_truth(vehicle, inputs, errors)
     yaw_rate, lateral_acceleration = twin_readings(truth, errors)
-    table = fit_table(inputs, yaw_rate, lateral_acceleration, truth[cols.SIDESLIP].to_numpy())
+    table = fit_table(
+        inputs, yaw_rate, lateral_acceleration, truth[signal_names.SIDESLIP].to_numpy()
+    )
     twin = twin_log(truth, inputs, errors, noise, seed)
     return ReplayResult(inputs, truth, twin, table, yaw_rate, lateral_acceleration)
 
