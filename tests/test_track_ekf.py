@@ -11,13 +11,12 @@ import pytest
 
 from observers.base import ObserverSettingsError
 from observers.estimators.track_ekf import (
-    STIFFNESS_FRONT,
-    STIFFNESS_REAR,
     TrackEKF,
     TrackEKFSettings,
     algebraic_axle_force,
     tanh_axle_force,
 )
+from observers.kernels.track import TrackState
 from tests.real_log import HALF_SPLIT, STANFORD_TRACK_CAR, read_real_log, sideslip_rmse_deg
 from truthsim.core import signal_names
 
@@ -93,7 +92,7 @@ def test_straight_driving_holds_stiffness_and_its_sigma():
     )
     observer = _observer(initial_stiffness_fraction=0.7)
     run = observer.run(log)
-    stiffness = slice(STIFFNESS_FRONT, STIFFNESS_REAR + 1)
+    stiffness = slice(TrackState.STIFFNESS_FRONT, TrackState.STIFFNESS_REAR + 1)
     prior = observer.initial_state()[stiffness]
     prior_sigma = np.sqrt(np.diag(observer.initial_covariance()))[stiffness]
     np.testing.assert_array_equal(run.states[-1, stiffness], prior)
@@ -144,7 +143,7 @@ def test_real_log_sideslip_rmse_from_either_prior(prior):
     np.testing.assert_allclose(measured, REAL_LOG_RMSE[prior], atol=0.005)
     assert measured[0] <= 0.40
     assert np.all(np.isfinite(run.states))
-    final_stiffness = run.states[-1, STIFFNESS_FRONT : STIFFNESS_REAR + 1]
+    final_stiffness = run.states[-1, TrackState.STIFFNESS_FRONT : TrackState.STIFFNESS_REAR + 1]
     np.testing.assert_allclose(final_stiffness, (84782.0, 128572.0), rtol=2e-3)
 
 

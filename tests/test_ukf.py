@@ -22,10 +22,7 @@ from observers.estimators.adaptive_ekf import AdaptiveEKF
 from observers.estimators.adaptive_ukf import AdaptiveUKF
 from observers.estimators.track_ekf import TrackEKF
 from observers.estimators.track_ukf import TrackUKF
-from observers.kernels.track import ACC_OFFSET as TRACK_ACC_OFFSET
-from observers.kernels.track import FRICTION as TRACK_FRICTION
-from observers.kernels.track import STEER_OFFSET as TRACK_STEER_OFFSET
-from observers.kernels.track import STIFFNESS_FRONT as TRACK_STIFFNESS_FRONT
+from observers.kernels.track import TrackState
 from observers.logs.tables import log_signals
 from observers.model import single_track_derivatives
 from observers.truth_free.divergence import find_divergence
@@ -387,14 +384,14 @@ def test_track_ukf_holds_what_its_settings_and_its_gating_hold(cornering_log):
     settings = {"tyre_model": "linear", "estimate_accelerometer_offset": False,
                 "estimate_steer_offset": False}  # fmt: skip
     run = TrackUKF.from_settings(PAPER_VEHICLE, settings).run(cornering_log)
-    for index in (TRACK_FRICTION, TRACK_ACC_OFFSET, TRACK_STEER_OFFSET):
+    for index in (TrackState.FRICTION, TrackState.ACCELEROMETER_OFFSET, TrackState.STEER_OFFSET):
         assert np.all(run.states[:, index] == run.states[0, index])
         assert not run.covariances[:, index, :].any()
     run = TrackUKF(PAPER_VEHICLE).run(cornering_log)
     quiet = np.abs(cornering_log[signal_names.LATERAL_ACCELERATION].to_numpy()) < 1.0
     steps = np.flatnonzero(quiet[1:] & quiet[:-1]) + 1
     assert steps.size > 5
-    front = TRACK_STIFFNESS_FRONT
+    front = TrackState.STIFFNESS_FRONT
     np.testing.assert_allclose(run.states[steps, front], run.states[steps - 1, front], rtol=1e-9)
     np.testing.assert_allclose(
         run.covariances[steps, front, front], run.covariances[steps - 1, front, front], rtol=1e-9

@@ -79,13 +79,8 @@ from observers.ekf import CycleEnd, ExtendedKalmanFilter
 from observers.kernels import track
 from observers.kernels.single_track import vehicle_record
 from observers.kernels.track import (  # noqa: F401 - the state indices and curves, re-exported
-    ACC_OFFSET,
-    FRICTION,
     GRAVITY,
-    SIDESLIP,
-    STIFFNESS_FRONT,
-    STIFFNESS_REAR,
-    YAW_RATE,
+    TrackState,
     algebraic_axle_force,
     linear_axle_force,
     tanh_axle_force,
@@ -109,8 +104,6 @@ from truthsim.core import signal_names
 ACCELEROMETER_OFFSET = signal_names.ACCELEROMETER_OFFSET
 STEER_OFFSET = signal_names.STEER_OFFSET
 TYRE_MODELS = ("algebraic", "tanh", "linear")
-#: indices into the state (:mod:`observers.kernels.track`)
-STEER_OFF = track.STEER_OFFSET
 
 
 #: the switches
@@ -409,7 +402,7 @@ class TrackEKF(ExtendedKalmanFilter):
         self._last_lateral_acceleration = sample.lateral_acceleration
         held = []  # Schmidt: held with their σ while not excited
         if not self.stiffness_excited(sample.lateral_acceleration):
-            held += [STIFFNESS_FRONT, STIFFNESS_REAR]
-        if not self.friction_excited(sample.lateral_acceleration, self.x[FRICTION]):
-            held.append(FRICTION)
+            held += [TrackState.STIFFNESS_FRONT, TrackState.STIFFNESS_REAR]
+        if not self.friction_excited(sample.lateral_acceleration, self.x[TrackState.FRICTION]):
+            held.append(TrackState.FRICTION)
         return self._update(sample, held)

@@ -41,6 +41,7 @@ import hashlib
 import time as wall_clock
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from enum import IntEnum
 from pathlib import Path
 from typing import NamedTuple
 
@@ -51,9 +52,16 @@ from numba import njit
 from observers.base import ObserverRun
 from observers.ekf import CycleEnd, ExtendedKalmanFilter, PredictionRecord
 
-#: columns of the (n, 5) signal array a kernel reads, in the order of
-# truthsim.core.signal_names.LOG_COLUMNS
-TIME, STEER_ANGLE, SPEED, YAW_RATE, LATERAL_ACCELERATION = 0, 1, 2, 3, 4
+
+class SignalColumn(IntEnum):
+    """The columns of a log's signal array (:func:`observers.logs.tables.log_signals`, in the
+    order of :data:`truthsim.core.signal_names.LOG_COLUMNS`)."""
+
+    TIME = 0  # t [s]
+    STEER_ANGLE = 1  # δ [rad]
+    SPEED = 2  # u [m/s]
+    YAW_RATE = 3  # r [rad/s]
+    LATERAL_ACCELERATION = 4  # a_y [m/s²]
 
 
 class EKFOutputs(NamedTuple):
@@ -253,8 +261,12 @@ def ekf_log(
     have_input, last_steer, last_speed = False, 0.0, 0.0
     last_lateral_acceleration = 0.0
     for k in range(signals.shape[0]):
-        time_step = nominal_time_step if k == 0 else signals[k, TIME] - signals[k - 1, TIME]
-        steer_angle, speed = signals[k, STEER_ANGLE], signals[k, SPEED]
+        time_step = (
+            nominal_time_step
+            if k == 0
+            else signals[k, SignalColumn.TIME] - signals[k - 1, SignalColumn.TIME]
+        )
+        steer_angle, speed = signals[k, SignalColumn.STEER_ANGLE], signals[k, SignalColumn.SPEED]
         if speed < min_speed:  # hold (observers.ekf, minimum speed)
             if recording:
                 _record(k, F, False, x, P, outputs)
@@ -271,14 +283,14 @@ def ekf_log(
         if recording:
             _record(k, F, have_input, x, P, outputs)
         have_input, last_steer, last_speed = True, steer_angle, speed
-        lateral_acceleration = signals[k, LATERAL_ACCELERATION]
-        if np.isnan(signals[k, YAW_RATE]) or np.isnan(lateral_acceleration):
+        lateral_acceleration = signals[k, SignalColumn.LATERAL_ACCELERATION]
+        if np.isnan(signals[k, SignalColumn.YAW_RATE]) or np.isnan(lateral_acceleration):
             _store(k, x, P, innovation, S, False, outputs)  # no measurement: predicted only
             continue
         last_lateral_acceleration = lateral_acceleration
         any_held = held_states(x, lateral_acceleration, parameters, held)
         measurement(x, steer_angle, speed, parameters, h, H)
-        innovation[0] = signals[k, YAW_RATE] - h[0]
+        innovation[0] = signals[k, SignalColumn.YAW_RATE] - h[0]
         innovation[1] = lateral_acceleration - h[1]
         declined = outputs.declined[k] if recording else no_record
         _update(
@@ -366,20 +378,23 @@ def end_of_log(
 ) -> CycleEnd:
     """Where the log left the cycle: the last estimate, time, input above the minimum speed,
     and the lateral acceleration of the last updated sample (0.0 if none)."""
-    above_limit = np.flatnonzero(~(signals[:, SPEED] < observer.min_speed))
+    above_limit = np.flatnonzero(~(signals[:, SignalColumn.SPEED] < observer.min_speed))
     last_input = (
         None
         if above_limit.size == 0
-        else (float(signals[above_limit[-1], STEER_ANGLE]), float(signals[above_limit[-1], SPEED]))
+        else (
+            float(signals[above_limit[-1], SignalColumn.STEER_ANGLE]),
+            float(signals[above_limit[-1], SignalColumn.SPEED]),
+        )
     )
     updated = np.flatnonzero(outputs.updated)
     return CycleEnd(
         state=outputs.states[-1].copy(),
         covariance=outputs.covariances[-1].copy(),
-        time=float(signals[-1, TIME]),
+        time=float(signals[-1, SignalColumn.TIME]),
         last_input=last_input,
         last_lateral_acceleration=(
-            float(signals[updated[-1], LATERAL_ACCELERATION]) if updated.size else 0.0
+            float(signals[updated[-1], SignalColumn.LATERAL_ACCELERATION]) if updated.size else 0.0
         ),
     )
 
@@ -427,7 +442,9 @@ class CompiledModel:
                 outputs.jacobians, outputs.predicted_states, outputs.predicted_covariances,
                 outputs.declined,
             )  # fmt: skip
-        return make_run(observer, signals[:, TIME].copy(), outputs, elapsed / len(signals))
+        return make_run(
+            observer, signals[:, SignalColumn.TIME].copy(), outputs, elapsed / len(signals)
+        )
 
     def run_many(
         self,

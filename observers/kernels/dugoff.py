@@ -7,6 +7,8 @@ whose :func:`~observers.kernels.single_track.rate_state_measurement` is its meas
 
 from __future__ import annotations
 
+from enum import IntEnum
+
 import numpy as np
 
 from observers.kernels.single_track import (
@@ -27,6 +29,21 @@ STIFFNESS_FLOOR_FRONT, STIFFNESS_FLOOR_REAR = 9, 10
 FRICTION_COEFFICIENT_FLOOR = 11
 
 
+class DugoffState(IntEnum):
+    """dugoff-ekf's state x = [β, r, β̇, ṙ, CF, CR, μ]."""
+
+    SIDESLIP = 0  # β [rad]
+    YAW_RATE = 1  # r [rad/s]
+    SIDESLIP_RATE = 2  # β̇ [rad/s]
+    YAW_ACCELERATION = 3  # ṙ [rad/s²]
+    STIFFNESS_FRONT = 4  # CF [N/rad]
+    STIFFNESS_REAR = 5  # CR [N/rad]
+    FRICTION = 6  # μ [-]
+
+
+STATE_SIZE = len(DugoffState)
+
+
 def dugoff_ekf_transition(
     x: np.ndarray,
     steer_angle: float,
@@ -44,40 +61,71 @@ def dugoff_ekf_transition(
     m, i_z = parameters[MASS], parameters[YAW_INERTIA]
     a, b = parameters[CG_TO_FRONT_AXLE], parameters[CG_TO_REAR_AXLE]
     u, delta, dt = speed, steer_angle, time_step
-    beta, r, beta_dot, r_dot = x[0], x[1], x[2], x[3]
+    beta, r, beta_dot, r_dot = (
+        x[DugoffState.SIDESLIP],
+        x[DugoffState.YAW_RATE],
+        x[DugoffState.SIDESLIP_RATE],
+        x[DugoffState.YAW_ACCELERATION],
+    )
     # positivity guard: the model uses the projected parameters
-    stiffness_front = max(x[4], parameters[STIFFNESS_FLOOR_FRONT])
-    stiffness_rear = max(x[5], parameters[STIFFNESS_FLOOR_REAR])
-    mu = max(x[6], parameters[FRICTION_COEFFICIENT_FLOOR])
+    stiffness_front = max(x[DugoffState.STIFFNESS_FRONT], parameters[STIFFNESS_FLOOR_FRONT])
+    stiffness_rear = max(x[DugoffState.STIFFNESS_REAR], parameters[STIFFNESS_FLOOR_REAR])
+    mu = max(x[DugoffState.FRICTION], parameters[FRICTION_COEFFICIENT_FLOOR])
     force_front, slope_front, by_stiffness_front, by_friction_front = dugoff_lateral_force_scalar(
         beta + a * r / u - delta, parameters[AXLE_LOAD_FRONT], stiffness_front, mu
     )
     force_rear, slope_rear, by_stiffness_rear, by_friction_rear = dugoff_lateral_force_scalar(
         beta - b * r / u, parameters[AXLE_LOAD_REAR], stiffness_rear, mu
     )
-    x_next[0] = beta + dt * beta_dot
-    x_next[1] = r + dt * r_dot
-    x_next[2] = (force_front + force_rear) / (m * u) - r  # D1
-    x_next[3] = (a * force_front - b * force_rear) / i_z  # D2
-    x_next[4], x_next[5], x_next[6] = stiffness_front, stiffness_rear, mu
-    for i in range(7):
+    x_next[DugoffState.SIDESLIP] = beta + dt * beta_dot
+    x_next[DugoffState.YAW_RATE] = r + dt * r_dot
+    x_next[DugoffState.SIDESLIP_RATE] = (force_front + force_rear) / (m * u) - r  # D1
+    x_next[DugoffState.YAW_ACCELERATION] = (a * force_front - b * force_rear) / i_z  # D2
+    x_next[DugoffState.STIFFNESS_FRONT] = stiffness_front
+    x_next[DugoffState.STIFFNESS_REAR] = stiffness_rear
+    x_next[DugoffState.FRICTION] = mu
+    for i in range(STATE_SIZE):
         F[i, i] = 1.0
-    F[2, 2] = F[3, 3] = 0.0
-    F[0, 2] = F[1, 3] = dt
-    F[2, 0] = (slope_front + slope_rear) / (m * u)
-    F[2, 1] = (a * slope_front - b * slope_rear) / (m * u * u) - 1.0
-    F[2, 4] = by_stiffness_front / (m * u)
-    F[2, 5] = by_stiffness_rear / (m * u)
-    F[2, 6] = (by_friction_front + by_friction_rear) / (m * u)
-    F[3, 0] = (a * slope_front - b * slope_rear) / i_z
-    F[3, 1] = (a * a * slope_front + b * b * slope_rear) / (i_z * u)
-    F[3, 4] = a * by_stiffness_front / i_z
-    F[3, 5] = -b * by_stiffness_rear / i_z
-    F[3, 6] = (a * by_friction_front - b * by_friction_rear) / i_z
+    F[DugoffState.SIDESLIP_RATE, DugoffState.SIDESLIP_RATE] = 0.0
+    F[DugoffState.YAW_ACCELERATION, DugoffState.YAW_ACCELERATION] = 0.0
+    F[DugoffState.SIDESLIP, DugoffState.SIDESLIP_RATE] = dt
+    F[DugoffState.YAW_RATE, DugoffState.YAW_ACCELERATION] = dt
+    F[DugoffState.SIDESLIP_RATE, DugoffState.SIDESLIP] = (slope_front + slope_rear) / (m * u)
+    F[DugoffState.SIDESLIP_RATE, DugoffState.YAW_RATE] = (a * slope_front - b * slope_rear) / (
+        m * u * u
+    ) - 1.0
+    F[DugoffState.SIDESLIP_RATE, DugoffState.STIFFNESS_FRONT] = by_stiffness_front / (m * u)
+    F[DugoffState.SIDESLIP_RATE, DugoffState.STIFFNESS_REAR] = by_stiffness_rear / (m * u)
+    F[DugoffState.SIDESLIP_RATE, DugoffState.FRICTION] = (by_friction_front + by_friction_rear) / (
+        m * u
+    )
+    F[DugoffState.YAW_ACCELERATION, DugoffState.SIDESLIP] = (a * slope_front - b * slope_rear) / i_z
+    F[DugoffState.YAW_ACCELERATION, DugoffState.YAW_RATE] = (
+        a * a * slope_front + b * b * slope_rear
+    ) / (i_z * u)
+    F[DugoffState.YAW_ACCELERATION, DugoffState.STIFFNESS_FRONT] = a * by_stiffness_front / i_z
+    F[DugoffState.YAW_ACCELERATION, DugoffState.STIFFNESS_REAR] = -b * by_stiffness_rear / i_z
+    F[DugoffState.YAW_ACCELERATION, DugoffState.FRICTION] = (
+        a * by_friction_front - b * by_friction_rear
+    ) / i_z
     to_beta_dot, to_r_dot = -slope_front / (m * u), -a * slope_front / i_z  # Bx steer column
     steer_variance = parameters[STEER_NOISE_VARIANCE]
-    Qd[2, 2] = dt * (to_beta_dot * to_beta_dot * steer_variance)
-    Qd[2, 3] = Qd[3, 2] = dt * (to_beta_dot * to_r_dot * steer_variance)
-    Qd[3, 3] = dt * (to_r_dot * to_r_dot * steer_variance)
-    Qd[4, 4] = Qd[5, 5] = dt * parameters[STIFFNESS_NOISE_VARIANCE]
-    Qd[6, 6] = dt * parameters[FRICTION_NOISE_VARIANCE]
+    Qd[DugoffState.SIDESLIP_RATE, DugoffState.SIDESLIP_RATE] = dt * (
+        to_beta_dot * to_beta_dot * steer_variance
+    )
+    Qd[DugoffState.SIDESLIP_RATE, DugoffState.YAW_ACCELERATION] = dt * (
+        to_beta_dot * to_r_dot * steer_variance
+    )
+    Qd[DugoffState.YAW_ACCELERATION, DugoffState.SIDESLIP_RATE] = Qd[
+        DugoffState.SIDESLIP_RATE, DugoffState.YAW_ACCELERATION
+    ]
+    Qd[DugoffState.YAW_ACCELERATION, DugoffState.YAW_ACCELERATION] = dt * (
+        to_r_dot * to_r_dot * steer_variance
+    )
+    Qd[DugoffState.STIFFNESS_FRONT, DugoffState.STIFFNESS_FRONT] = (
+        dt * parameters[STIFFNESS_NOISE_VARIANCE]
+    )
+    Qd[DugoffState.STIFFNESS_REAR, DugoffState.STIFFNESS_REAR] = Qd[
+        DugoffState.STIFFNESS_FRONT, DugoffState.STIFFNESS_FRONT
+    ]
+    Qd[DugoffState.FRICTION, DugoffState.FRICTION] = dt * parameters[FRICTION_NOISE_VARIANCE]

@@ -26,6 +26,7 @@ units: kg, kg m², m, rad², N/rad.
 from __future__ import annotations
 
 import math
+from enum import IntEnum
 from typing import NamedTuple
 
 import numpy as np
@@ -49,6 +50,37 @@ STIFFNESS_NOISE_VARIANCE = 5
 FIXED_STIFFNESS_FRONT, FIXED_STIFFNESS_REAR = 5, 6
 #: record lengths
 ADAPTIVE_PARAMETERS, FIXED_PARAMETERS = 6, 7
+
+
+# --- state layouts ----------------------------------------------------------------------------
+class RateState(IntEnum):
+    """fixed-ekf's state x = [β, r, β̇, ṙ], also the first four entries of the adaptive and the
+    Dugoff states (:func:`rate_state_measurement` reads them)."""
+
+    SIDESLIP = 0  # β [rad]
+    YAW_RATE = 1  # r [rad/s]
+    SIDESLIP_RATE = 2  # β̇ [rad/s]
+    YAW_ACCELERATION = 3  # ṙ [rad/s²]
+
+
+class AdaptiveState(IntEnum):
+    """adaptive-ekf's state x = [β, r, β̇, ṙ, CF, CR] (the paper's Eq. 8)."""
+
+    SIDESLIP = 0  # β [rad]
+    YAW_RATE = 1  # r [rad/s]
+    SIDESLIP_RATE = 2  # β̇ [rad/s]
+    YAW_ACCELERATION = 3  # ṙ [rad/s²]
+    STIFFNESS_FRONT = 4  # CF [N/rad]
+    STIFFNESS_REAR = 5  # CR [N/rad]
+
+
+class ZohState(IntEnum):
+    """adaptive-ekf-zoh's state x = [β, r, CF, CR] (Z1)."""
+
+    SIDESLIP = 0  # β [rad]
+    YAW_RATE = 1  # r [rad/s]
+    STIFFNESS_FRONT = 2  # CF [N/rad]
+    STIFFNESS_REAR = 3  # CR [N/rad]
 
 
 class VehicleConstants(NamedTuple):
@@ -95,25 +127,56 @@ def adaptive_ekf_transition(
     paper's Appendix A31..A46) and Qd = Δt Bx Q Bxᵀ with Q = diag(σ_δ², σ_CF², σ_CR²)
     (docs/models/observers.md)."""
     vehicle = vehicle_of(parameters)
-    beta, r, beta_dot, r_dot, cf, cr = x[0], x[1], x[2], x[3], x[4], x[5]
+    beta, r, beta_dot, r_dot, cf, cr = (
+        x[AdaptiveState.SIDESLIP],
+        x[AdaptiveState.YAW_RATE],
+        x[AdaptiveState.SIDESLIP_RATE],
+        x[AdaptiveState.YAW_ACCELERATION],
+        x[AdaptiveState.STIFFNESS_FRONT],
+        x[AdaptiveState.STIFFNESS_REAR],
+    )
     f3, f4 = single_track_derivatives(beta, r, steer_angle, speed, cf, cr, vehicle)
     a31, a32, a35, a36, a41, a42, a45, a46 = appendix_jacobian_entries(
         beta, r, cf, cr, steer_angle, speed, vehicle
     )
-    x_next[0] = beta + time_step * beta_dot
-    x_next[1] = r + time_step * r_dot
-    x_next[2], x_next[3], x_next[4], x_next[5] = f3, f4, cf, cr
-    F[0, 0], F[0, 2] = 1.0, time_step
-    F[1, 1], F[1, 3] = 1.0, time_step
-    F[2, 0], F[2, 1], F[2, 4], F[2, 5] = a31, a32, a35, a36
-    F[3, 0], F[3, 1], F[3, 4], F[3, 5] = a41, a42, a45, a46
-    F[4, 4], F[5, 5] = 1.0, 1.0
+    x_next[AdaptiveState.SIDESLIP] = beta + time_step * beta_dot
+    x_next[AdaptiveState.YAW_RATE] = r + time_step * r_dot
+    x_next[AdaptiveState.SIDESLIP_RATE] = f3
+    x_next[AdaptiveState.YAW_ACCELERATION] = f4
+    x_next[AdaptiveState.STIFFNESS_FRONT] = cf
+    x_next[AdaptiveState.STIFFNESS_REAR] = cr
+    F[AdaptiveState.SIDESLIP, AdaptiveState.SIDESLIP] = 1.0
+    F[AdaptiveState.SIDESLIP, AdaptiveState.SIDESLIP_RATE] = time_step
+    F[AdaptiveState.YAW_RATE, AdaptiveState.YAW_RATE] = 1.0
+    F[AdaptiveState.YAW_RATE, AdaptiveState.YAW_ACCELERATION] = time_step
+    F[AdaptiveState.SIDESLIP_RATE, AdaptiveState.SIDESLIP] = a31
+    F[AdaptiveState.SIDESLIP_RATE, AdaptiveState.YAW_RATE] = a32
+    F[AdaptiveState.SIDESLIP_RATE, AdaptiveState.STIFFNESS_FRONT] = a35
+    F[AdaptiveState.SIDESLIP_RATE, AdaptiveState.STIFFNESS_REAR] = a36
+    F[AdaptiveState.YAW_ACCELERATION, AdaptiveState.SIDESLIP] = a41
+    F[AdaptiveState.YAW_ACCELERATION, AdaptiveState.YAW_RATE] = a42
+    F[AdaptiveState.YAW_ACCELERATION, AdaptiveState.STIFFNESS_FRONT] = a45
+    F[AdaptiveState.YAW_ACCELERATION, AdaptiveState.STIFFNESS_REAR] = a46
+    F[AdaptiveState.STIFFNESS_FRONT, AdaptiveState.STIFFNESS_FRONT] = 1.0
+    F[AdaptiveState.STIFFNESS_REAR, AdaptiveState.STIFFNESS_REAR] = 1.0
     to_beta_dot, to_r_dot = steer_noise_gain(cf, speed, vehicle)  # Bx[3,1], Bx[4,1]
     steer_variance = time_step * parameters[STEER_NOISE_VARIANCE]
-    Qd[2, 2] = steer_variance * to_beta_dot**2
-    Qd[2, 3] = Qd[3, 2] = steer_variance * to_beta_dot * to_r_dot
-    Qd[3, 3] = steer_variance * to_r_dot**2
-    Qd[4, 4] = Qd[5, 5] = time_step * parameters[STIFFNESS_NOISE_VARIANCE]
+    Qd[AdaptiveState.SIDESLIP_RATE, AdaptiveState.SIDESLIP_RATE] = steer_variance * to_beta_dot**2
+    Qd[AdaptiveState.SIDESLIP_RATE, AdaptiveState.YAW_ACCELERATION] = (
+        steer_variance * to_beta_dot * to_r_dot
+    )
+    Qd[AdaptiveState.YAW_ACCELERATION, AdaptiveState.SIDESLIP_RATE] = Qd[
+        AdaptiveState.SIDESLIP_RATE, AdaptiveState.YAW_ACCELERATION
+    ]
+    Qd[AdaptiveState.YAW_ACCELERATION, AdaptiveState.YAW_ACCELERATION] = (
+        steer_variance * to_r_dot**2
+    )
+    Qd[AdaptiveState.STIFFNESS_FRONT, AdaptiveState.STIFFNESS_FRONT] = (
+        time_step * parameters[STIFFNESS_NOISE_VARIANCE]
+    )
+    Qd[AdaptiveState.STIFFNESS_REAR, AdaptiveState.STIFFNESS_REAR] = Qd[
+        AdaptiveState.STIFFNESS_FRONT, AdaptiveState.STIFFNESS_FRONT
+    ]
 
 
 def rate_state_measurement(
@@ -126,11 +189,11 @@ def rate_state_measurement(
 ) -> None:
     """A state that starts [β, r, β̇, …]: h = [r, u β̇ + u r], H = [[0 1 0 …], [0 u u 0 …]]
     (docs/models/observers.md, h1, h2; adaptive-ekf, fixed-ekf, dugoff-ekf)."""
-    h[0] = x[1]
-    h[1] = speed * (x[2] + x[1])
-    H[0, 1] = 1.0
-    H[1, 1] = speed
-    H[1, 2] = speed
+    h[0] = x[RateState.YAW_RATE]
+    h[1] = speed * (x[RateState.SIDESLIP_RATE] + x[RateState.YAW_RATE])
+    H[0, RateState.YAW_RATE] = 1.0
+    H[1, RateState.YAW_RATE] = speed
+    H[1, RateState.SIDESLIP_RATE] = speed
 
 
 # --- fixed-ekf (observers.estimators.fixed_ekf)
@@ -150,23 +213,38 @@ def fixed_ekf_transition(
     FIXED_STIFFNESS_FRONT, FIXED_STIFFNESS_REAR; Qd = Δt Bx σ_δ² Bxᵀ."""
     vehicle = vehicle_of(parameters)
     cf, cr = parameters[FIXED_STIFFNESS_FRONT], parameters[FIXED_STIFFNESS_REAR]
-    beta, r, beta_dot, r_dot = x[0], x[1], x[2], x[3]
+    beta, r, beta_dot, r_dot = (
+        x[RateState.SIDESLIP],
+        x[RateState.YAW_RATE],
+        x[RateState.SIDESLIP_RATE],
+        x[RateState.YAW_ACCELERATION],
+    )
     f3, f4 = single_track_derivatives(beta, r, steer_angle, speed, cf, cr, vehicle)
     a31, a32, _, _, a41, a42, _, _ = appendix_jacobian_entries(
         beta, r, cf, cr, steer_angle, speed, vehicle
     )
-    x_next[0] = beta + time_step * beta_dot
-    x_next[1] = r + time_step * r_dot
-    x_next[2], x_next[3] = f3, f4
-    F[0, 0], F[0, 2] = 1.0, time_step
-    F[1, 1], F[1, 3] = 1.0, time_step
-    F[2, 0], F[2, 1] = a31, a32
-    F[3, 0], F[3, 1] = a41, a42
+    x_next[RateState.SIDESLIP] = beta + time_step * beta_dot
+    x_next[RateState.YAW_RATE] = r + time_step * r_dot
+    x_next[RateState.SIDESLIP_RATE] = f3
+    x_next[RateState.YAW_ACCELERATION] = f4
+    F[RateState.SIDESLIP, RateState.SIDESLIP] = 1.0
+    F[RateState.SIDESLIP, RateState.SIDESLIP_RATE] = time_step
+    F[RateState.YAW_RATE, RateState.YAW_RATE] = 1.0
+    F[RateState.YAW_RATE, RateState.YAW_ACCELERATION] = time_step
+    F[RateState.SIDESLIP_RATE, RateState.SIDESLIP] = a31
+    F[RateState.SIDESLIP_RATE, RateState.YAW_RATE] = a32
+    F[RateState.YAW_ACCELERATION, RateState.SIDESLIP] = a41
+    F[RateState.YAW_ACCELERATION, RateState.YAW_RATE] = a42
     to_beta_dot, to_r_dot = steer_noise_gain(cf, speed, vehicle)
     steer_variance = time_step * parameters[STEER_NOISE_VARIANCE]
-    Qd[2, 2] = steer_variance * to_beta_dot**2
-    Qd[2, 3] = Qd[3, 2] = steer_variance * to_beta_dot * to_r_dot
-    Qd[3, 3] = steer_variance * to_r_dot**2
+    Qd[RateState.SIDESLIP_RATE, RateState.SIDESLIP_RATE] = steer_variance * to_beta_dot**2
+    Qd[RateState.SIDESLIP_RATE, RateState.YAW_ACCELERATION] = (
+        steer_variance * to_beta_dot * to_r_dot
+    )
+    Qd[RateState.YAW_ACCELERATION, RateState.SIDESLIP_RATE] = Qd[
+        RateState.SIDESLIP_RATE, RateState.YAW_ACCELERATION
+    ]
+    Qd[RateState.YAW_ACCELERATION, RateState.YAW_ACCELERATION] = steer_variance * to_r_dot**2
 
 
 # --- adaptive-ekf-zoh (observers.estimators.adaptive_ekf_zoh)
@@ -185,7 +263,12 @@ def zoh_transition(
     """x = [β, r, CF, CR]: (Z1) with δ, u held, F by e^{AΔt} and complex steps, Qd with Bx's
     steer column Ψ b (:mod:`observers.estimators.adaptive_ekf_zoh` derives them)."""
     vehicle = vehicle_of(parameters)
-    beta, r, cf, cr = x[0], x[1], x[2], x[3]
+    beta, r, cf, cr = (
+        x[ZohState.SIDESLIP],
+        x[ZohState.YAW_RATE],
+        x[ZohState.STIFFNESS_FRONT],
+        x[ZohState.STIFFNESS_REAR],
+    )
     dt = time_step
     step_front = COMPLEX_STEP * max(abs(cf), 1.0)
     step_rear = COMPLEX_STEP * max(abs(cr), 1.0)
@@ -195,23 +278,33 @@ def zoh_transition(
     (beta_r, r_r), _, _ = by_rear
     p11, p12, p21, p22 = psi[0].real, psi[1].real, psi[2].real, psi[3].real
     a11, a12, a21, a22 = a[0].real, a[1].real, a[2].real, a[3].real
-    F[0, 0] = 1.0 + p11 * a11 + p12 * a21
-    F[0, 1] = p11 * a12 + p12 * a22
-    F[0, 2] = beta_f.imag / step_front
-    F[0, 3] = beta_r.imag / step_rear
-    F[1, 0] = p21 * a11 + p22 * a21
-    F[1, 1] = 1.0 + p21 * a12 + p22 * a22
-    F[1, 2] = r_f.imag / step_front
-    F[1, 3] = r_r.imag / step_rear
-    F[2, 2], F[3, 3] = 1.0, 1.0
+    F[ZohState.SIDESLIP, ZohState.SIDESLIP] = 1.0 + p11 * a11 + p12 * a21
+    F[ZohState.SIDESLIP, ZohState.YAW_RATE] = p11 * a12 + p12 * a22
+    F[ZohState.SIDESLIP, ZohState.STIFFNESS_FRONT] = beta_f.imag / step_front
+    F[ZohState.SIDESLIP, ZohState.STIFFNESS_REAR] = beta_r.imag / step_rear
+    F[ZohState.YAW_RATE, ZohState.SIDESLIP] = p21 * a11 + p22 * a21
+    F[ZohState.YAW_RATE, ZohState.YAW_RATE] = 1.0 + p21 * a12 + p22 * a22
+    F[ZohState.YAW_RATE, ZohState.STIFFNESS_FRONT] = r_f.imag / step_front
+    F[ZohState.YAW_RATE, ZohState.STIFFNESS_REAR] = r_r.imag / step_rear
+    F[ZohState.STIFFNESS_FRONT, ZohState.STIFFNESS_FRONT] = 1.0
+    F[ZohState.STIFFNESS_REAR, ZohState.STIFFNESS_REAR] = 1.0
     b1, b2 = steer_noise_gain(cf, speed, vehicle)  # b = [CF/(M u), a CF/I]
     g1, g2 = p11 * b1 + p12 * b2, p21 * b1 + p22 * b2  # Bx steer column Ψ b
     steer_variance = dt * parameters[STEER_NOISE_VARIANCE]
-    Qd[0, 0] = steer_variance * g1 * g1
-    Qd[0, 1] = Qd[1, 0] = steer_variance * g1 * g2
-    Qd[1, 1] = steer_variance * g2 * g2
-    Qd[2, 2] = Qd[3, 3] = dt * parameters[STIFFNESS_NOISE_VARIANCE]
-    x_next[0], x_next[1], x_next[2], x_next[3] = beta_f.real, r_f.real, cf, cr
+    Qd[ZohState.SIDESLIP, ZohState.SIDESLIP] = steer_variance * g1 * g1
+    Qd[ZohState.SIDESLIP, ZohState.YAW_RATE] = steer_variance * g1 * g2
+    Qd[ZohState.YAW_RATE, ZohState.SIDESLIP] = Qd[ZohState.SIDESLIP, ZohState.YAW_RATE]
+    Qd[ZohState.YAW_RATE, ZohState.YAW_RATE] = steer_variance * g2 * g2
+    Qd[ZohState.STIFFNESS_FRONT, ZohState.STIFFNESS_FRONT] = (
+        dt * parameters[STIFFNESS_NOISE_VARIANCE]
+    )
+    Qd[ZohState.STIFFNESS_REAR, ZohState.STIFFNESS_REAR] = Qd[
+        ZohState.STIFFNESS_FRONT, ZohState.STIFFNESS_FRONT
+    ]
+    x_next[ZohState.SIDESLIP] = beta_f.real
+    x_next[ZohState.YAW_RATE] = r_f.real
+    x_next[ZohState.STIFFNESS_FRONT] = cf
+    x_next[ZohState.STIFFNESS_REAR] = cr
 
 
 def zoh_measurement(
@@ -225,7 +318,12 @@ def zoh_measurement(
     """(Z2): h = [r, u (f3(z, θ, δ_k) + r)], H = [[0, 1, 0, 0], [u A31, u (A32 + 1), u A35,
     u A36]] with the paper's Appendix entries at (z_k, δ_k)."""
     vehicle = vehicle_of(parameters)
-    beta, r, cf, cr = x[0], x[1], x[2], x[3]
+    beta, r, cf, cr = (
+        x[ZohState.SIDESLIP],
+        x[ZohState.YAW_RATE],
+        x[ZohState.STIFFNESS_FRONT],
+        x[ZohState.STIFFNESS_REAR],
+    )
     u = speed
     f3, _ = single_track_derivatives(beta, r, steer_angle, u, cf, cr, vehicle)
     a31, a32, a35, a36, _, _, _, _ = appendix_jacobian_entries(
@@ -233,8 +331,11 @@ def zoh_measurement(
     )
     h[0] = r
     h[1] = u * (f3 + r)
-    H[0, 1] = 1.0
-    H[1, 0], H[1, 1], H[1, 2], H[1, 3] = u * a31, u * (a32 + 1.0), u * a35, u * a36
+    H[0, ZohState.YAW_RATE] = 1.0
+    H[1, ZohState.SIDESLIP] = u * a31
+    H[1, ZohState.YAW_RATE] = u * (a32 + 1.0)
+    H[1, ZohState.STIFFNESS_FRONT] = u * a35
+    H[1, ZohState.STIFFNESS_REAR] = u * a36
 
 
 def nothing_held(

@@ -4,7 +4,7 @@
 compiled loop (:mod:`observers.kernels`; the calling convention is that of
 :mod:`observers.kernels.single_track`).
 
-State x = [β, r, CF, CR, μ, b_ay, δ0] (indices :data:`SIDESLIP` … :data:`STEER_OFFSET`):
+State x = [β, r, CF, CR, μ, b_ay, δ0] (indices :class:`TrackState`):
 sideslip [rad], yaw rate [rad/s], axle cornering stiffness [N/rad], friction coefficient [-],
 accelerometer offset [m/s²], steer-angle offset [rad].
 """
@@ -12,6 +12,7 @@ accelerometer offset [m/s²], steer-angle offset [rad].
 from __future__ import annotations
 
 import math
+from enum import IntEnum
 
 import numpy as np
 
@@ -24,9 +25,21 @@ from observers.kernels.single_track import (
 
 #: gravitational acceleration used for the static axle loads and the friction floor [m/s²]
 GRAVITY = 9.81
-#: indices into the state
-SIDESLIP, YAW_RATE, STIFFNESS_FRONT, STIFFNESS_REAR, FRICTION, ACC_OFFSET, STEER_OFFSET = range(7)
-STATE_SIZE = 7
+
+
+class TrackState(IntEnum):
+    """The indices of track-ekf's state x = [β, r, CF, CR, μ, b_ay, δ0]."""
+
+    SIDESLIP = 0  # β [rad]
+    YAW_RATE = 1  # r [rad/s]
+    STIFFNESS_FRONT = 2  # CF [N/rad]
+    STIFFNESS_REAR = 3  # CR [N/rad]
+    FRICTION = 4  # μ [-]
+    ACCELEROMETER_OFFSET = 5  # b_ay [m/s²]
+    STEER_OFFSET = 6  # δ0 [rad]
+
+
+STATE_SIZE = len(TrackState)
 
 # --- parameter record layout (after the vehicle's MASS … CG_TO_REAR_AXLE, 0-3) ------------------
 #: σ_F² per axle [N²/s]; σ_C² [(N/rad)²/s]; σ_μ² [1/s]
@@ -125,13 +138,15 @@ def axle_forces(
     the steer offset) and the axle curve's forces with their partials:
     ((FyF, ∂α, ∂C, ∂μ), (FyR, ∂α, ∂C, ∂μ))."""
     a, b = parameters[CG_TO_FRONT_AXLE], parameters[CG_TO_REAR_AXLE]
-    beta, r, mu = x[SIDESLIP], x[YAW_RATE], x[FRICTION]
-    slip_front = beta + a * r / speed - (steer_angle - x[STEER_OFFSET])
+    beta, r, mu = x[TrackState.SIDESLIP], x[TrackState.YAW_RATE], x[TrackState.FRICTION]
+    slip_front = beta + a * r / speed - (steer_angle - x[TrackState.STEER_OFFSET])
     slip_rear = beta - b * r / speed
     tyre = parameters[TYRE_MODEL]
     return (
-        axle_force(tyre, slip_front, x[STIFFNESS_FRONT], mu, parameters[AXLE_LOAD_FRONT]),
-        axle_force(tyre, slip_rear, x[STIFFNESS_REAR], mu, parameters[AXLE_LOAD_REAR]),
+        axle_force(
+            tyre, slip_front, x[TrackState.STIFFNESS_FRONT], mu, parameters[AXLE_LOAD_FRONT]
+        ),
+        axle_force(tyre, slip_rear, x[TrackState.STIFFNESS_REAR], mu, parameters[AXLE_LOAD_REAR]),
     )
 
 
@@ -144,11 +159,15 @@ def track_ekf_project(
     times |a_y|/g, a_y [m/s²] the last measured lateral acceleration."""
     for i in range(STATE_SIZE):
         out[i] = x[i]
-    out[STIFFNESS_FRONT] = max(x[STIFFNESS_FRONT], parameters[STIFFNESS_FLOOR_FRONT])
-    out[STIFFNESS_REAR] = max(x[STIFFNESS_REAR], parameters[STIFFNESS_FLOOR_REAR])
+    out[TrackState.STIFFNESS_FRONT] = max(
+        x[TrackState.STIFFNESS_FRONT], parameters[STIFFNESS_FLOOR_FRONT]
+    )
+    out[TrackState.STIFFNESS_REAR] = max(
+        x[TrackState.STIFFNESS_REAR], parameters[STIFFNESS_FLOOR_REAR]
+    )
     if parameters[TYRE_MODEL] != LINEAR:
-        out[FRICTION] = max(
-            x[FRICTION],
+        out[TrackState.FRICTION] = max(
+            x[TrackState.FRICTION],
             parameters[FRICTION_COEFFICIENT_FLOOR],
             parameters[FRICTION_MARGIN] * abs(lateral_acceleration) / GRAVITY,
         )
@@ -175,35 +194,53 @@ def track_ekf_euler_step(
     front, rear = axle_forces(x, steer_angle, speed, parameters)
     force_front, slope_front, by_stiffness_front, by_friction_front = front
     force_rear, slope_rear, by_stiffness_rear, by_friction_rear = rear
-    beta_dot = (force_front + force_rear) / (m * u) - x[YAW_RATE]
+    beta_dot = (force_front + force_rear) / (m * u) - x[TrackState.YAW_RATE]
     r_dot = (a * force_front - b * force_rear) / i_z
     for i in range(STATE_SIZE):
         x_next[i] = x[i]
         F[i, i] = 1.0
-    x_next[SIDESLIP] += dt * beta_dot
-    x_next[YAW_RATE] += dt * r_dot
-    F[SIDESLIP, SIDESLIP] += dt * ((slope_front + slope_rear) / (m * u))
-    F[SIDESLIP, YAW_RATE] = dt * ((a * slope_front - b * slope_rear) / (m * u * u) - 1.0)
-    F[SIDESLIP, STIFFNESS_FRONT] = dt * (by_stiffness_front / (m * u))
-    F[SIDESLIP, STIFFNESS_REAR] = dt * (by_stiffness_rear / (m * u))
-    F[SIDESLIP, FRICTION] = dt * ((by_friction_front + by_friction_rear) / (m * u))
-    F[SIDESLIP, STEER_OFFSET] = dt * (slope_front / (m * u))
-    F[YAW_RATE, SIDESLIP] = dt * ((a * slope_front - b * slope_rear) / i_z)
-    F[YAW_RATE, YAW_RATE] += dt * ((a * a * slope_front + b * b * slope_rear) / (i_z * u))
-    F[YAW_RATE, STIFFNESS_FRONT] = dt * (a * by_stiffness_front / i_z)
-    F[YAW_RATE, STIFFNESS_REAR] = dt * (-b * by_stiffness_rear / i_z)
-    F[YAW_RATE, FRICTION] = dt * ((a * by_friction_front - b * by_friction_rear) / i_z)
-    F[YAW_RATE, STEER_OFFSET] = dt * (a * slope_front / i_z)
+    x_next[TrackState.SIDESLIP] += dt * beta_dot
+    x_next[TrackState.YAW_RATE] += dt * r_dot
+    F[TrackState.SIDESLIP, TrackState.SIDESLIP] += dt * ((slope_front + slope_rear) / (m * u))
+    F[TrackState.SIDESLIP, TrackState.YAW_RATE] = dt * (
+        (a * slope_front - b * slope_rear) / (m * u * u) - 1.0
+    )
+    F[TrackState.SIDESLIP, TrackState.STIFFNESS_FRONT] = dt * (by_stiffness_front / (m * u))
+    F[TrackState.SIDESLIP, TrackState.STIFFNESS_REAR] = dt * (by_stiffness_rear / (m * u))
+    F[TrackState.SIDESLIP, TrackState.FRICTION] = dt * (
+        (by_friction_front + by_friction_rear) / (m * u)
+    )
+    F[TrackState.SIDESLIP, TrackState.STEER_OFFSET] = dt * (slope_front / (m * u))
+    F[TrackState.YAW_RATE, TrackState.SIDESLIP] = dt * ((a * slope_front - b * slope_rear) / i_z)
+    F[TrackState.YAW_RATE, TrackState.YAW_RATE] += dt * (
+        (a * a * slope_front + b * b * slope_rear) / (i_z * u)
+    )
+    F[TrackState.YAW_RATE, TrackState.STIFFNESS_FRONT] = dt * (a * by_stiffness_front / i_z)
+    F[TrackState.YAW_RATE, TrackState.STIFFNESS_REAR] = dt * (-b * by_stiffness_rear / i_z)
+    F[TrackState.YAW_RATE, TrackState.FRICTION] = dt * (
+        (a * by_friction_front - b * by_friction_rear) / i_z
+    )
+    F[TrackState.YAW_RATE, TrackState.STEER_OFFSET] = dt * (a * slope_front / i_z)
     # axle-force disturbance: per axle σ_F, entering β̇ as 1/(M u) and ṙ as (a, −b)/I
     to_beta_dot, to_r_dot_front, to_r_dot_rear = 1.0 / (m * u), a / i_z, -b / i_z
     force_variance = dt * parameters[AXLE_FORCE_NOISE_VARIANCE]
-    Qd[0, 0] = force_variance * (to_beta_dot * to_beta_dot + to_beta_dot * to_beta_dot)
-    Qd[0, 1] = Qd[1, 0] = force_variance * (
+    sideslip, yaw_rate = TrackState.SIDESLIP, TrackState.YAW_RATE
+    Qd[sideslip, sideslip] = force_variance * (
+        to_beta_dot * to_beta_dot + to_beta_dot * to_beta_dot
+    )
+    Qd[sideslip, yaw_rate] = force_variance * (
         to_beta_dot * to_r_dot_front + to_beta_dot * to_r_dot_rear
     )
-    Qd[1, 1] = force_variance * (to_r_dot_front * to_r_dot_front + to_r_dot_rear * to_r_dot_rear)
-    Qd[ACC_OFFSET, ACC_OFFSET] = dt * parameters[ACC_OFFSET_NOISE_VARIANCE]
-    Qd[STEER_OFFSET, STEER_OFFSET] = dt * parameters[STEER_OFFSET_NOISE_VARIANCE]
+    Qd[yaw_rate, sideslip] = Qd[sideslip, yaw_rate]
+    Qd[yaw_rate, yaw_rate] = force_variance * (
+        to_r_dot_front * to_r_dot_front + to_r_dot_rear * to_r_dot_rear
+    )
+    Qd[TrackState.ACCELEROMETER_OFFSET, TrackState.ACCELEROMETER_OFFSET] = (
+        dt * parameters[ACC_OFFSET_NOISE_VARIANCE]
+    )
+    Qd[TrackState.STEER_OFFSET, TrackState.STEER_OFFSET] = (
+        dt * parameters[STEER_OFFSET_NOISE_VARIANCE]
+    )
 
 
 def stiffness_excited(lateral_acceleration: float, parameters: np.ndarray) -> bool:
@@ -234,10 +271,14 @@ def track_ekf_gate_process_noise(
     a_y excites them, σ_μ on μ likewise; zero otherwise."""
     stiffness = stiffness_excited(previous_lateral_acceleration, parameters)
     stiffness_variance = time_step * parameters[STIFFNESS_NOISE_VARIANCE] if stiffness else 0.0
-    Qd[STIFFNESS_FRONT, STIFFNESS_FRONT] = stiffness_variance
-    Qd[STIFFNESS_REAR, STIFFNESS_REAR] = stiffness_variance
-    friction = friction_excited(previous_lateral_acceleration, x_next[FRICTION], parameters)
-    Qd[FRICTION, FRICTION] = time_step * parameters[FRICTION_NOISE_VARIANCE] if friction else 0.0
+    Qd[TrackState.STIFFNESS_FRONT, TrackState.STIFFNESS_FRONT] = stiffness_variance
+    Qd[TrackState.STIFFNESS_REAR, TrackState.STIFFNESS_REAR] = stiffness_variance
+    friction = friction_excited(
+        previous_lateral_acceleration, x_next[TrackState.FRICTION], parameters
+    )
+    Qd[TrackState.FRICTION, TrackState.FRICTION] = (
+        time_step * parameters[FRICTION_NOISE_VARIANCE] if friction else 0.0
+    )
 
 
 def track_ekf_transition(
@@ -283,16 +324,16 @@ def track_ekf_measurement(
     m, a, b, u = parameters[MASS], parameters[CG_TO_FRONT_AXLE], parameters[CG_TO_REAR_AXLE], speed
     front, rear = axle_forces(x, steer_angle, speed, parameters)
     scale = (1.0 + parameters[ROLL_GAIN]) / m  # (T3): the roll's share of gravity
-    h[0] = x[YAW_RATE]
-    h[1] = scale * (front[0] + rear[0]) + x[ACC_OFFSET]
-    H[0, YAW_RATE] = 1.0
-    H[1, SIDESLIP] = scale * (front[1] + rear[1])
-    H[1, YAW_RATE] = scale * (a * front[1] - b * rear[1]) / u
-    H[1, STIFFNESS_FRONT] = scale * front[2]
-    H[1, STIFFNESS_REAR] = scale * rear[2]
-    H[1, FRICTION] = scale * (front[3] + rear[3])
-    H[1, ACC_OFFSET] = 1.0
-    H[1, STEER_OFFSET] = scale * front[1]
+    h[0] = x[TrackState.YAW_RATE]
+    h[1] = scale * (front[0] + rear[0]) + x[TrackState.ACCELEROMETER_OFFSET]
+    H[0, TrackState.YAW_RATE] = 1.0
+    H[1, TrackState.SIDESLIP] = scale * (front[1] + rear[1])
+    H[1, TrackState.YAW_RATE] = scale * (a * front[1] - b * rear[1]) / u
+    H[1, TrackState.STIFFNESS_FRONT] = scale * front[2]
+    H[1, TrackState.STIFFNESS_REAR] = scale * rear[2]
+    H[1, TrackState.FRICTION] = scale * (front[3] + rear[3])
+    H[1, TrackState.ACCELEROMETER_OFFSET] = 1.0
+    H[1, TrackState.STEER_OFFSET] = scale * front[1]
 
 
 def track_ekf_held(
@@ -305,7 +346,7 @@ def track_ekf_held(
     for i in range(STATE_SIZE):
         held[i] = False
     if not stiffness_excited(lateral_acceleration, parameters):
-        held[STIFFNESS_FRONT] = held[STIFFNESS_REAR] = True
-    if not friction_excited(lateral_acceleration, x[FRICTION], parameters):
-        held[FRICTION] = True
-    return held[STIFFNESS_FRONT] or held[FRICTION]
+        held[TrackState.STIFFNESS_FRONT] = held[TrackState.STIFFNESS_REAR] = True
+    if not friction_excited(lateral_acceleration, x[TrackState.FRICTION], parameters):
+        held[TrackState.FRICTION] = True
+    return held[TrackState.STIFFNESS_FRONT] or held[TrackState.FRICTION]

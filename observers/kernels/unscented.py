@@ -39,12 +39,8 @@ from observers.base import ObserverRun
 from observers.kernels import compiled as ekf_kernels  # registers the model functions
 from observers.kernels import cycle, single_track, track, unscented_models
 from observers.kernels.cycle import (
-    LATERAL_ACCELERATION,
-    SPEED,
-    STEER_ANGLE,
-    TIME,
-    YAW_RATE,
     EKFOutputs,
+    SignalColumn,
     _store,
     allocate_outputs,
     drop_stale_cache,
@@ -158,8 +154,12 @@ def ukf_log(
     have_input, last_steer, last_speed = False, 0.0, 0.0
     last_lateral_acceleration = 0.0
     for k in range(signals.shape[0]):
-        time_step = nominal_time_step if k == 0 else signals[k, TIME] - signals[k - 1, TIME]
-        steer_angle, speed = signals[k, STEER_ANGLE], signals[k, SPEED]
+        time_step = (
+            nominal_time_step
+            if k == 0
+            else signals[k, SignalColumn.TIME] - signals[k - 1, SignalColumn.TIME]
+        )
+        steer_angle, speed = signals[k, SignalColumn.STEER_ANGLE], signals[k, SignalColumn.SPEED]
         if speed < min_speed:  # hold (observers.ekf, minimum speed)
             _store(k, x, P, innovation, S, False, outputs)
             continue
@@ -197,8 +197,8 @@ def ukf_log(
                     P[i, j] = total + 0.5 * (noise[i, j] + noise[j, i])
                     P[j, i] = P[i, j]
         have_input, last_steer, last_speed = True, steer_angle, speed
-        lateral_acceleration = signals[k, LATERAL_ACCELERATION]
-        if np.isnan(signals[k, YAW_RATE]) or np.isnan(lateral_acceleration):
+        lateral_acceleration = signals[k, SignalColumn.LATERAL_ACCELERATION]
+        if np.isnan(signals[k, SignalColumn.YAW_RATE]) or np.isnan(lateral_acceleration):
             _store(k, x, P, innovation, S, False, outputs)  # no measurement: predicted only
             continue
         last_lateral_acceleration = lateral_acceleration
@@ -232,7 +232,7 @@ def ukf_log(
                     deviation = points[s, i] - x[i]
                     total += covariance_weights[s] * deviation * (predicted[s, j] - z_mean[j])
                 C[i, j] = total
-        innovation[0] = signals[k, YAW_RATE] - z_mean[0]
+        innovation[0] = signals[k, SignalColumn.YAW_RATE] - z_mean[0]
         innovation[1] = lateral_acceleration - z_mean[1]
         held_states(x, lateral_acceleration, parameters, held)
         determinant = S[0, 0] * S[1, 1] - S[0, 1] * S[1, 0]
@@ -374,7 +374,9 @@ class CompiledUnscentedModel:
             outputs,
         )
         observer.resume_from(end_of_log(observer, signals, outputs))
-        return make_run(observer, signals[:, TIME].copy(), outputs, elapsed / len(signals))
+        return make_run(
+            observer, signals[:, SignalColumn.TIME].copy(), outputs, elapsed / len(signals)
+        )
 
 
 # --- the entries the filters name in compiled_model -------------------------------------------

@@ -48,9 +48,9 @@ def track_ukf_transition(
         projected, steer_angle, speed, time_step, previous_lateral_acceleration, parameters,
         x_next, F, Qd,
     )  # fmt: skip
-    x_next[track.STIFFNESS_FRONT] = x[track.STIFFNESS_FRONT]
-    x_next[track.STIFFNESS_REAR] = x[track.STIFFNESS_REAR]
-    x_next[track.FRICTION] = x[track.FRICTION]
+    x_next[track.TrackState.STIFFNESS_FRONT] = x[track.TrackState.STIFFNESS_FRONT]
+    x_next[track.TrackState.STIFFNESS_REAR] = x[track.TrackState.STIFFNESS_REAR]
+    x_next[track.TrackState.FRICTION] = x[track.TrackState.FRICTION]
     track.track_ekf_gate_process_noise(
         x_next, previous_lateral_acceleration, time_step, parameters, Qd
     )
