@@ -27,7 +27,7 @@ from observers.logs.tables import with_truth
 from observers.truth_free.divergence import Divergence
 from truthsim.cli import held_settings, main
 from truthsim.config import read_settings_file
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 from truthsim.errors import ConfigError
 from truthsim.pipeline.metrics import MetricSettings
 from truthsim.pipeline.suite import suite_from_mapping
@@ -134,7 +134,7 @@ def _run(time, innovations, covariances, sideslip, updated=None) -> ObserverRun:
     n = len(time)
     return ObserverRun(
         observer="test",
-        state_names=(cols.SIDESLIP, cols.YAW_RATE),
+        state_names=(signal_names.SIDESLIP, signal_names.YAW_RATE),
         time=np.asarray(time, float),
         states=np.column_stack([sideslip, np.zeros(n)]),
         covariances=np.repeat(np.eye(2)[None], n, axis=0),
@@ -153,7 +153,7 @@ def test_objectives_against_a_hand_computation():
     covariances = [np.eye(2)] * 2 + [np.diag([2.0, 0.5]), 4 * np.eye(2), np.eye(2)]
     sideslip = np.radians([5.0, 5.0, 1.0, -2.0, 5.0])
     run = _run(time, innovations, covariances, sideslip, [True, True, True, True, False])
-    truth = {cols.SIDESLIP: np.zeros(5)}
+    truth = {signal_names.SIDESLIP: np.zeros(5)}
     settings = MetricSettings()
     # update 1: log det = log(2 · 0.5) = 0, NIS = 1/2 + 1/0.5 = 2.5;
     # update 2: log det = log 16, NIS = 4/4 = 1
@@ -171,7 +171,7 @@ def test_blocks_cut_the_scored_samples_into_contiguous_equal_parts():
     updated[-1] = False
     sideslip = np.radians([9, 9, 9, 9, 1.0, 1.0, 2.0, 2.0, 3.0, 4.0, 9])
     run = _run(time, np.ones((11, 2)), [np.eye(2)] * 11, sideslip, updated)
-    truth = {cols.SIDESLIP: np.zeros(11)}
+    truth = {signal_names.SIDESLIP: np.zeros(11)}
     masks = block_masks(run, truth, MetricSettings(), 3)
     # scored samples 4..9 (six): blocks of two, in time order
     assert [np.flatnonzero(m).tolist() for m in masks] == [[4, 5], [6, 7], [8, 9]]
@@ -212,9 +212,9 @@ def test_measured_noise_is_each_channel_minus_its_moving_average():
     t = np.arange(n) * 0.01
     slow = 0.05 * np.sin(0.2 * t)
     frame = pd.DataFrame({
-        cols.TIME: t, cols.STEER_ANGLE: slow, cols.SPEED: np.full(n, 20.0),
-        cols.YAW_RATE: slow + rng.normal(0, math.radians(0.4), n),
-        cols.LATERAL_ACCELERATION: slow + rng.normal(0, 1.1, n),
+        signal_names.TIME: t, signal_names.STEER_ANGLE: slow, signal_names.SPEED: np.full(n, 20.0),
+        signal_names.YAW_RATE: slow + rng.normal(0, math.radians(0.4), n),
+        signal_names.LATERAL_ACCELERATION: slow + rng.normal(0, 1.1, n),
     })  # fmt: skip
     case = TuningCase("c", load_vehicle("paper-sedan").single_track(), {}, log=frame)
     measured = measured_noise_settings(get_observer("adaptive-ekf"), [case], {})
@@ -263,7 +263,7 @@ def short_log(tmp_path_factory) -> Path:
 def log_without_truth(short_log) -> Path:
     frame = pd.read_csv(short_log)
     path = short_log.with_name("no-truth.csv")
-    frame[list(cols.LOG_COLUMNS)].to_csv(path, index=False)
+    frame[list(signal_names.LOG_COLUMNS)].to_csv(path, index=False)
     return path
 
 

@@ -28,7 +28,7 @@ from observers.truth_free.consistency import (
     Consistency,
     chi2_quantile,
 )
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 from truthsim.output.files import inside, write_frame, write_text
 from truthsim.output.plotting import new_figure, plot_series, save_figure
 from truthsim.pipeline.estimate import EstimateResult
@@ -70,7 +70,7 @@ def write_estimate(result: EstimateResult, folder: Path, *, figures: bool = True
 def consistency_markdown(result: EstimateResult, figure: Path | None) -> str:
     """The no-truth report (observers.truth_free.consistency) as markdown."""
     c = result.consistency
-    time, updated = c.time, result.estimates[cols.UPDATED]
+    time, updated = c.time, result.estimates[signal_names.UPDATED]
     duration = float(time[-1] - time[0]) if time.size > 1 else 0.0
     inconsistent = sum(s.duration for s in c.segments)
     lines = [
@@ -122,8 +122,8 @@ def consistency_markdown(result: EstimateResult, figure: Path | None) -> str:
         "|---|---:|---:|",
     ]
     learned = {
-        "front": c.learning.get(cols.CORNERING_STIFFNESS_FRONT),
-        "rear": c.learning.get(cols.CORNERING_STIFFNESS_REAR),
+        "front": c.learning.get(signal_names.CORNERING_STIFFNESS_FRONT),
+        "rear": c.learning.get(signal_names.CORNERING_STIFFNESS_REAR),
     }
     for axle in ("front", "rear"):
         share = learned[axle]

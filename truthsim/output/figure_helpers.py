@@ -12,7 +12,7 @@ import numpy as np
 
 from observers.base import ObserverRun
 from observers.truth_free.divergence import DIVERGED
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 from truthsim.models.base import AxleSignals
 from truthsim.output.plotting import LINESTYLES, PALETTE
 from truthsim.pipeline.metrics import MetricSettings
@@ -28,8 +28,8 @@ CONFIDENCE = MetricSettings().confidence
 SETTLING_BAND_PCT = 100.0 * MetricSettings().settling_band
 #: axle -> (observer stiffness state, label)
 AXLES = {
-    "front": (cols.CORNERING_STIFFNESS_FRONT, "front"),
-    "rear": (cols.CORNERING_STIFFNESS_REAR, "rear"),
+    "front": (signal_names.CORNERING_STIFFNESS_FRONT, "front"),
+    "rear": (signal_names.CORNERING_STIFFNESS_REAR, "rear"),
 }
 
 

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from maneuvers import StepSteer
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 from truthsim.output.figure_helpers import (
     SETTLING_BAND_PCT,
     _aligned_runs,
@@ -53,7 +53,10 @@ def stiffness_sweep_figure(result: BenchResult) -> Figure | None:
             continue
         for label, run in _aligned_runs(case_run).items():
             pair = []
-            for name in (cols.CORNERING_STIFFNESS_FRONT, cols.CORNERING_STIFFNESS_REAR):
+            stiffness_names = (
+                signal_names.CORNERING_STIFFNESS_FRONT, signal_names.CORNERING_STIFFNESS_REAR
+            )  # fmt: skip
+            for name in stiffness_names:
                 estimate, truth = _state(run, name), _column(case_run.truth, name)
                 pair.append(
                     None

@@ -26,7 +26,7 @@ from observers.estimators.gapped_runs import run_with_gaps
 from observers.logs.channels import ChannelMap
 from observers.logs.resample import PreparedLog
 from observers.model import SingleTrackParameters
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 from truthsim.errors import ConfigError
 from truthsim.pipeline.estimate import check_log
 from truthsim.pipeline.suite import Suite
@@ -54,7 +54,7 @@ class TuningCase:
 
     @property
     def has_sideslip_truth(self) -> bool:
-        values = self.truth.get(cols.SIDESLIP)
+        values = self.truth.get(signal_names.SIDESLIP)
         return values is not None and bool(np.isfinite(values).any())
 
 
@@ -79,7 +79,7 @@ def log_case(
     from truthsim.twin.replay import span_mask
 
     prepared, _ = check_log(path, observer, channels)
-    time = prepared.frame[cols.TIME].to_numpy(dtype=float)
+    time = prepared.frame[signal_names.TIME].to_numpy(dtype=float)
     keep = span_mask(time, from_s, to_s, str(path))
     span = dataclasses.replace(
         prepared,
@@ -141,8 +141,8 @@ def require_sideslip_truth(cases: list[TuningCase], source: str) -> None:
 #: is not among them: the filters take δ as an input, and its σ_δ is their process noise
 #: (Q = B diag(σ_δ²) Bᵀ), which the tuner is left to find.
 NOISE_CHANNELS: dict[str, tuple[str, float]] = {
-    "gyro_noise_std_deg_s": (cols.YAW_RATE, math.degrees(1.0)),
-    "accelerometer_noise_std": (cols.LATERAL_ACCELERATION, 1.0),
+    "gyro_noise_std_deg_s": (signal_names.YAW_RATE, math.degrees(1.0)),
+    "accelerometer_noise_std": (signal_names.LATERAL_ACCELERATION, 1.0),
 }
 
 

@@ -39,7 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from observers.base import ObserverRun
-from truthsim.core import signal_names as cols
+from truthsim.core import signal_names
 from truthsim.core.checks import near_miss
 from truthsim.errors import ConfigError
 from truthsim.pipeline.metrics import MetricSettings, RunContext, rmse_deg
@@ -67,7 +67,7 @@ def beta_rmse(
 ) -> float:
     """The β RMSE [deg] of the run's scored samples (``within`` them, if given) against
     ``truth[sideslip]``."""
-    return rmse_deg(_context(run, truth, settings, within), cols.SIDESLIP)
+    return rmse_deg(_context(run, truth, settings, within), signal_names.SIDESLIP)
 
 
 def _scored_innovations(
