@@ -136,6 +136,12 @@ def test_the_leaderboard_suite_loads_with_its_log_cases_and_model():
     assert all(case.log.path.is_file() for case in logs)
     model = dict((o.label, o) for o in suite.observers)["learned-sideslip-sim"].settings["model"]
     assert Path(model).is_file() and Path(model).stat().st_size < 2_000_000
+    # the file unpickles with today's module paths (a moved module breaks a shipped model)
+    pytest.importorskip("sklearn")
+    from observers.estimators.learned_sideslip import load_model
+
+    loaded = load_model(model)
+    assert "twin.csv" in loaded.metadata["command"]
 
 
 def test_real_log_prefix_names_the_shipped_log_in_a_checkout_and_an_installed_copy(
