@@ -58,7 +58,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     import sys
 
     from truthsim.output.progress import Progress
-    from truthsim.tuning.report import summary_lines
+    from truthsim.tuning.output_files import summary_lines
     from truthsim.tuning.study import require_optuna, tune
 
     require_optuna()

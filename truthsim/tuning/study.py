@@ -81,7 +81,7 @@ from truthsim.tuning.objectives import (
     block_values,
     get_objective,
 )
-from truthsim.tuning.report import (
+from truthsim.tuning.output_files import (
     BEST,
     FIGURE,
     TRIALS,
