@@ -85,7 +85,8 @@ def _column(frame, name: str) -> np.ndarray | None:
 
 def _aligned_runs(case_run: CaseRun) -> dict[str, ObserverRun]:
     """The observer runs that have one sample per truth row (all of them, from the runner)
-    and did not diverge (a diverged run is not drawn as an estimate: observers/divergence.py)."""
+    and did not diverge (a diverged run is not drawn as an estimate:
+    observers/truth_free/divergence.py)."""
     n = len(case_run.truth)
     return {
         label: run
