@@ -457,3 +457,16 @@ def test_shipped_twin_replays_the_real_log():
     assert fit["lateral_acceleration [m/s^2]"] == pytest.approx(1.27, abs=0.05)
     assert fit["sideslip [deg]"] == pytest.approx(0.45, abs=0.03)
     assert result.inputs.described[0].startswith("steer: each front wheel")
+
+
+def test_transfer_takes_observers_repeated_or_comma_separated(capsys):
+    from truthsim.cli import build_parser
+
+    parser = build_parser()
+    base = ["transfer", "--log", "x.csv", "--vehicle", "v", "--out", "o"]
+    args = parser.parse_args(base + ["--observer", "fixed-ekf,track-ekf", "--observer", "ukf"])
+    assert args.observer == ["fixed-ekf", "track-ekf", "ukf"]
+    assert parser.parse_args(base).observer is None
+    with pytest.raises(SystemExit):
+        parser.parse_args(base + ["--observer", "fixed-ekf,,ukf"])
+    assert "expected observer names separated by commas" in capsys.readouterr().err

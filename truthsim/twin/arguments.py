@@ -16,6 +16,14 @@ def _run(name: str) -> Callable[[argparse.Namespace], int]:
     return run
 
 
+def _names(text: str) -> list[str]:
+    """An argparse type: one observer name, or several separated by commas."""
+    names = [name.strip() for name in text.split(",")]
+    if not all(names):
+        raise argparse.ArgumentTypeError(f"{text!r}: expected observer names separated by commas")
+    return names
+
+
 def add_commands(sub, finite_number) -> None:
     """The replay and calibrate subcommands on the CLI's subparsers."""
     for command, help_text in (
@@ -30,8 +38,9 @@ def add_commands(sub, finite_number) -> None:
         p.add_argument("--from-s", type=finite_number, help="span start [s, log time]")
         p.add_argument("--to-s", type=finite_number, help="span end [s, log time]")
         if command == "transfer":
-            p.add_argument("--observer", action="append",
-                           help="observer (default: every one that runs on its defaults)")
+            p.add_argument("--observer", action="extend", type=_names,
+                           help="observer, repeated or comma-separated (default: every one "
+                           "that runs on its defaults)")  # fmt: skip
             p.add_argument("--out", required=True, help="output folder")
             p.add_argument("--force", action="store_true", help="replace --out even if "
                            "truthsim did not write it")  # fmt: skip
