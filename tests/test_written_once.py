@@ -6,6 +6,7 @@ the origin), and central differences. Also the one road-friction contract."""
 
 from __future__ import annotations
 
+import ast
 import math
 
 import numpy as np
@@ -685,4 +686,15 @@ def test_the_ukf_uses_the_public_compiled_model_functions():
     for name in ("adaptive_ekf_transition", "rate_state_measurement", "nothing_held",
                  "track_ekf_measurement", "track_ekf_held", "compiled_model_function"):  # fmt: skip
         assert callable(getattr(compiled, name))
-    assert "ekf_kernels._" not in inspect.getsource(unscented)
+    tree = ast.parse(inspect.getsource(unscented))
+    modules = {alias.asname or alias.name for node in ast.walk(tree)
+               if isinstance(node, ast.ImportFrom) for alias in node.names}  # fmt: skip
+    # nothing private of another module: no "from m import _name", no "module._name"
+    imported_private = [alias.name for node in ast.walk(tree) if isinstance(node, ast.ImportFrom)
+                        for alias in node.names if alias.name.startswith("_")]  # fmt: skip
+    private_attributes = [
+        ast.unparse(node) for node in ast.walk(tree)
+        if isinstance(node, ast.Attribute) and node.attr.startswith("_")
+        and isinstance(node.value, ast.Name) and node.value.id in modules
+    ]  # fmt: skip
+    assert imported_private == [] and private_attributes == []

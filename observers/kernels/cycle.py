@@ -181,7 +181,7 @@ def _update(
 
 
 @njit(cache=True, inline="always")
-def _store(
+def store_step(
     k: int,
     x: np.ndarray,
     P: np.ndarray,
@@ -191,7 +191,9 @@ def _store(
     outputs: EKFOutputs,
 ) -> None:
     """Write the estimate after sample k into the output rows (NaN innovation if held); the
-    covariance only if the outputs keep covariances (:func:`allocate_outputs`)."""
+    covariance only if the outputs keep covariances (:func:`allocate_outputs`). Public: every
+    compiled cycle writes its outputs through it (the EKF cycle here, the UKF cycle of
+    :mod:`observers.kernels.unscented`)."""
     m = x.size
     keep_covariances = outputs.covariances.shape[0] > 0
     for i in range(m):
@@ -270,7 +272,7 @@ def ekf_log(
         if speed < min_speed:  # hold (observers.ekf, minimum speed)
             if recording:
                 _record(k, F, False, x, P, outputs)
-            _store(k, x, P, innovation, S, False, outputs)
+            store_step(k, x, P, innovation, S, False, outputs)
             continue
         if have_input:  # predict with the last input above the limit
             transition(
@@ -285,7 +287,7 @@ def ekf_log(
         have_input, last_steer, last_speed = True, steer_angle, speed
         lateral_acceleration = signals[k, SignalColumn.LATERAL_ACCELERATION]
         if np.isnan(signals[k, SignalColumn.YAW_RATE]) or np.isnan(lateral_acceleration):
-            _store(k, x, P, innovation, S, False, outputs)  # no measurement: predicted only
+            store_step(k, x, P, innovation, S, False, outputs)  # no measurement: predicted only
             continue
         last_lateral_acceleration = lateral_acceleration
         any_held = held_states(x, lateral_acceleration, parameters, held)
@@ -296,7 +298,7 @@ def ekf_log(
         _update(
             x, P, innovation, H, measurement_covariance, S, PHt, K, KS, held, any_held, declined
         )
-        _store(k, x, P, innovation, S, True, outputs)
+        store_step(k, x, P, innovation, S, True, outputs)
 
 
 @njit(cache=True, inline="always")

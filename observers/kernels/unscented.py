@@ -41,11 +41,11 @@ from observers.kernels import cycle, single_track, track, unscented_models
 from observers.kernels.cycle import (
     EKFOutputs,
     SignalColumn,
-    _store,
     allocate_outputs,
     drop_stale_cache,
     end_of_log,
     make_run,
+    store_step,
     timed_call,
 )
 
@@ -161,7 +161,7 @@ def ukf_log(
         )
         steer_angle, speed = signals[k, SignalColumn.STEER_ANGLE], signals[k, SignalColumn.SPEED]
         if speed < min_speed:  # hold (observers.ekf, minimum speed)
-            _store(k, x, P, innovation, S, False, outputs)
+            store_step(k, x, P, innovation, S, False, outputs)
             continue
         if have_input:  # predict with the last input above the limit
             project(x, last_lateral_acceleration, parameters, x)  # the mean onto the floors
@@ -199,7 +199,7 @@ def ukf_log(
         have_input, last_steer, last_speed = True, steer_angle, speed
         lateral_acceleration = signals[k, SignalColumn.LATERAL_ACCELERATION]
         if np.isnan(signals[k, SignalColumn.YAW_RATE]) or np.isnan(lateral_acceleration):
-            _store(k, x, P, innovation, S, False, outputs)  # no measurement: predicted only
+            store_step(k, x, P, innovation, S, False, outputs)  # no measurement: predicted only
             continue
         last_lateral_acceleration = lateral_acceleration
         # the update: sigma points of (x⁻, P⁻) through h
@@ -258,7 +258,7 @@ def ukf_log(
                 )
                 P[i, j] = value
                 P[j, i] = value
-        _store(k, x, P, innovation, S, True, outputs)
+        store_step(k, x, P, innovation, S, True, outputs)
 
 
 # --- the models: the EKFs' model functions as observers.kernels.compiled compiles them, and
