@@ -92,7 +92,7 @@ def clip(value, low, high):  # noqa: ANN001, ANN201
 
 def downforce(p, vx):  # noqa: ANN001, ANN201
     """Aerodynamic downforce F_z,aero = ½ ρ C_z A v_x² [N] at the forward speed v_x [m/s]
-    (module docstring of two_track, "Aerodynamic downforce"); exactly 0.0 without a
+    (this module's docstring, "Aerodynamic downforce"); exactly 0.0 without a
     downforce area."""
     return p.downforce_gain * vx * vx
 
@@ -105,7 +105,7 @@ def total_vertical_load(p, vx):  # noqa: ANN001, ANN201
 def wheel_loads(p, load_ax, load_ay, vx):  # noqa: ANN001, ANN201
     """(F_z,FL, F_z,FR, F_z,RL, F_z,RR) [N] from quasi-static load transfer at the lagged
     accelerations a_x,load, a_y,load [m/s^2], with the wheel-lift caps, on the static loads
-    plus the downforce at v_x [m/s] (module docstring of two_track): Σ F_z = M g + F_z,aero
+    plus the downforce at v_x [m/s] (module docstrings): Σ F_z = M g + F_z,aero
     for any accelerations (M g without a downforce area)."""
     aero = downforce(p, vx)
     weight = p.weight + aero
