@@ -50,7 +50,9 @@ SMALL = {
     "report": {"bootstrap_samples": 100},
 }
 #: eight points of 3 s on the 7-DOF truth: long enough to be killed while it runs
-SLOW = {**TINY, "name": "slow"}
+#: long enough per point (a 12 s step steer, not TINY's 3 s) that a signal sent after the
+#: first stored point arrives while the other points still run, also with warm kernels
+SLOW = {**TINY, "name": "slow", "maneuver": {"type": "step-steer", "duration_s": 12}}
 SUITE = {
     "name": "tiny",
     "truth": "linear-single-track",
