@@ -50,9 +50,7 @@ SMALL = {
     "report": {"bootstrap_samples": 100},
 }
 #: eight points of 3 s on the 7-DOF truth: long enough to be killed while it runs
-#: long enough per point (a 12 s step steer, not TINY's 3 s) that a signal sent after the
-#: first stored point arrives while the other points still run, also with warm kernels
-SLOW = {**TINY, "name": "slow", "maneuver": {"type": "step-steer", "duration_s": 12}}
+SLOW = {**TINY, "name": "slow"}
 SUITE = {
     "name": "tiny",
     "truth": "linear-single-track",
@@ -508,9 +506,15 @@ def _start_slow_study(tmp_path: Path) -> tuple[subprocess.Popen, Path]:
     out = tmp_path / "out"
     command = truthsim_command("study", str(study), "--out", str(out), "--workers", "2",
                                "--no-figures", "--quiet")  # fmt: skip
+    # SIGINT as a terminal's foreground job has it: a test run started in the background of a
+    # non-interactive shell (``cmd &``) inherits SIGINT ignored, and Python then keeps it so
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                               start_new_session=True)  # fmt: skip
+                               start_new_session=True, preexec_fn=_default_sigint)  # fmt: skip
     return process, out
+
+
+def _default_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def _stored(out: Path) -> int:
