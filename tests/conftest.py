@@ -2,15 +2,24 @@
 
 from __future__ import annotations
 
-import math
-from pathlib import Path
+import os
 
-import pytest
+# pytest-xdist runs one test process per core; a thread pool inside each of them (OpenMP in
+# scikit-learn's gradient boosting, OpenBLAS in numpy) would put several busy threads on every
+# core. Measured on the 2-core machine: the learned observer's training fixture took 9.8 s with
+# the default threads and 2.1 s with one. Set before numpy or scikit-learn is first imported.
+for _threads in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_threads, "1")
 
-import truthsim
-from maneuvers.base import Maneuver, VehiclePose
-from observers.logs.tables import with_truth
-from observers.model import SingleTrackParameters
+import math  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import pytest  # noqa: E402
+
+import truthsim  # noqa: E402
+from maneuvers.base import Maneuver, VehiclePose  # noqa: E402
+from observers.logs.tables import with_truth  # noqa: E402
+from observers.model import SingleTrackParameters  # noqa: E402
 
 PAPER_VEHICLE = SingleTrackParameters(
     mass=1400.0,

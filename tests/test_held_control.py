@@ -103,10 +103,11 @@ def test_one_solver_object_serves_the_whole_run() -> None:
 
 def test_retargeted_run_matches_one_solve_ivp_call_per_interval() -> None:
     # the same truth as the former loop (a fresh solve_ivp per 10 ms) within the
-    # integration error: DOP853 rtol 1e-3 re-targeted against RK45 rtol 1e-9 fresh
+    # integration error: DOP853 rtol 1e-3 re-targeted against RK45 rtol 1e-10 fresh (Radau at
+    # rtol 1e-9 gives the same reference to 3e-12 deg/s and took 10x as long)
     maneuver = SinePassing(duration=1.5)
     fast = simulate(TwoTrackModel(VEHICLE), maneuver, VEHICLE.steering_ratio)
-    tight = TwoTrackModel(VEHICLE, solver=SolverSettings("Radau", rtol=1e-9, atol=1e-11))
+    tight = TwoTrackModel(VEHICLE, solver=SolverSettings("RK45", rtol=1e-10, atol=1e-12))
     reference = simulate(tight, maneuver, VEHICLE.steering_ratio)
     yaw_rate_error = np.degrees(
         np.abs(fast[signal_names.YAW_RATE] - reference[signal_names.YAW_RATE])
