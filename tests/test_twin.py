@@ -278,6 +278,61 @@ def test_stiffness_from_vehicle_sets_each_axles_published_stiffness(sedan_log):
                   stiffness_from_vehicle=True)  # fmt: skip
 
 
+def test_stiffness_factor_scales_the_vehicles_axle_stiffness(sedan_log):
+    """cornering_stiffness_factor_front/_rear with --stiffness-from-vehicle: the axle's
+    static cornering stiffness is factor × the vehicle file's (Kyα linear in LKY, Pacejka
+    eq. 4.E25), each axle on its own, whatever the friction scale; the factor reads back;
+    without the flag it is refused, and so is a stiffness scale with it (naming the factor)."""
+    from truthsim.twin.replay import sensor_errors_of
+
+    vehicle = load_vehicle("paper-sedan")
+    anchored = Twin(vehicle, sensor_errors_of(vehicle)).anchored_to_vehicle()
+    assert anchored.value("cornering_stiffness_factor_front") == pytest.approx(1.0, rel=1e-12)
+    twin = anchored.with_values({"cornering_stiffness_factor_front": 1.25,
+                                 "cornering_stiffness_factor_rear": 0.8,
+                                 "friction_scale": 1.3})  # fmt: skip
+    front, rear = twin.model().static_cornering_stiffness()
+    assert front == pytest.approx(1.25 * vehicle.cornering_stiffness_front, rel=1e-9)
+    assert rear == pytest.approx(0.8 * vehicle.cornering_stiffness_rear, rel=1e-9)
+    assert twin.value("cornering_stiffness_factor_rear") == pytest.approx(0.8, rel=1e-12)
+    only_front = anchored.with_values({"cornering_stiffness_factor_front": 1.25})
+    assert only_front.model().static_cornering_stiffness()[1] == pytest.approx(
+        vehicle.cornering_stiffness_rear, rel=1e-9)  # fmt: skip
+    inputs = read_replay_inputs(sedan_log[0])
+    with pytest.raises(ConfigError, match="needs --stiffness-from-vehicle"):
+        calibrate(vehicle, inputs, ("cornering_stiffness_factor_front",))
+    with pytest.raises(ConfigError, match="cornering_stiffness_factor_front"):
+        calibrate(vehicle, inputs, ("cornering_stiffness_scale_front",),
+                  stiffness_from_vehicle=True)  # fmt: skip
+
+
+@pytest.mark.slow
+def test_calibrate_recovers_a_stiffness_factor(sedan_log):
+    """A log made by the twin with the front axle 20 % stiffer than the vehicle file's
+    stiffness: --stiffness-from-vehicle with the front factor fitted recovers 1.2, and the
+    report gives the fitted axle stiffness."""
+    from truthsim.twin.calibrate import report_markdown
+    from truthsim.twin.replay import sensor_errors_of
+
+    path, _ = sedan_log
+    vehicle = load_vehicle("paper-sedan")
+    base = read_replay_inputs(path)
+    twin = Twin(vehicle, sensor_errors_of(vehicle)).anchored_to_vehicle().with_values(
+        {"cornering_stiffness_factor_front": 1.2})  # fmt: skip
+    truth = fast_truth(twin, base)
+    gyro, accelerometer = sensor_readings(base.time, truth["yaw_rate"],
+                                          truth["lateral_acceleration"],
+                                          truth["yaw_acceleration"], twin.errors)  # fmt: skip
+    inputs = dataclasses.replace(base, yaw_rate=gyro, lateral_acceleration=accelerometer)
+    result = calibrate(vehicle, inputs, ("cornering_stiffness_factor_front",),
+                       stiffness_from_vehicle=True)  # fmt: skip
+    assert result.values[0] == pytest.approx(1.2, abs=1e-3)
+    kilo = result.values[0] * vehicle.cornering_stiffness_front / 1000.0
+    report = report_markdown(result, "test")
+    assert f"front × {result.values[0]:.5g} fitted" in report
+    assert f"{kilo:.1f} kN/rad" in report
+
+
 def test_unknown_parameter_name_has_a_suggestion():
     with pytest.raises(ConfigError, match="cornering_stiffness_scale_front"):
         parse_fit_names("cornering_stiffnes_scale_front")

@@ -101,6 +101,12 @@ PARAMETERS: dict[str, Parameter] = {
                   "λKyα of the rear tyres (LKY)"),
         Parameter("cornering_stiffness_scale", "-", "tyre", "both.LKY", (0.2, 4.0), 1.0,
                   "λKyα of all four tyres (LKY; keeps the tyre files' front/rear ratio)"),
+        Parameter("cornering_stiffness_factor_front", "-", "tyre_factor", "front.LKY",
+                  (0.5, 2.0), 1.0, "front axle's cornering stiffness over the vehicle file's "
+                  "cornering_stiffness_front (with --stiffness-from-vehicle; 1 = published)"),
+        Parameter("cornering_stiffness_factor_rear", "-", "tyre_factor", "rear.LKY",
+                  (0.5, 2.0), 1.0, "rear axle's cornering stiffness over the vehicle file's "
+                  "cornering_stiffness_rear (with --stiffness-from-vehicle; 1 = published)"),
         Parameter("friction_scale", "-", "tyre", "both.LMUY", (0.4, 2.5), 1.0,
                   "λμy (= λμx) of all four tyres"),
         Parameter("friction_scale_front", "-", "tyre", "front.LMUY", (0.4, 2.5), 1.0,
@@ -163,6 +169,25 @@ class Twin:
         self.errors = errors
         self.tyre_front = MagicFormulaTyre.from_tir(data.tyre_front)
         self.tyre_rear = MagicFormulaTyre.from_tir(data.tyre_rear)
+        #: λKyα (LKY) front, rear that a cornering_stiffness_factor_* of 1 means: the tyre
+        #: files' own, or the vehicle's axle stiffness (:meth:`anchored_to_vehicle`)
+        self.stiffness_reference = (
+            float(self.tyre_front.coefficients.LKY),
+            float(self.tyre_rear.coefficients.LKY),
+        )
+
+    def anchored_to_vehicle(self) -> Twin:
+        """A copy whose tyres' λKyα give the vehicle file's axle cornering stiffness at static
+        load (:func:`stiffness_scales_from_vehicle`), which is then the reference of the
+        cornering_stiffness_factor_* parameters: λKyα = factor × λKyα,vehicle, so the axle's
+        static stiffness is factor × cornering_stiffness_front / _rear (Kyα is linear in LKY)."""
+        scales = stiffness_scales_from_vehicle(self)
+        other = self.with_values(
+            {"cornering_stiffness_scale_front": scales[0],
+             "cornering_stiffness_scale_rear": scales[1]}
+        )  # fmt: skip
+        other.stiffness_reference = scales
+        return other
 
     def value(self, name: str) -> float:
         """The current value of a parameter, in its unit."""
@@ -171,6 +196,11 @@ class Twin:
             axle, _, key = p.field.partition(".")
             tyre = self.tyre_rear if axle == "rear" else self.tyre_front
             return float(getattr(tyre.coefficients, key))
+        if p.home == "tyre_factor":
+            axle, _, key = p.field.partition(".")
+            tyre = self.tyre_rear if axle == "rear" else self.tyre_front
+            reference = self.stiffness_reference[1 if axle == "rear" else 0]
+            return float(getattr(tyre.coefficients, key)) / reference
         if p.home == "vehicle":
             return float(getattr(self.vehicle, p.field))
         if p.home == "two_track":
@@ -191,6 +221,12 @@ class Twin:
                     front = _scaled(front, key, value)
                 if axle in ("rear", "both"):
                     rear = _scaled(rear, key, value)
+            elif p.home == "tyre_factor":
+                axle, _, key = p.field.partition(".")
+                if axle == "front":
+                    front = _scaled(front, key, value * self.stiffness_reference[0])
+                else:
+                    rear = _scaled(rear, key, value * self.stiffness_reference[1])
             elif p.home == "vehicle":
                 vehicle = dataclasses.replace(vehicle, **{p.field: value})
             elif p.home == "two_track":
@@ -200,6 +236,7 @@ class Twin:
                 errors = dataclasses.replace(errors, **{p.field: value * p.to_si})
         other.vehicle, other.errors, other.tyre_front, other.tyre_rear = (
             vehicle, errors, front, rear)  # fmt: skip
+        other.stiffness_reference = self.stiffness_reference
         return other
 
     def model(self):
@@ -328,18 +365,24 @@ def calibrate(
     names = parse_fit_names(list(names))
     base = Twin(vehicle, sensor_errors_of(vehicle))
     anchored = None
+    factors = [n for n in names if PARAMETERS[n].home == "tyre_factor"]
     if stiffness_from_vehicle:
         stiffness = [n for n in names if n.startswith("cornering_stiffness_scale")]
         if stiffness:
+            axle = stiffness[0].removeprefix("cornering_stiffness_scale")
             raise ConfigError(
                 f"--fit {stiffness[0]} with --stiffness-from-vehicle: the tyres' cornering "
-                "stiffness is then the vehicle file's, not fitted; leave one out"
+                "stiffness is then the vehicle file's; fit it relative to that with "
+                f"cornering_stiffness_factor{axle or '_front,cornering_stiffness_factor_rear'}"
             )
-        anchored = stiffness_scales_from_vehicle(base)
-        base = base.with_values(
-            {"cornering_stiffness_scale_front": anchored[0],
-             "cornering_stiffness_scale_rear": anchored[1]}
-        )  # fmt: skip
+        base = base.anchored_to_vehicle()
+        anchored = base.stiffness_reference
+    elif factors:
+        raise ConfigError(
+            f"--fit {factors[0]}: a factor on the vehicle file's axle cornering stiffness "
+            "needs --stiffness-from-vehicle (without it, fit cornering_stiffness_scale_front"
+            "/_rear, the tyres' λKyα)"
+        )
     for name in start or {}:
         if name not in names:
             raise ConfigError(f"--start {name}: not among the fitted parameters (--fit)")
@@ -518,10 +561,8 @@ def vehicle_yaml(result: CalibrationResult, name: str, tyre_files: tuple[str, st
         for n, x, s in zip(result.names, result.values, result.standard_errors, strict=True)
     )
     if result.stiffness_scales is not None:
-        sources["tyre_stiffness"] = (
-            "truthsim calibrate --stiffness-from-vehicle: λKyα front {:.5g}, rear {:.5g} set so "
-            "that each axle's cornering stiffness at static load is cornering_stiffness_front "
-            "/ _rear above (not fitted)".format(*result.stiffness_scales)
+        sources["tyre_stiffness"] = "truthsim calibrate --stiffness-from-vehicle: " + (
+            stiffness_note(result)
         )
     sources["sensors"] = (
         "truthsim calibrate: biases, steer offset, lever arm and latency as fitted (or the "
@@ -532,17 +573,40 @@ def vehicle_yaml(result: CalibrationResult, name: str, tyre_files: tuple[str, st
     return header + yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
 
 
+def stiffness_note(result: CalibrationResult) -> str:
+    """What ``--stiffness-from-vehicle`` did: the λKyα that give the vehicle's axle stiffness,
+    and, when a cornering_stiffness_factor_* was fitted, the resulting λKyα and stiffness."""
+    anchored = result.stiffness_scales
+    text = (
+        "λKyα front {:.5g}, rear {:.5g} set so that each axle's cornering stiffness at "
+        "static load is cornering_stiffness_front / _rear above"
+    ).format(*anchored)
+    fitted = {n: x for n, x in zip(result.names, result.values, strict=True)
+              if PARAMETERS[n].home == "tyre_factor"}  # fmt: skip
+    if not fitted:
+        return text + " (not fitted)"
+    v = result.vehicle
+    parts = []
+    for axle, reference, published in (
+        ("front", anchored[0], v.cornering_stiffness_front),
+        ("rear", anchored[1], v.cornering_stiffness_rear),
+    ):
+        factor = fitted.get(f"cornering_stiffness_factor_{axle}")
+        if factor is not None:
+            parts.append(
+                f"{axle} × {factor:.5g} fitted (λKyα {factor * reference:.5g}, "
+                f"{factor * published / 1000.0:.1f} kN/rad)"
+            )
+    return text + "; " + ", ".join(parts)
+
+
 def report_markdown(result: CalibrationResult, command: str) -> str:
     """The calibration report: values ± standard errors, correlations, the fits."""
     lines = ["# Calibration", "", f"Command: `{command}`", "",
              f"{result.truth_runs} truth runs, {result.seconds:.0f} s; scipy: {result.message}",
              ""]  # fmt: skip
     if result.stiffness_scales is not None:
-        lines += [
-            "λKyα front {:.5g}, rear {:.5g} from the vehicle's axle cornering stiffness "
-            "(--stiffness-from-vehicle; not fitted)".format(*result.stiffness_scales),
-            "",
-        ]
+        lines += ["--stiffness-from-vehicle: " + stiffness_note(result), ""]
     lines += ["| parameter | unit | initial | value | standard error |",
               "|---|---|---:|---:|---:|"]  # fmt: skip
     for row in result.table().itertuples():
