@@ -193,6 +193,52 @@ def test_bias_random_walk_variance_grows_as_sigma_squared_t():
     assert abs(correlation) < 4 / math.sqrt(seeds)
 
 
+def test_gauss_markov_error_has_its_variance_and_autocorrelation():
+    """The Gauss-Markov error's exact discretisation: variance σ² from the first sample on
+    and autocorrelation exp(−Δt/τ) at lags τ/2, τ, 2τ (one long realisation: 10⁵ samples,
+    about 670 correlation times; tolerance several standard errors)."""
+    from truthsim.pipeline.sensors import gauss_markov
+
+    time = np.arange(100_000) * 0.01
+    std, tau = 0.3, 1.5
+    process = gauss_markov(time, std, tau, np.random.default_rng(3).standard_normal(time.size))
+    assert np.var(process) == pytest.approx(std**2, rel=0.12)
+    for lag_s in (0.75, 1.5, 3.0):
+        lag = int(round(lag_s / 0.01))
+        correlation = np.mean(process[:-lag] * process[lag:]) / np.var(process)
+        assert correlation == pytest.approx(math.exp(-lag_s / tau), abs=0.06)
+    # the first sample is already stationary (σ ξ_0), and σ = 0 gives zeros
+    starts = [gauss_markov(time[:3], std, tau, np.random.default_rng(s).standard_normal(3))[0]
+              for s in range(2000)]  # fmt: skip
+    assert np.std(starts) == pytest.approx(std, rel=0.08)
+    assert not np.any(gauss_markov(time, 0.0, tau, np.ones(time.size)))
+
+
+def test_markov_errors_come_after_every_other_draw():
+    """measure with the Gauss-Markov errors on: the log without them plus exactly the
+    processes of the draws that follow the random-walk steps (gyro's first)."""
+    from truthsim.pipeline.sensors import gauss_markov
+
+    truth = synthetic_truth()
+    time = truth[TIME].to_numpy()
+    plain = SensorSettings(gyro_bias=0.01)
+    coloured = SensorSettings(gyro_bias=0.01, gyro_error_markov_std=0.02,
+                              gyro_error_markov_time=0.8, accelerometer_error_markov_std=0.3,
+                              accelerometer_error_markov_time=2.0)  # fmt: skip
+    base, log = measure(truth, plain, seed=9), measure(truth, coloured, seed=9)
+    rng = np.random.default_rng(9)
+    n = len(truth)
+    for _ in range(4):
+        rng.normal(0.0, 1.0, n)
+    rng.standard_normal(n - 1), rng.standard_normal(n - 1)
+    gyro_error = gauss_markov(time, 0.02, 0.8, rng.standard_normal(n))
+    accelerometer_error = gauss_markov(time, 0.3, 2.0, rng.standard_normal(n))
+    np.testing.assert_allclose(log[YAW_RATE] - base[YAW_RATE], gyro_error, atol=1e-12)
+    np.testing.assert_allclose(log[LATERAL_ACCELERATION] - base[LATERAL_ACCELERATION],
+                               accelerometer_error, atol=1e-12)  # fmt: skip
+    np.testing.assert_array_equal(log[STEER_ANGLE], base[STEER_ANGLE])
+
+
 def test_lever_arm_adds_x_times_yaw_acceleration_and_minus_y_times_yaw_rate_squared():
     truth = synthetic_truth()
     yaw_rate, yaw_acceleration = truth[YAW_RATE], truth[YAW_ACCELERATION]
@@ -255,7 +301,8 @@ def test_every_key_maps_to_its_field_in_si_units():
     for key, (name, _) in SENSOR_KEYS.items():
         expected = math.radians(2.0) if "_deg" in key else 2.0
         assert getattr(settings, name) == pytest.approx(expected), key
-    assert len(SENSOR_KEYS) == 18  # the 17 of issue #14 and steer_angle_gain
+    # the 17 of issue #14, steer_angle_gain, the two channels' Gauss-Markov std and time
+    assert len(SENSOR_KEYS) == 22
 
 
 @pytest.mark.parametrize(
@@ -269,6 +316,9 @@ def test_every_key_maps_to_its_field_in_si_units():
         ({"accelerometer_position_x_m": "front"}, r"sensors.accelerometer_position_x_m = 'front'"),
         ({"gyro_bias_random_walk_deg_s_per_sqrt_s": -1}, r"random_walk_deg_s_per_sqrt_s = -1"),
         ({"steer_angle_offset_deg": float("nan")}, r"steer_angle_offset_deg = nan"),
+        ({"gyro_error_markov_std_deg_s": 0.5}, r"gyro_error_markov_time = 0.0: expected a "
+         r"correlation time > 0 s"),
+        ({"accelerometer_error_markov_time_s": -1}, r"markov_time_s = -1.0: expected a number >= 0"),
     ],
 )
 def test_bad_sensor_keys_are_one_line_naming_the_key(mapping, message):

@@ -333,6 +333,22 @@ def test_calibrate_recovers_a_stiffness_factor(sedan_log):
     assert f"{kilo:.1f} kN/rad" in report
 
 
+def test_markov_error_of_recovers_a_gauss_markov_residual():
+    """A residual that is white noise (the channel's, left to the noise level) plus a
+    Gauss-Markov process of σ 0.02 rad/s and τ 1.2 s: the coloured-error estimate recovers
+    σ and τ within 10 %."""
+    from truthsim.pipeline.sensors import gauss_markov
+    from truthsim.twin.calibrate import markov_error_of
+
+    rng = np.random.default_rng(11)
+    time = np.arange(60_000) * 0.01
+    residual = gauss_markov(time, 0.02, 1.2, rng.standard_normal(time.size))
+    residual = residual + 0.005 + rng.normal(0.0, 0.01, time.size)
+    std, tau = markov_error_of(time, residual)
+    assert std == pytest.approx(0.02, rel=0.1)
+    assert tau == pytest.approx(1.2, rel=0.1)
+
+
 def test_unknown_parameter_name_has_a_suggestion():
     with pytest.raises(ConfigError, match="cornering_stiffness_scale_front"):
         parse_fit_names("cornering_stiffnes_scale_front")

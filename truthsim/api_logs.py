@@ -171,12 +171,15 @@ def calibrate(
     start: Mapping[str, float] | None = None,
     loss: str = "linear",
     stiffness_from_vehicle: bool = False,
+    coloured_sensor_error: bool = False,
 ):
     """Fit the twin's parameters to a log's yaw rate and a_y (``truthsim calibrate``,
     :mod:`truthsim.twin.calibrate`) and write the vehicle file ``out``; returns the
     CalibrationResult (values, standard errors, correlation, fits).
     ``stiffness_from_vehicle``: the tyres' cornering stiffness set from the vehicle's axle
-    stiffness, not fitted (``--stiffness-from-vehicle``)."""
+    stiffness (``--stiffness-from-vehicle``; fit cornering_stiffness_factor_front/_rear to
+    scale it); ``coloured_sensor_error``: the twin's sensors get Gauss-Markov errors estimated
+    from the calibration residuals (``--coloured-sensor-error``)."""
     from truthsim.twin.commands import calibrate_to_file
 
     return calibrate_to_file(
@@ -185,6 +188,7 @@ def calibrate(
         validate_from_s=validate_from_s, validate_to_s=validate_to_s,
         start=dict(start) if start else None, loss=loss, command="truthsim.calibrate(...)",
         stiffness_from_vehicle=stiffness_from_vehicle,
+        coloured_sensor_error=coloured_sensor_error,
     )  # fmt: skip
 
 

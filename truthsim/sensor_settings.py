@@ -39,6 +39,10 @@ class SensorSettings:
     the sideslip the observers are scored against (the true sideslip stays in the truth).
     steer_angle_gain [-] (default 1: none): the steer sensor reads gain × δ + offset (a
     steering ratio that differs from the one the angle was converted with).
+    gyro_error_markov_std [rad/s], gyro_error_markov_time [s], accelerometer_error_markov_std
+    [m/s^2], accelerometer_error_markov_time [s]: a coloured error on the channel, a
+    stationary first-order Gauss-Markov process of that standard deviation and correlation
+    time (autocorrelation σ² exp(−|Δt|/τ); :func:`truthsim.pipeline.sensors.gauss_markov`).
     """
 
     gyro_noise_std: float = math.radians(1.0)
@@ -59,12 +63,16 @@ class SensorSettings:
     sideslip_reference_bias: float = 0.0
     sideslip_reference_noise_std: float = 0.0
     steer_angle_gain: float = 1.0
+    gyro_error_markov_std: float = 0.0
+    gyro_error_markov_time: float = 0.0
+    accelerometer_error_markov_std: float = 0.0
+    accelerometer_error_markov_time: float = 0.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
             name = f.name
             value = getattr(self, name)
-            if name.endswith(("_std", "_latency", "_random_walk")):
+            if name.endswith(NON_NEGATIVE_SUFFIXES):
                 non_negative(f"sensors.{name}", value, error=ConfigError)
             else:
                 number(f"sensors.{name}", value, error=ConfigError)
@@ -72,6 +80,18 @@ class SensorSettings:
             raise ConfigError(
                 f"sensors.steer_angle_gain = {self.steer_angle_gain!r}: expected a number > 0"
             )
+        for channel in ("gyro", "accelerometer"):
+            std = getattr(self, f"{channel}_error_markov_std")
+            time = getattr(self, f"{channel}_error_markov_time")
+            if std > 0.0 and not time > 0.0:
+                raise ConfigError(
+                    f"sensors.{channel}_error_markov_time = {time!r}: expected a correlation "
+                    f"time > 0 s with {channel}_error_markov_std > 0"
+                )
+
+
+#: fields (by the end of their name) that must not be negative
+NON_NEGATIVE_SUFFIXES = ("_std", "_latency", "_random_walk", "_markov_time")
 
 
 def _identity(value: float) -> float:
@@ -101,6 +121,10 @@ SENSOR_KEYS: dict[str, tuple[str, Callable[[float], float]]] = {
     "sideslip_reference_bias_deg": ("sideslip_reference_bias", math.radians),
     "sideslip_reference_noise_std_deg": ("sideslip_reference_noise_std", math.radians),
     "steer_angle_gain": ("steer_angle_gain", _identity),
+    "gyro_error_markov_std_deg_s": ("gyro_error_markov_std", math.radians),
+    "gyro_error_markov_time_s": ("gyro_error_markov_time", _identity),
+    "accelerometer_error_markov_std_m_s2": ("accelerometer_error_markov_std", _identity),
+    "accelerometer_error_markov_time_s": ("accelerometer_error_markov_time", _identity),
 }
 
 
@@ -124,7 +148,7 @@ def checked_sensor_mapping(data: Any, where: str = "sensors") -> dict[str, float
             )
         value = number(f"{where}.{key}", value, error=ConfigError)
         name, _ = SENSOR_KEYS[key]
-        if name.endswith(("_std", "_latency", "_random_walk")) and value < 0:
+        if name.endswith(NON_NEGATIVE_SUFFIXES) and value < 0:
             raise ConfigError(f"{where}.{key} = {value!r}: expected a number >= 0")
         checked[str(key)] = float(value)
     return checked

@@ -13,7 +13,9 @@ but the two noise levels off by default; equations, units and keys on the docs p
     gyro(t)  = r(t − τ_r) + b_r(t) + n_r
     accel(t) = f_y(t − τ_a) + b_a(t) + n_a
     f_y      = a_y + x_s ṙ − y_s r² + g sin(φ + θ)
-    b(t)     = b_0 + W(t),  W a Wiener process of density σ_w: W(0) = 0, Var W(t) = σ_w² t
+    b(t)     = b_0 + W(t) + M(t),  W a Wiener process of density σ_w: W(0) = 0,
+               Var W(t) = σ_w² t;  M a first-order Gauss-Markov process (stationary,
+               E[M(t) M(t + Δt)] = σ_m² exp(−|Δt|/τ_m); :func:`gauss_markov`)
 
 n: white Gaussian noise per sample; g_δ: the steer sensor's gain (1 unless set: a steering
 ratio other than the one the angle was converted with); τ: latency (linear interpolation on
@@ -31,7 +33,9 @@ computed, so a log without the new errors is bit-identical to what the plain mod
 Random draws: one numpy Generator ``default_rng(seed)`` per log, in the order gyro noise,
 accelerometer noise, steer noise, speed noise (as always), then the gyro's and the
 accelerometer's random-walk steps (n − 1 standard normals each, drawn whether the walk is
-on or not, so switching one error on does not change the other draws). The same seed gives
+on or not, so switching one error on does not change the other draws), then the gyro's and
+the accelerometer's Gauss-Markov draws (n each, drawn only when that error is on: they come
+last, so they change no other draw). The same seed gives
 bit-identical logs; with every noise level and random walk zero, :func:`measure` is a
 deterministic function of the truth frame.
 
@@ -121,6 +125,9 @@ def measure(truth: pd.DataFrame, settings: SensorSettings, seed: int | tuple) ->
     accelerometer_bias = settings.accelerometer_bias + random_walk(
         time, settings.accelerometer_bias_random_walk, accelerometer_walk_steps
     )
+    gyro_bias, accelerometer_bias = with_markov_errors(
+        rng, time, gyro_bias, accelerometer_bias, settings
+    )
     return pd.DataFrame(
         {
             signal_names.TIME: truth[signal_names.TIME].to_numpy(),
@@ -183,6 +190,50 @@ def random_walk(time: np.ndarray, density: float, steps: np.ndarray) -> np.ndarr
     if density != 0.0 and time.size > 1:
         walk[1:] = np.cumsum(density * np.sqrt(np.diff(time)) * steps[: time.size - 1])
     return walk
+
+
+def gauss_markov(
+    time: np.ndarray, std: float, correlation_time: float, draws: np.ndarray
+) -> np.ndarray:
+    """A stationary first-order Gauss-Markov process of standard deviation ``std`` σ_m and
+    correlation time ``correlation_time`` τ_m [s] on the grid ``time`` [s] from the standard
+    normal ``draws`` (one per sample), discretised exactly (Brown & Hwang, *Introduction to
+    Random Signals and Applied Kalman Filtering*, ch. 2 and 4, the Gauss-Markov process):
+    M(t_0) = σ_m ξ_0, M(t_k) = φ_k M(t_{k−1}) + σ_m √(1 − φ_k²) ξ_k, φ_k = exp(−(t_k −
+    t_{k−1}) / τ_m); so Var M(t) = σ_m² at every t and E[M(t_j) M(t_k)] = σ_m² exp(−|t_k −
+    t_j| / τ_m). All zeros for σ_m = 0."""
+    process = np.zeros(time.size)
+    if std == 0.0 or time.size == 0:
+        return process
+    decay = np.exp(-np.diff(time) / correlation_time)
+    innovation = std * np.sqrt(1.0 - decay**2) * draws[1 : time.size]
+    process[0] = std * draws[0]
+    for k in range(1, time.size):
+        process[k] = decay[k - 1] * process[k - 1] + innovation[k - 1]
+    return process
+
+
+def with_markov_errors(
+    rng: np.random.Generator,
+    time: np.ndarray,
+    gyro: np.ndarray,
+    accelerometer: np.ndarray,
+    settings: SensorSettings,
+) -> tuple[np.ndarray, np.ndarray]:
+    """``gyro`` and ``accelerometer`` (arrays on ``time``) plus their Gauss-Markov errors
+    (:func:`gauss_markov`) of ``settings``, drawn from ``rng`` (n standard normals per
+    channel, the gyro's first, each only when its error is on); unchanged when both are off."""
+    for channel in ("gyro", "accelerometer"):
+        std = getattr(settings, f"{channel}_error_markov_std")
+        if std == 0.0:
+            continue
+        error = gauss_markov(time, std, getattr(settings, f"{channel}_error_markov_time"),
+                             rng.standard_normal(time.size))  # fmt: skip
+        if channel == "gyro":
+            gyro = gyro + error
+        else:
+            accelerometer = accelerometer + error
+    return gyro, accelerometer
 
 
 def scoring_reference(

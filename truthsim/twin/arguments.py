@@ -63,7 +63,11 @@ def add_commands(sub, finite_number) -> None:
             )
             p.add_argument("--stiffness-from-vehicle", action="store_true",
                            help="set each axle's tyre cornering stiffness to the vehicle "
-                           "file's cornering_stiffness_front/_rear, not fitted")  # fmt: skip
+                           "file's cornering_stiffness_front/_rear (a "
+                           "cornering_stiffness_factor_* fits it relative to that)")  # fmt: skip
+            p.add_argument("--coloured-sensor-error", action="store_true",
+                           help="give the twin's gyro and accelerometer a Gauss-Markov error "
+                           "estimated from the calibration residuals")  # fmt: skip
             p.add_argument("--validate-from-s", type=finite_number, help="validation start")
             p.add_argument("--validate-to-s", type=finite_number, help="validation end")
             p.add_argument("--name", help="the calibrated vehicle's name (default: file stem)")

@@ -294,6 +294,9 @@ class CalibrationResult:
     noise: tuple[float, float] = (math.nan, math.nan)
     #: λKyα front, rear set from the vehicle's axle stiffness (stiffness_from_vehicle), or None
     stiffness_scales: tuple[float, float] | None = None
+    #: the twin's coloured sensor errors estimated from the residuals (coloured_sensor_error;
+    #: SENSOR_KEYS format: gyro_/accelerometer_error_markov_std_*, _time_s), or None
+    coloured_errors: dict[str, float] | None = None
 
     def table(self) -> pd.DataFrame:
         return pd.DataFrame(
@@ -349,12 +352,15 @@ def calibrate(
     max_truth_runs: int = 400,
     start: dict[str, float] | None = None,
     stiffness_from_vehicle: bool = False,
+    coloured_sensor_error: bool = False,
 ) -> CalibrationResult:
     """Fit ``names`` to the measured r and a_y of ``inputs`` (module docstring); ``start``:
     initial values of some of them (each in its unit) instead of the vehicle's;
     ``stiffness_from_vehicle``: the tyres' λKyα set first so that each axle's cornering
     stiffness at static load is the vehicle file's (:func:`stiffness_scales_from_vehicle`),
-    and not fitted."""
+    and not fitted (a cornering_stiffness_factor_* then fits an axle's stiffness relative to
+    the vehicle's); ``coloured_sensor_error``: the residuals at the solution give the twin's
+    sensors a Gauss-Markov error per channel (:func:`markov_error_of`)."""
     started = clock.perf_counter()
     if vehicle.two_track is None:
         raise ConfigError(
@@ -470,6 +476,22 @@ def calibrate(
     scale = np.where(standard_errors > 0.0, standard_errors, 1.0)
     correlation = covariance / np.outer(scale, scale)
     twin = base.with_values(dict(zip(names, solution.x, strict=True)))
+    coloured = None
+    if coloured_sensor_error:
+        _, truth = truth_of(solution.x)
+        gyro, accelerometer = sensor_readings(
+            inputs.time, truth["yaw_rate"], truth["lateral_acceleration"],
+            truth["yaw_acceleration"], twin.errors,
+        )  # fmt: skip
+        gyro_std, gyro_time = markov_error_of(inputs.time, inputs.yaw_rate - gyro)
+        accel_std, accel_time = markov_error_of(
+            inputs.time, inputs.lateral_acceleration - accelerometer)  # fmt: skip
+        coloured = {
+            "gyro_error_markov_std_deg_s": math.degrees(gyro_std),
+            "gyro_error_markov_time_s": gyro_time,
+            "accelerometer_error_markov_std_m_s2": accel_std,
+            "accelerometer_error_markov_time_s": accel_time,
+        }
     fit = span_statistics(twin, inputs)
     checked = span_statistics(twin, validation) if validation is not None else None
     runs[0] += 1 + (1 if validation is not None else 0)
@@ -479,8 +501,44 @@ def calibrate(
         twin=twin, fit=fit, validation=checked, truth_runs=runs[0],
         seconds=clock.perf_counter() - started, message=str(solution.message),
         noise=(noise_level(inputs.yaw_rate), noise_level(inputs.lateral_acceleration)),
-        stiffness_scales=anchored,
+        stiffness_scales=anchored, coloured_errors=coloured,
     )  # fmt: skip
+
+
+def markov_error_of(time: np.ndarray, residual: np.ndarray,
+                    window: int = NOISE_WINDOW) -> tuple[float, float]:  # fmt: skip
+    """A first-order Gauss-Markov model (σ_m, τ_m [s]) of a calibration residual, measured
+    minus the twin's reading (:func:`truthsim.pipeline.sensors.gauss_markov`): the residual's
+    centred moving average over ``window`` samples (its white part is the channel's noise,
+    :func:`noise_level`) less its mean; σ_m its RMS, τ_m the lag at which its sample
+    autocorrelation first falls to 1/e (the Gauss-Markov autocorrelation exp(−|Δt|/τ_m),
+    Brown & Hwang, *Introduction to Random Signals and Applied Kalman Filtering*, ch. 2),
+    interpolated between samples; the grid's mean interval sets the lag's unit. Non-finite
+    residuals are left out."""
+    time = np.asarray(time, dtype=float)
+    residual = np.asarray(residual, dtype=float)
+    keep = np.isfinite(residual)
+    residual = residual[keep]
+    if residual.size <= window + 2:
+        raise ConfigError(
+            f"calibrate: {residual.size} finite residual samples are too few for a "
+            "coloured sensor error"
+        )
+    dt = float(np.mean(np.diff(time[keep])))
+    smooth = np.convolve(residual, np.ones(window) / window, mode="valid")
+    smooth = smooth - smooth.mean()
+    std = float(np.sqrt(np.mean(smooth**2)))
+    n = smooth.size
+    spectrum = np.fft.rfft(smooth, 2 * n)
+    autocovariance = np.fft.irfft(spectrum * np.conj(spectrum))[:n] / n
+    correlation = autocovariance / autocovariance[0]
+    below = np.nonzero(correlation < math.exp(-1.0))[0]
+    if below.size == 0:
+        return std, n * dt
+    k = int(below[0])
+    c0, c1 = correlation[k - 1], correlation[k]
+    lag = (k - 1) + (c0 - math.exp(-1.0)) / (c0 - c1)
+    return std, float(lag * dt)
 
 
 def stiffness_scales_from_vehicle(twin: Twin) -> tuple[float, float]:
@@ -553,6 +611,7 @@ def vehicle_yaml(result: CalibrationResult, name: str, tyre_files: tuple[str, st
     noise = {
         "gyro_noise_std_deg_s": math.degrees(result.noise[0]),
         "accelerometer_noise_std_m_s2": result.noise[1],
+        **(result.coloured_errors or {}),
     }
     data["sensors"] = sensors_section(e, noise)
     sources = dict(v.sources)
@@ -569,6 +628,11 @@ def vehicle_yaml(result: CalibrationResult, name: str, tyre_files: tuple[str, st
         "vehicle's); white-noise levels = the calibration span's measured yaw rate and a_y "
         "minus their 0.21 s moving average (RMS)"
     )
+    if result.coloured_errors is not None:
+        sources["sensors"] += (
+            "; Gauss-Markov errors (--coloured-sensor-error) = the calibration residuals' "
+            "0.21 s moving average: its RMS and its autocorrelation's 1/e time"
+        )
     data["sources"] = sources
     return header + yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
 

@@ -109,6 +109,7 @@ def calibrate_to_file(
     name: str | None = None,
     command: str = "",
     stiffness_from_vehicle: bool = False,
+    coloured_sensor_error: bool = False,
 ) -> CalibrationResult:
     """Calibrate and write the vehicle file ``out`` (YAML), its two tyre files beside it
     (``<stem>_front.tir``, ``<stem>_rear.tir``) and the report ``<stem>.calibration.md``."""
@@ -125,7 +126,8 @@ def calibrate_to_file(
     if validate_from_s is not None or validate_to_s is not None:
         validation = inputs.span(validate_from_s, validate_to_s)
     result = calibrate(vehicle, span, names, validation=validation, loss=loss, start=start,
-                       stiffness_from_vehicle=stiffness_from_vehicle)  # fmt: skip
+                       stiffness_from_vehicle=stiffness_from_vehicle,
+                       coloured_sensor_error=coloured_sensor_error)  # fmt: skip
     stem = out.stem
     tyre_names = (f"{stem}_front.tir", f"{stem}_rear.tir")
     tyres = []
@@ -196,6 +198,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         to_s=args.to_s, validate_from_s=args.validate_from_s, validate_to_s=args.validate_to_s,
         start=_start_values(args.start), loss=args.loss, name=args.name, command=command,
         stiffness_from_vehicle=args.stiffness_from_vehicle,
+        coloured_sensor_error=args.coloured_sensor_error,
     )  # fmt: skip
     print(result.table().to_string(index=False))
     for label, stats in (("calibration", result.fit), ("validation", result.validation)):

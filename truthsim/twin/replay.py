@@ -71,6 +71,7 @@ from truthsim.pipeline.sensors import (
     random_walk,
     scoring_reference,
     sensor_settings_for,
+    with_markov_errors,
 )
 from truthsim.vehicle import GRAVITY, VehicleParameters
 
@@ -382,7 +383,8 @@ def twin_log(
     column ``true_`` — the sideslip there with ``noise``'s INS-like reference error when it
     sets one (:func:`truthsim.pipeline.sensors.scoring_reference`, the true β then as
     ``exact_sideslip``). Draws: white noise of steer, speed, gyro, accelerometer, then the
-    gyro's and the accelerometer's walk steps (so a log without walks is unchanged)."""
+    gyro's and the accelerometer's walk steps (so a log without walks is unchanged), then
+    the Gauss-Markov errors' draws (:func:`truthsim.pipeline.sensors.with_markov_errors`)."""
     rng = np.random.default_rng(seed)
     n = len(truth)
     time = truth[signal_names.TIME].to_numpy(dtype=float)
@@ -398,6 +400,7 @@ def twin_log(
         accelerometer = accelerometer + random_walk(
             time, noise.accelerometer_bias_random_walk, accelerometer_steps
         )
+    gyro, accelerometer = with_markov_errors(rng, time, gyro, accelerometer, noise)
     log = pd.DataFrame(
         {
             signal_names.TIME: time,
