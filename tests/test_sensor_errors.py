@@ -318,7 +318,8 @@ def test_every_key_maps_to_its_field_in_si_units():
         ({"steer_angle_offset_deg": float("nan")}, r"steer_angle_offset_deg = nan"),
         ({"gyro_error_markov_std_deg_s": 0.5}, r"gyro_error_markov_time = 0.0: expected a "
          r"correlation time > 0 s"),
-        ({"accelerometer_error_markov_time_s": -1}, r"markov_time_s = -1.0: expected a number >= 0"),
+        ({"accelerometer_error_markov_time_s": -1},
+         r"markov_time_s = -1.0: expected a number >= 0"),
     ],
 )
 def test_bad_sensor_keys_are_one_line_naming_the_key(mapping, message):

@@ -349,6 +349,54 @@ def test_markov_error_of_recovers_a_gauss_markov_residual():
     assert tau == pytest.approx(1.2, rel=0.1)
 
 
+def test_steer_disturbance_is_seeded_gauss_markov_and_off_by_default():
+    """The twin's replay steer disturbance: None without one (the written log unchanged);
+    with one, the Gauss-Markov process of its σ and τ from the Generator (seed, 3); a σ
+    without a correlation time is refused in one line."""
+    from truthsim.pipeline.sensors import gauss_markov
+    from truthsim.twin.replay import steer_disturbance_of
+
+    sedan = load_vehicle("paper-sedan")
+    time = np.arange(500) * 0.01
+    assert steer_disturbance_of(sedan, time, 1) is None
+    two_track = dataclasses.replace(sedan.two_track, replay_steer_disturbance_std_deg=0.2,
+                                    replay_steer_disturbance_time_s=0.7)  # fmt: skip
+    disturbed = dataclasses.replace(sedan, two_track=two_track)
+    expected = gauss_markov(time, math.radians(0.2), 0.7,
+                            np.random.default_rng((4, 3)).standard_normal(time.size))  # fmt: skip
+    np.testing.assert_array_equal(steer_disturbance_of(disturbed, time, 4), expected)
+    with pytest.raises(ConfigError, match="replay_steer_disturbance_time_s = 0.0: expected"):
+        dataclasses.replace(sedan.two_track, replay_steer_disturbance_std_deg=0.2)
+
+
+def test_steer_disturbance_estimate_inverts_the_steady_state_yaw_gain():
+    """A yaw-rate residual that is the linear single-track's steady-state response G(u) δ_d
+    (Gillespie eqs. 6-15, 6-17) to a Gauss-Markov steer δ_d of σ 0.01 rad, τ 1 s at 25 m/s:
+    the estimate recovers σ and τ within 10 %."""
+    from truthsim.pipeline.sensors import gauss_markov
+    from truthsim.twin.calibrate import steer_disturbance_estimate
+    from truthsim.twin.replay import sensor_errors_of
+
+    sedan = load_vehicle("paper-sedan")
+    twin = Twin(sedan, sensor_errors_of(sedan))
+    front, rear = twin.model().static_cornering_stiffness()
+    a, b, length = sedan.cg_to_front_axle, sedan.cg_to_rear_axle, sedan.wheelbase
+    understeer = sedan.mass * (b / front - a / rear) / length
+    n, speed = 60_000, 25.0
+    time = np.arange(n) * 0.01
+    steer = gauss_markov(time, 0.01, 1.0, np.random.default_rng(5).standard_normal(n))
+    residual = steer * speed / (length + understeer * speed**2)
+    zeros = np.zeros(n)
+    inputs = ReplayInputs(
+        time=time, steer_angle=zeros, steer_angle_difference=zeros, speed=np.full(n, speed),
+        speed_rate=zeros, yaw_rate=zeros, lateral_acceleration=zeros, sideslip=None,
+        source="synthetic",
+    )  # fmt: skip
+    std, tau = steer_disturbance_estimate(twin, inputs, residual)
+    assert std == pytest.approx(0.01, rel=0.1)
+    assert tau == pytest.approx(1.0, rel=0.1)
+
+
 def test_unknown_parameter_name_has_a_suggestion():
     with pytest.raises(ConfigError, match="cornering_stiffness_scale_front"):
         parse_fit_names("cornering_stiffnes_scale_front")

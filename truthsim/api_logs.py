@@ -172,6 +172,7 @@ def calibrate(
     loss: str = "linear",
     stiffness_from_vehicle: bool = False,
     coloured_sensor_error: bool = False,
+    steer_disturbance: bool = False,
 ):
     """Fit the twin's parameters to a log's yaw rate and a_y (``truthsim calibrate``,
     :mod:`truthsim.twin.calibrate`) and write the vehicle file ``out``; returns the
@@ -179,7 +180,9 @@ def calibrate(
     ``stiffness_from_vehicle``: the tyres' cornering stiffness set from the vehicle's axle
     stiffness (``--stiffness-from-vehicle``; fit cornering_stiffness_factor_front/_rear to
     scale it); ``coloured_sensor_error``: the twin's sensors get Gauss-Markov errors estimated
-    from the calibration residuals (``--coloured-sensor-error``)."""
+    from the calibration residuals (``--coloured-sensor-error``); ``steer_disturbance``: the
+    twin gets an unmodelled front lateral-force disturbance for its replays, estimated from
+    the yaw-rate residual (``--steer-disturbance``)."""
     from truthsim.twin.commands import calibrate_to_file
 
     return calibrate_to_file(
@@ -189,6 +192,7 @@ def calibrate(
         start=dict(start) if start else None, loss=loss, command="truthsim.calibrate(...)",
         stiffness_from_vehicle=stiffness_from_vehicle,
         coloured_sensor_error=coloured_sensor_error,
+        steer_disturbance=steer_disturbance,
     )  # fmt: skip
 
 

@@ -68,6 +68,12 @@ class TwoTrackData:
     F_z,aero = ½ ρ C_z A v_x², added to the axle loads before the load transfer, a share
     downforce_front_share [-] (0 to 1) on the front axle (:mod:`truthsim.models.two_track`,
     "Aerodynamic downforce"; docs/models/truth-models.md).
+
+    replay_steer_disturbance_std_deg [deg], replay_steer_disturbance_time_s [s] (optional,
+    0 = none): an unmodelled front lateral-force disturbance of a calibrated twin, used only by
+    a replay's twin log (:func:`truthsim.twin.replay.run_replay`): a first-order Gauss-Markov
+    process of this standard deviation and correlation time added to the road-wheel angle the
+    truth gets and not read by the steer sensor (docs/guide/twin.md).
     """
 
     cg_height: float
@@ -83,8 +89,21 @@ class TwoTrackData:
     roll_stiffness: float | None = None
     downforce_area: float = 0.0
     downforce_front_share: float = 0.5
+    replay_steer_disturbance_std_deg: float = 0.0
+    replay_steer_disturbance_time_s: float = 0.0
 
     def __post_init__(self) -> None:
+        for name in ("replay_steer_disturbance_std_deg", "replay_steer_disturbance_time_s"):
+            value = non_negative(f"two_track.{name}", getattr(self, name), error=ConfigError)
+            object.__setattr__(self, name, value)
+        if self.replay_steer_disturbance_std_deg > 0.0 and not (
+            self.replay_steer_disturbance_time_s > 0.0
+        ):
+            raise ConfigError(
+                "two_track.replay_steer_disturbance_time_s = "
+                f"{self.replay_steer_disturbance_time_s!r}: expected a correlation time > 0 s "
+                "with replay_steer_disturbance_std_deg > 0"
+            )
         # aerodynamic downforce (off by default)
         area = non_negative("two_track.downforce_area", self.downforce_area, "m^2",
                             error=ConfigError)  # fmt: skip

@@ -68,6 +68,10 @@ def add_commands(sub, finite_number) -> None:
             p.add_argument("--coloured-sensor-error", action="store_true",
                            help="give the twin's gyro and accelerometer a Gauss-Markov error "
                            "estimated from the calibration residuals")  # fmt: skip
+            p.add_argument("--steer-disturbance", action="store_true",
+                           help="give the twin an unmodelled front lateral-force disturbance "
+                           "(a steer angle the steer sensor does not read) for its replays, "
+                           "estimated from the yaw-rate residual")  # fmt: skip
             p.add_argument("--validate-from-s", type=finite_number, help="validation start")
             p.add_argument("--validate-to-s", type=finite_number, help="validation end")
             p.add_argument("--name", help="the calibrated vehicle's name (default: file stem)")

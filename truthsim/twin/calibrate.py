@@ -353,6 +353,7 @@ def calibrate(
     start: dict[str, float] | None = None,
     stiffness_from_vehicle: bool = False,
     coloured_sensor_error: bool = False,
+    steer_disturbance: bool = False,
 ) -> CalibrationResult:
     """Fit ``names`` to the measured r and a_y of ``inputs`` (module docstring); ``start``:
     initial values of some of them (each in its unit) instead of the vehicle's;
@@ -360,7 +361,9 @@ def calibrate(
     stiffness at static load is the vehicle file's (:func:`stiffness_scales_from_vehicle`),
     and not fitted (a cornering_stiffness_factor_* then fits an axle's stiffness relative to
     the vehicle's); ``coloured_sensor_error``: the residuals at the solution give the twin's
-    sensors a Gauss-Markov error per channel (:func:`markov_error_of`)."""
+    sensors a Gauss-Markov error per channel (:func:`markov_error_of`);
+    ``steer_disturbance``: the yaw-rate residual at the solution gives the twin an unmodelled
+    front lateral-force disturbance for its replays (:func:`steer_disturbance_estimate`)."""
     started = clock.perf_counter()
     if vehicle.two_track is None:
         raise ConfigError(
@@ -477,12 +480,20 @@ def calibrate(
     correlation = covariance / np.outer(scale, scale)
     twin = base.with_values(dict(zip(names, solution.x, strict=True)))
     coloured = None
+    _, truth = truth_of(solution.x)
+    gyro, accelerometer = sensor_readings(
+        inputs.time, truth["yaw_rate"], truth["lateral_acceleration"],
+        truth["yaw_acceleration"], twin.errors,
+    )  # fmt: skip
+    if steer_disturbance:
+        disturbance = steer_disturbance_estimate(twin, inputs, inputs.yaw_rate - gyro)
+        two_track = dataclasses.replace(
+            twin.vehicle.two_track,
+            replay_steer_disturbance_std_deg=math.degrees(disturbance[0]),
+            replay_steer_disturbance_time_s=disturbance[1],
+        )
+        twin.vehicle = dataclasses.replace(twin.vehicle, two_track=two_track)
     if coloured_sensor_error:
-        _, truth = truth_of(solution.x)
-        gyro, accelerometer = sensor_readings(
-            inputs.time, truth["yaw_rate"], truth["lateral_acceleration"],
-            truth["yaw_acceleration"], twin.errors,
-        )  # fmt: skip
         gyro_std, gyro_time = markov_error_of(inputs.time, inputs.yaw_rate - gyro)
         accel_std, accel_time = markov_error_of(
             inputs.time, inputs.lateral_acceleration - accelerometer)  # fmt: skip
@@ -539,6 +550,27 @@ def markov_error_of(time: np.ndarray, residual: np.ndarray,
     c0, c1 = correlation[k - 1], correlation[k]
     lag = (k - 1) + (c0 - math.exp(-1.0)) / (c0 - c1)
     return std, float(lag * dt)
+
+
+def steer_disturbance_estimate(
+    twin: Twin, inputs: ReplayInputs, yaw_rate_residual: np.ndarray
+) -> tuple[float, float]:
+    """σ [rad] and τ [s] of the twin's unmodelled front lateral-force disturbance, as a
+    road-wheel angle (:func:`truthsim.twin.replay.steer_disturbance_of`), from the calibration
+    span's yaw-rate residual e_r (measured − twin) [rad/s]: each sample turned into the steer
+    angle that gives it in steady state, δ_e = e_r / G(u), with the linear single-track yaw
+    gain G(u) = u / (L + K u²) and understeer gradient K = M (b / C_f − a / C_r) / L
+    (Gillespie, *Fundamentals of Vehicle Dynamics*, eqs. 6-15 and 6-17), C_f, C_r the twin's
+    axle cornering stiffness at static load; then :func:`markov_error_of` of δ_e (samples
+    below 5 m/s left out)."""
+    vehicle = twin.vehicle
+    front, rear = twin.model().static_cornering_stiffness()
+    a, b, length = vehicle.cg_to_front_axle, vehicle.cg_to_rear_axle, vehicle.wheelbase
+    understeer = vehicle.mass * (b / front - a / rear) / length
+    speed = np.asarray(inputs.speed, dtype=float)
+    gain = speed / (length + understeer * speed**2)
+    steer = np.where(speed > 5.0, yaw_rate_residual / np.where(speed > 5.0, gain, 1.0), np.nan)
+    return markov_error_of(inputs.time, steer)
 
 
 def stiffness_scales_from_vehicle(twin: Twin) -> tuple[float, float]:
@@ -607,6 +639,11 @@ def vehicle_yaml(result: CalibrationResult, name: str, tyre_files: tuple[str, st
         data["two_track"]["downforce_front_share"] = round(t.downforce_front_share, 5)
     if e.roll_gradient != 0.0:
         data["two_track"]["roll_gradient_deg_per_g"] = round(math.degrees(e.roll_gradient), 5)
+    if t.replay_steer_disturbance_std_deg > 0.0:
+        data["two_track"]["replay_steer_disturbance_std_deg"] = round(
+            t.replay_steer_disturbance_std_deg, 5)  # fmt: skip
+        data["two_track"]["replay_steer_disturbance_time_s"] = round(
+            t.replay_steer_disturbance_time_s, 5)  # fmt: skip
     # white noise of the twin's sensors: the measured channels' own noise (module docstring)
     noise = {
         "gyro_noise_std_deg_s": math.degrees(result.noise[0]),
@@ -628,6 +665,12 @@ def vehicle_yaml(result: CalibrationResult, name: str, tyre_files: tuple[str, st
         "vehicle's); white-noise levels = the calibration span's measured yaw rate and a_y "
         "minus their 0.21 s moving average (RMS)"
     )
+    if t.replay_steer_disturbance_std_deg > 0.0:
+        sources["replay_steer_disturbance"] = (
+            "truthsim calibrate --steer-disturbance: the calibration span's yaw-rate residual "
+            "as the steady-state steer angle that gives it, its 0.21 s moving average's RMS "
+            "and autocorrelation 1/e time"
+        )
     if result.coloured_errors is not None:
         sources["sensors"] += (
             "; Gauss-Markov errors (--coloured-sensor-error) = the calibration residuals' "

@@ -110,6 +110,7 @@ def calibrate_to_file(
     command: str = "",
     stiffness_from_vehicle: bool = False,
     coloured_sensor_error: bool = False,
+    steer_disturbance: bool = False,
 ) -> CalibrationResult:
     """Calibrate and write the vehicle file ``out`` (YAML), its two tyre files beside it
     (``<stem>_front.tir``, ``<stem>_rear.tir``) and the report ``<stem>.calibration.md``."""
@@ -127,7 +128,8 @@ def calibrate_to_file(
         validation = inputs.span(validate_from_s, validate_to_s)
     result = calibrate(vehicle, span, names, validation=validation, loss=loss, start=start,
                        stiffness_from_vehicle=stiffness_from_vehicle,
-                       coloured_sensor_error=coloured_sensor_error)  # fmt: skip
+                       coloured_sensor_error=coloured_sensor_error,
+                       steer_disturbance=steer_disturbance)  # fmt: skip
     stem = out.stem
     tyre_names = (f"{stem}_front.tir", f"{stem}_rear.tir")
     tyres = []
@@ -199,6 +201,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         start=_start_values(args.start), loss=args.loss, name=args.name, command=command,
         stiffness_from_vehicle=args.stiffness_from_vehicle,
         coloured_sensor_error=args.coloured_sensor_error,
+        steer_disturbance=args.steer_disturbance,
     )  # fmt: skip
     print(result.table().to_string(index=False))
     for label, stats in (("calibration", result.fit), ("validation", result.validation)):

@@ -28,7 +28,9 @@ a_y(t − τ) + x_s ṙ(t − τ) + g sin(φ) + b_a with the quasi-static body r
 body-fixed accelerometer tilts up and reads gravity's share in the sense of a_y), τ the
 latency (linear interpolation on the grid, the first sample held before the start). The
 random part (white noise of the vehicle's or the default sensor settings) is added only to
-the written log, not to the fit.
+the written log, not to the fit; so is a calibrated twin's unmodelled front lateral-force
+disturbance (``two_track.replay_steer_disturbance_*``, :func:`steer_disturbance_of`): the
+written log then comes from a second truth run steered with it, the fit from the first.
 
 Fit (:func:`fit_table`): RMSE, bias (mean of twin − measured) and R² = 1 − SSE / SST of the
 twin's yaw rate and lateral acceleration readings against the measured ones and of its
@@ -67,6 +69,7 @@ from truthsim.models.two_track import (
 from truthsim.pipeline.held_control import HeldControlIntegrator
 from truthsim.pipeline.sensors import (
     SensorSettings,
+    gauss_markov,
     log_with_reference,
     random_walk,
     scoring_reference,
@@ -294,13 +297,18 @@ def replay_truth(
     inputs: ReplayInputs,
     errors: SensorErrors = SensorErrors(),
     model: TwoTrackModel | None = None,
+    steer_disturbance: np.ndarray | None = None,
 ) -> pd.DataFrame:
     """The twin's truth frame on the inputs' grid, integrated by the truth's own solver
     (:class:`~truthsim.pipeline.held_control.HeldControlIntegrator`, controls held over each
-    sample), with the loop's input columns as :func:`truthsim.pipeline.simulate.simulate`.
-    SimulationError when the twin loses control (it has left the drive)."""
+    sample), with the loop's input columns as :func:`truthsim.pipeline.simulate.simulate`;
+    ``steer_disturbance`` [rad] per sample, when given, is added to both front wheels'
+    road-wheel angle (:func:`steer_disturbance_of`). SimulationError when the twin loses
+    control (it has left the drive)."""
     model = model or twin_model(vehicle)
     steer, difference, target = replay_controls(model, inputs, errors)
+    if steer_disturbance is not None:
+        steer = steer + steer_disturbance
     time = inputs.time
     state = initial_state(model, inputs)
     integrator = HeldControlIntegrator(model.derivatives, model.solver, model.name)
@@ -526,8 +534,35 @@ def run_replay(
     table = fit_table(
         inputs, yaw_rate, lateral_acceleration, truth[signal_names.SIDESLIP].to_numpy()
     )
+    disturbance = steer_disturbance_of(vehicle, inputs.time, seed)
+    if disturbance is not None:
+        truth = replay_truth(vehicle, inputs, errors, steer_disturbance=disturbance)
     twin = twin_log(truth, inputs, errors, noise, seed)
     return ReplayResult(inputs, truth, twin, table, yaw_rate, lateral_acceleration)
+
+
+#: the extra seed entry of the steer disturbance's Generator (its own stream, so it changes
+#: none of the sensor draws of :func:`twin_log`)
+DISTURBANCE_STREAM = 3
+
+
+def steer_disturbance_of(
+    vehicle: VehicleParameters, time: np.ndarray, seed: int
+) -> np.ndarray | None:
+    """The twin's unmodelled front lateral-force disturbance as a road-wheel angle [rad] per
+    sample of ``time``, or None when the vehicle has none: a first-order Gauss-Markov process
+    (:func:`truthsim.pipeline.sensors.gauss_markov`) of σ ``two_track.replay_steer_
+    disturbance_std_deg`` and τ ``replay_steer_disturbance_time_s``, drawn from
+    ``default_rng((seed, 3))``. In the linear range it adds C_f δ_d to the front axle's force,
+    seen by the gyro and the accelerometer through the motion, not by the steer sensor."""
+    data = vehicle.require_two_track()
+    if data.replay_steer_disturbance_std_deg == 0.0:
+        return None
+    rng = np.random.default_rng((seed, DISTURBANCE_STREAM))
+    return gauss_markov(
+        time, math.radians(data.replay_steer_disturbance_std_deg),
+        data.replay_steer_disturbance_time_s, rng.standard_normal(time.size),
+    )  # fmt: skip
 
 
 def sensor_errors_of(vehicle: VehicleParameters) -> SensorErrors:
