@@ -206,16 +206,18 @@ def transfer(
     to_s: float | None = None,
     out: str | Path | None = None,
     force: bool = False,
+    seed: int = 1,
 ):
     """Observers on the real log and on its twin (``truthsim transfer``,
-    :mod:`truthsim.twin.transfer`); returns a TransferResult (.table, .spearman)."""
+    :mod:`truthsim.twin.transfer`); returns a TransferResult (.table, .spearman). ``seed``:
+    the twin log's noise and disturbance draws."""
     from truthsim.twin.transfer import run_transfer
 
     if isinstance(observers, str):
         observers = [observers]
     return run_transfer(log, vehicle_of(vehicle), _channel_map(channels),
                         observers=list(observers) if observers else None, from_s=from_s,
-                        to_s=to_s, out=out, force=force)  # fmt: skip
+                        to_s=to_s, out=out, force=force, seed=seed)  # fmt: skip
 
 
 def train(

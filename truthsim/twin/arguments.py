@@ -44,6 +44,8 @@ def add_commands(sub, finite_number) -> None:
             p.add_argument("--out", required=True, help="output folder")
             p.add_argument("--force", action="store_true", help="replace --out even if "
                            "truthsim did not write it")  # fmt: skip
+            p.add_argument("--seed", type=int, default=1, help="seed of the twin log's noise "
+                           "and disturbance draws (default 1)")  # fmt: skip
             p.set_defaults(func=_run("cmd_transfer"))
         elif command == "replay":
             p.add_argument(

@@ -216,7 +216,7 @@ def cmd_transfer(args: argparse.Namespace) -> int:
 
     result = run_transfer(
         args.log, _vehicle(args.vehicle), args.channels, observers=args.observer,
-        from_s=args.from_s, to_s=args.to_s, out=args.out, force=args.force,
+        from_s=args.from_s, to_s=args.to_s, out=args.out, force=args.force, seed=args.seed,
     )  # fmt: skip
     print(result.table.to_string(index=False, float_format=lambda v: f"{v:.3f}"))
     print(f"Spearman rho of the beta RMSE ranking: {result.spearman:.2f}; written {args.out}")

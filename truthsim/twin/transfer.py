@@ -73,9 +73,11 @@ def run_transfer(
     to_s: float | None = None,
     out: str | Path | None = None,
     force: bool = False,
+    seed: int = 1,
 ) -> TransferResult:
     """Replay, run the observers on both logs, score, rank (module docstring); with ``out``,
-    write ``transfer.csv``, ``transfer.md``, ``transfer.png`` and the replay's ``twin.csv``."""
+    write ``transfer.csv``, ``transfer.md``, ``transfer.png`` and the replay's ``twin.csv``.
+    ``seed``: the twin log's random draws (its sensors' noise and any disturbance)."""
     log = Path(log)
     if log.suffix.lower() != ".csv":
         raise ConfigError(f"--log {log}: transfer reads a CSV log")
@@ -84,7 +86,7 @@ def run_transfer(
         get_observer(name)  # an unknown name fails before any work
     channel_map = channels if isinstance(channels, ChannelMap) or channels is None else (
         load_channel_map(channels))  # fmt: skip
-    replay = run_replay(log, vehicle, channel_map, from_s=from_s, to_s=to_s)
+    replay = run_replay(log, vehicle, channel_map, from_s=from_s, to_s=to_s, seed=seed)
     rows = []
     with tempfile.TemporaryDirectory() as scratch:
         folder = Path(scratch)
