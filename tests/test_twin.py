@@ -590,3 +590,23 @@ def test_transfer_takes_observers_repeated_or_comma_separated(capsys):
     with pytest.raises(SystemExit):
         parser.parse_args(base + ["--observer", "fixed-ekf,,ukf"])
     assert "expected observer names separated by commas" in capsys.readouterr().err
+
+
+def test_transfer_seed_reaches_the_replay(monkeypatch, sedan_log):
+    """``truthsim transfer --seed N`` draws the twin log with seed N (default 1): the replay
+    the transfer runs gets it."""
+    import truthsim.twin.transfer as transfer_module
+
+    seeds = []
+
+    def replay(*args, seed=1, **kwargs):
+        seeds.append(seed)
+        raise ConfigError("stop after the replay")
+
+    monkeypatch.setattr(transfer_module, "run_replay", replay)
+    path, _ = sedan_log
+    for extra, expected in (([], 1), (["--seed", "5"], 5)):
+        command = ["transfer", "--log", str(path), "--vehicle", "paper-sedan",
+                   "--observer", "fixed-ekf", "--out", "unused", *extra]  # fmt: skip
+        assert main(command) != 0
+        assert seeds[-1] == expected
