@@ -19,8 +19,8 @@
 # CG height, track, wheel radius and inertia. Fitted to the measured yaw rate and lateral
 # acceleration only (never the sideslip channel), 8 parameters: λμ of all four tyres
 # (LMUY = LMUX), the roll stiffness front share, the front stiffness factor, the steer sensor
-# offset, gyro and accelerometer bias, latency, the roll gradient; 63 truth runs, 360 s on the
-# loaded 2-core machine. Fit on 150-400 s: r RMSE 1.62 deg/s, a_y RMSE 1.27 m/s^2 (beta against
+# offset, gyro and accelerometer bias, latency, the roll gradient; 63 truth runs, 122 s (360 s
+# with the 2-core machine's load average at 7). Fit on 150-400 s: r RMSE 1.62 deg/s, a_y RMSE 1.27 m/s^2 (beta against
 # the INS sideslip, not fitted: 0.52 deg). How it predicts the half it was not calibrated on:
 # docs/guide/twin.md. The sensors section's white-noise levels are the measured channels' own
 # noise (RMS of each minus its 0.21 s moving average on 150-400 s).
