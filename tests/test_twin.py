@@ -278,6 +278,125 @@ def test_stiffness_from_vehicle_sets_each_axles_published_stiffness(sedan_log):
                   stiffness_from_vehicle=True)  # fmt: skip
 
 
+def test_stiffness_factor_scales_the_vehicles_axle_stiffness(sedan_log):
+    """cornering_stiffness_factor_front/_rear with --stiffness-from-vehicle: the axle's
+    static cornering stiffness is factor × the vehicle file's (Kyα linear in LKY, Pacejka
+    eq. 4.E25), each axle on its own, whatever the friction scale; the factor reads back;
+    without the flag it is refused, and so is a stiffness scale with it (naming the factor)."""
+    from truthsim.twin.replay import sensor_errors_of
+
+    vehicle = load_vehicle("paper-sedan")
+    anchored = Twin(vehicle, sensor_errors_of(vehicle)).anchored_to_vehicle()
+    assert anchored.value("cornering_stiffness_factor_front") == pytest.approx(1.0, rel=1e-12)
+    twin = anchored.with_values({"cornering_stiffness_factor_front": 1.25,
+                                 "cornering_stiffness_factor_rear": 0.8,
+                                 "friction_scale": 1.3})  # fmt: skip
+    front, rear = twin.model().static_cornering_stiffness()
+    assert front == pytest.approx(1.25 * vehicle.cornering_stiffness_front, rel=1e-9)
+    assert rear == pytest.approx(0.8 * vehicle.cornering_stiffness_rear, rel=1e-9)
+    assert twin.value("cornering_stiffness_factor_rear") == pytest.approx(0.8, rel=1e-12)
+    only_front = anchored.with_values({"cornering_stiffness_factor_front": 1.25})
+    assert only_front.model().static_cornering_stiffness()[1] == pytest.approx(
+        vehicle.cornering_stiffness_rear, rel=1e-9)  # fmt: skip
+    inputs = read_replay_inputs(sedan_log[0])
+    with pytest.raises(ConfigError, match="needs --stiffness-from-vehicle"):
+        calibrate(vehicle, inputs, ("cornering_stiffness_factor_front",))
+    with pytest.raises(ConfigError, match="cornering_stiffness_factor_front"):
+        calibrate(vehicle, inputs, ("cornering_stiffness_scale_front",),
+                  stiffness_from_vehicle=True)  # fmt: skip
+
+
+@pytest.mark.slow
+def test_calibrate_recovers_a_stiffness_factor(sedan_log):
+    """A log made by the twin with the front axle 20 % stiffer than the vehicle file's
+    stiffness: --stiffness-from-vehicle with the front factor fitted recovers 1.2, and the
+    report gives the fitted axle stiffness."""
+    from truthsim.twin.calibrate import report_markdown
+    from truthsim.twin.replay import sensor_errors_of
+
+    path, _ = sedan_log
+    vehicle = load_vehicle("paper-sedan")
+    base = read_replay_inputs(path)
+    twin = Twin(vehicle, sensor_errors_of(vehicle)).anchored_to_vehicle().with_values(
+        {"cornering_stiffness_factor_front": 1.2})  # fmt: skip
+    truth = fast_truth(twin, base)
+    gyro, accelerometer = sensor_readings(base.time, truth["yaw_rate"],
+                                          truth["lateral_acceleration"],
+                                          truth["yaw_acceleration"], twin.errors)  # fmt: skip
+    inputs = dataclasses.replace(base, yaw_rate=gyro, lateral_acceleration=accelerometer)
+    result = calibrate(vehicle, inputs, ("cornering_stiffness_factor_front",),
+                       stiffness_from_vehicle=True)  # fmt: skip
+    assert result.values[0] == pytest.approx(1.2, abs=1e-3)
+    kilo = result.values[0] * vehicle.cornering_stiffness_front / 1000.0
+    report = report_markdown(result, "test")
+    assert f"front × {result.values[0]:.5g} fitted" in report
+    assert f"{kilo:.1f} kN/rad" in report
+
+
+def test_markov_error_of_recovers_a_gauss_markov_residual():
+    """A residual that is white noise (the channel's, left to the noise level) plus a
+    Gauss-Markov process of σ 0.02 rad/s and τ 1.2 s: the coloured-error estimate recovers
+    σ and τ within 10 %."""
+    from truthsim.pipeline.sensors import gauss_markov
+    from truthsim.twin.calibrate import markov_error_of
+
+    rng = np.random.default_rng(11)
+    time = np.arange(60_000) * 0.01
+    residual = gauss_markov(time, 0.02, 1.2, rng.standard_normal(time.size))
+    residual = residual + 0.005 + rng.normal(0.0, 0.01, time.size)
+    std, tau = markov_error_of(time, residual)
+    assert std == pytest.approx(0.02, rel=0.1)
+    assert tau == pytest.approx(1.2, rel=0.1)
+
+
+def test_steer_disturbance_is_seeded_gauss_markov_and_off_by_default():
+    """The twin's replay steer disturbance: None without one (the written log unchanged);
+    with one, the Gauss-Markov process of its σ and τ from the Generator (seed, 3); a σ
+    without a correlation time is refused in one line."""
+    from truthsim.pipeline.sensors import gauss_markov
+    from truthsim.twin.replay import steer_disturbance_of
+
+    sedan = load_vehicle("paper-sedan")
+    time = np.arange(500) * 0.01
+    assert steer_disturbance_of(sedan, time, 1) is None
+    two_track = dataclasses.replace(sedan.two_track, replay_steer_disturbance_std_deg=0.2,
+                                    replay_steer_disturbance_time_s=0.7)  # fmt: skip
+    disturbed = dataclasses.replace(sedan, two_track=two_track)
+    expected = gauss_markov(time, math.radians(0.2), 0.7,
+                            np.random.default_rng((4, 3)).standard_normal(time.size))  # fmt: skip
+    np.testing.assert_array_equal(steer_disturbance_of(disturbed, time, 4), expected)
+    with pytest.raises(ConfigError, match="replay_steer_disturbance_time_s = 0.0: expected"):
+        dataclasses.replace(sedan.two_track, replay_steer_disturbance_std_deg=0.2)
+
+
+def test_steer_disturbance_estimate_inverts_the_steady_state_yaw_gain():
+    """A yaw-rate residual that is the linear single-track's steady-state response G(u) δ_d
+    (Gillespie eqs. 6-15, 6-17) to a Gauss-Markov steer δ_d of σ 0.01 rad, τ 1 s at 25 m/s:
+    the estimate recovers σ and τ within 10 %."""
+    from truthsim.pipeline.sensors import gauss_markov
+    from truthsim.twin.calibrate import steer_disturbance_estimate
+    from truthsim.twin.replay import sensor_errors_of
+
+    sedan = load_vehicle("paper-sedan")
+    twin = Twin(sedan, sensor_errors_of(sedan))
+    front, rear = twin.model().static_cornering_stiffness()
+    a, b, length = sedan.cg_to_front_axle, sedan.cg_to_rear_axle, sedan.wheelbase
+    understeer = sedan.mass * (b / front - a / rear) / length
+    n, speed = 60_000, 25.0
+    time = np.arange(n) * 0.01
+    steer = gauss_markov(time, 0.01, 1.0, np.random.default_rng(5).standard_normal(n))
+    residual = steer * speed / (length + understeer * speed**2)
+    zeros = np.zeros(n)
+    inputs = ReplayInputs(
+        time=time, steer_angle=zeros, steer_angle_difference=zeros, speed=np.full(n, speed),
+        speed_rate=zeros, yaw_rate=zeros, lateral_acceleration=zeros, sideslip=None,
+        source="synthetic",
+    )  # fmt: skip
+    std, tau = steer_disturbance_estimate(twin, inputs, residual)
+    assert std == pytest.approx(0.01, rel=0.1)
+    assert tau == pytest.approx(1.0, rel=0.1)
+
+
 def test_unknown_parameter_name_has_a_suggestion():
     with pytest.raises(ConfigError, match="cornering_stiffness_scale_front"):
         parse_fit_names("cornering_stiffnes_scale_front")
@@ -445,17 +564,18 @@ def test_a_fit_at_its_bound_is_refused(tmp_path, sedan_log):
 
 @pytest.mark.slow
 def test_shipped_twin_replays_the_real_log():
-    """The shipped twin on 25 s of the real log (regression values: r 1.66 deg/s, a_y
-    1.27 m/s^2, β 0.45 deg when recalibrated with the published axle stiffness; the first
+    """The shipped twin on 25 s of the real log (regression values: r 1.63 deg/s, a_y
+    1.26 m/s^2, β 0.43 deg with the steer gain 1 and the front stiffness factor fitted; the
+    twin with the published stiffness and a fitted steer gain had 1.66, 1.27, 0.45; the first
     twin, stiff tyres fitted freely, had β 1.0 deg over 150-400 s)."""
     from truthsim.twin.replay import run_replay
 
     result = run_replay(REAL_LOG, load_vehicle("stanford-track-car"), REAL_MAP,
                         from_s=275.0, to_s=300.0)  # fmt: skip
     fit = result.fit[result.fit.band == "all"].set_index("signal").rmse
-    assert fit["yaw_rate [deg/s]"] == pytest.approx(1.66, abs=0.05)
-    assert fit["lateral_acceleration [m/s^2]"] == pytest.approx(1.27, abs=0.05)
-    assert fit["sideslip [deg]"] == pytest.approx(0.45, abs=0.03)
+    assert fit["yaw_rate [deg/s]"] == pytest.approx(1.63, abs=0.05)
+    assert fit["lateral_acceleration [m/s^2]"] == pytest.approx(1.26, abs=0.05)
+    assert fit["sideslip [deg]"] == pytest.approx(0.43, abs=0.03)
     assert result.inputs.described[0].startswith("steer: each front wheel")
 
 
@@ -470,3 +590,23 @@ def test_transfer_takes_observers_repeated_or_comma_separated(capsys):
     with pytest.raises(SystemExit):
         parser.parse_args(base + ["--observer", "fixed-ekf,,ukf"])
     assert "expected observer names separated by commas" in capsys.readouterr().err
+
+
+def test_transfer_seed_reaches_the_replay(monkeypatch, sedan_log):
+    """``truthsim transfer --seed N`` draws the twin log with seed N (default 1): the replay
+    the transfer runs gets it."""
+    import truthsim.twin.transfer as transfer_module
+
+    seeds = []
+
+    def replay(*args, seed=1, **kwargs):
+        seeds.append(seed)
+        raise ConfigError("stop after the replay")
+
+    monkeypatch.setattr(transfer_module, "run_replay", replay)
+    path, _ = sedan_log
+    for extra, expected in (([], 1), (["--seed", "5"], 5)):
+        command = ["transfer", "--log", str(path), "--vehicle", "paper-sedan",
+                   "--observer", "fixed-ekf", "--out", "unused", *extra]  # fmt: skip
+        assert main(command) != 0
+        assert seeds[-1] == expected

@@ -171,12 +171,18 @@ def calibrate(
     start: Mapping[str, float] | None = None,
     loss: str = "linear",
     stiffness_from_vehicle: bool = False,
+    coloured_sensor_error: bool = False,
+    steer_disturbance: bool = False,
 ):
     """Fit the twin's parameters to a log's yaw rate and a_y (``truthsim calibrate``,
     :mod:`truthsim.twin.calibrate`) and write the vehicle file ``out``; returns the
     CalibrationResult (values, standard errors, correlation, fits).
     ``stiffness_from_vehicle``: the tyres' cornering stiffness set from the vehicle's axle
-    stiffness, not fitted (``--stiffness-from-vehicle``)."""
+    stiffness (``--stiffness-from-vehicle``; fit cornering_stiffness_factor_front/_rear to
+    scale it); ``coloured_sensor_error``: the twin's sensors get Gauss-Markov errors estimated
+    from the calibration residuals (``--coloured-sensor-error``); ``steer_disturbance``: the
+    twin gets an unmodelled front lateral-force disturbance for its replays, estimated from
+    the yaw-rate residual (``--steer-disturbance``)."""
     from truthsim.twin.commands import calibrate_to_file
 
     return calibrate_to_file(
@@ -185,6 +191,8 @@ def calibrate(
         validate_from_s=validate_from_s, validate_to_s=validate_to_s,
         start=dict(start) if start else None, loss=loss, command="truthsim.calibrate(...)",
         stiffness_from_vehicle=stiffness_from_vehicle,
+        coloured_sensor_error=coloured_sensor_error,
+        steer_disturbance=steer_disturbance,
     )  # fmt: skip
 
 
@@ -198,16 +206,18 @@ def transfer(
     to_s: float | None = None,
     out: str | Path | None = None,
     force: bool = False,
+    seed: int = 1,
 ):
     """Observers on the real log and on its twin (``truthsim transfer``,
-    :mod:`truthsim.twin.transfer`); returns a TransferResult (.table, .spearman)."""
+    :mod:`truthsim.twin.transfer`); returns a TransferResult (.table, .spearman). ``seed``:
+    the twin log's noise and disturbance draws."""
     from truthsim.twin.transfer import run_transfer
 
     if isinstance(observers, str):
         observers = [observers]
     return run_transfer(log, vehicle_of(vehicle), _channel_map(channels),
                         observers=list(observers) if observers else None, from_s=from_s,
-                        to_s=to_s, out=out, force=force)  # fmt: skip
+                        to_s=to_s, out=out, force=force, seed=seed)  # fmt: skip
 
 
 def train(

@@ -44,6 +44,8 @@ def add_commands(sub, finite_number) -> None:
             p.add_argument("--out", required=True, help="output folder")
             p.add_argument("--force", action="store_true", help="replace --out even if "
                            "truthsim did not write it")  # fmt: skip
+            p.add_argument("--seed", type=int, default=1, help="seed of the twin log's noise "
+                           "and disturbance draws (default 1)")  # fmt: skip
             p.set_defaults(func=_run("cmd_transfer"))
         elif command == "replay":
             p.add_argument(
@@ -63,7 +65,15 @@ def add_commands(sub, finite_number) -> None:
             )
             p.add_argument("--stiffness-from-vehicle", action="store_true",
                            help="set each axle's tyre cornering stiffness to the vehicle "
-                           "file's cornering_stiffness_front/_rear, not fitted")  # fmt: skip
+                           "file's cornering_stiffness_front/_rear (a "
+                           "cornering_stiffness_factor_* fits it relative to that)")  # fmt: skip
+            p.add_argument("--coloured-sensor-error", action="store_true",
+                           help="give the twin's gyro and accelerometer a Gauss-Markov error "
+                           "estimated from the calibration residuals")  # fmt: skip
+            p.add_argument("--steer-disturbance", action="store_true",
+                           help="give the twin an unmodelled front lateral-force disturbance "
+                           "(a steer angle the steer sensor does not read) for its replays, "
+                           "estimated from the yaw-rate residual")  # fmt: skip
             p.add_argument("--validate-from-s", type=finite_number, help="validation start")
             p.add_argument("--validate-to-s", type=finite_number, help="validation end")
             p.add_argument("--name", help="the calibrated vehicle's name (default: file stem)")

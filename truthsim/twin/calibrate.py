@@ -101,6 +101,12 @@ PARAMETERS: dict[str, Parameter] = {
                   "λKyα of the rear tyres (LKY)"),
         Parameter("cornering_stiffness_scale", "-", "tyre", "both.LKY", (0.2, 4.0), 1.0,
                   "λKyα of all four tyres (LKY; keeps the tyre files' front/rear ratio)"),
+        Parameter("cornering_stiffness_factor_front", "-", "tyre_factor", "front.LKY",
+                  (0.5, 2.0), 1.0, "front axle's cornering stiffness over the vehicle file's "
+                  "cornering_stiffness_front (with --stiffness-from-vehicle; 1 = published)"),
+        Parameter("cornering_stiffness_factor_rear", "-", "tyre_factor", "rear.LKY",
+                  (0.5, 2.0), 1.0, "rear axle's cornering stiffness over the vehicle file's "
+                  "cornering_stiffness_rear (with --stiffness-from-vehicle; 1 = published)"),
         Parameter("friction_scale", "-", "tyre", "both.LMUY", (0.4, 2.5), 1.0,
                   "λμy (= λμx) of all four tyres"),
         Parameter("friction_scale_front", "-", "tyre", "front.LMUY", (0.4, 2.5), 1.0,
@@ -163,6 +169,25 @@ class Twin:
         self.errors = errors
         self.tyre_front = MagicFormulaTyre.from_tir(data.tyre_front)
         self.tyre_rear = MagicFormulaTyre.from_tir(data.tyre_rear)
+        #: λKyα (LKY) front, rear that a cornering_stiffness_factor_* of 1 means: the tyre
+        #: files' own, or the vehicle's axle stiffness (:meth:`anchored_to_vehicle`)
+        self.stiffness_reference = (
+            float(self.tyre_front.coefficients.LKY),
+            float(self.tyre_rear.coefficients.LKY),
+        )
+
+    def anchored_to_vehicle(self) -> Twin:
+        """A copy whose tyres' λKyα give the vehicle file's axle cornering stiffness at static
+        load (:func:`stiffness_scales_from_vehicle`), which is then the reference of the
+        cornering_stiffness_factor_* parameters: λKyα = factor × λKyα,vehicle, so the axle's
+        static stiffness is factor × cornering_stiffness_front / _rear (Kyα is linear in LKY)."""
+        scales = stiffness_scales_from_vehicle(self)
+        other = self.with_values(
+            {"cornering_stiffness_scale_front": scales[0],
+             "cornering_stiffness_scale_rear": scales[1]}
+        )  # fmt: skip
+        other.stiffness_reference = scales
+        return other
 
     def value(self, name: str) -> float:
         """The current value of a parameter, in its unit."""
@@ -171,6 +196,11 @@ class Twin:
             axle, _, key = p.field.partition(".")
             tyre = self.tyre_rear if axle == "rear" else self.tyre_front
             return float(getattr(tyre.coefficients, key))
+        if p.home == "tyre_factor":
+            axle, _, key = p.field.partition(".")
+            tyre = self.tyre_rear if axle == "rear" else self.tyre_front
+            reference = self.stiffness_reference[1 if axle == "rear" else 0]
+            return float(getattr(tyre.coefficients, key)) / reference
         if p.home == "vehicle":
             return float(getattr(self.vehicle, p.field))
         if p.home == "two_track":
@@ -191,6 +221,12 @@ class Twin:
                     front = _scaled(front, key, value)
                 if axle in ("rear", "both"):
                     rear = _scaled(rear, key, value)
+            elif p.home == "tyre_factor":
+                axle, _, key = p.field.partition(".")
+                if axle == "front":
+                    front = _scaled(front, key, value * self.stiffness_reference[0])
+                else:
+                    rear = _scaled(rear, key, value * self.stiffness_reference[1])
             elif p.home == "vehicle":
                 vehicle = dataclasses.replace(vehicle, **{p.field: value})
             elif p.home == "two_track":
@@ -200,6 +236,7 @@ class Twin:
                 errors = dataclasses.replace(errors, **{p.field: value * p.to_si})
         other.vehicle, other.errors, other.tyre_front, other.tyre_rear = (
             vehicle, errors, front, rear)  # fmt: skip
+        other.stiffness_reference = self.stiffness_reference
         return other
 
     def model(self):
@@ -257,6 +294,9 @@ class CalibrationResult:
     noise: tuple[float, float] = (math.nan, math.nan)
     #: λKyα front, rear set from the vehicle's axle stiffness (stiffness_from_vehicle), or None
     stiffness_scales: tuple[float, float] | None = None
+    #: the twin's coloured sensor errors estimated from the residuals (coloured_sensor_error;
+    #: SENSOR_KEYS format: gyro_/accelerometer_error_markov_std_*, _time_s), or None
+    coloured_errors: dict[str, float] | None = None
 
     def table(self) -> pd.DataFrame:
         return pd.DataFrame(
@@ -312,12 +352,18 @@ def calibrate(
     max_truth_runs: int = 400,
     start: dict[str, float] | None = None,
     stiffness_from_vehicle: bool = False,
+    coloured_sensor_error: bool = False,
+    steer_disturbance: bool = False,
 ) -> CalibrationResult:
     """Fit ``names`` to the measured r and a_y of ``inputs`` (module docstring); ``start``:
     initial values of some of them (each in its unit) instead of the vehicle's;
     ``stiffness_from_vehicle``: the tyres' λKyα set first so that each axle's cornering
     stiffness at static load is the vehicle file's (:func:`stiffness_scales_from_vehicle`),
-    and not fitted."""
+    and not fitted (a cornering_stiffness_factor_* then fits an axle's stiffness relative to
+    the vehicle's); ``coloured_sensor_error``: the residuals at the solution give the twin's
+    sensors a Gauss-Markov error per channel (:func:`markov_error_of`);
+    ``steer_disturbance``: the yaw-rate residual at the solution gives the twin an unmodelled
+    front lateral-force disturbance for its replays (:func:`steer_disturbance_estimate`)."""
     started = clock.perf_counter()
     if vehicle.two_track is None:
         raise ConfigError(
@@ -328,18 +374,24 @@ def calibrate(
     names = parse_fit_names(list(names))
     base = Twin(vehicle, sensor_errors_of(vehicle))
     anchored = None
+    factors = [n for n in names if PARAMETERS[n].home == "tyre_factor"]
     if stiffness_from_vehicle:
         stiffness = [n for n in names if n.startswith("cornering_stiffness_scale")]
         if stiffness:
+            axle = stiffness[0].removeprefix("cornering_stiffness_scale")
             raise ConfigError(
                 f"--fit {stiffness[0]} with --stiffness-from-vehicle: the tyres' cornering "
-                "stiffness is then the vehicle file's, not fitted; leave one out"
+                "stiffness is then the vehicle file's; fit it relative to that with "
+                f"cornering_stiffness_factor{axle or '_front,cornering_stiffness_factor_rear'}"
             )
-        anchored = stiffness_scales_from_vehicle(base)
-        base = base.with_values(
-            {"cornering_stiffness_scale_front": anchored[0],
-             "cornering_stiffness_scale_rear": anchored[1]}
-        )  # fmt: skip
+        base = base.anchored_to_vehicle()
+        anchored = base.stiffness_reference
+    elif factors:
+        raise ConfigError(
+            f"--fit {factors[0]}: a factor on the vehicle file's axle cornering stiffness "
+            "needs --stiffness-from-vehicle (without it, fit cornering_stiffness_scale_front"
+            "/_rear, the tyres' λKyα)"
+        )
     for name in start or {}:
         if name not in names:
             raise ConfigError(f"--start {name}: not among the fitted parameters (--fit)")
@@ -427,6 +479,30 @@ def calibrate(
     scale = np.where(standard_errors > 0.0, standard_errors, 1.0)
     correlation = covariance / np.outer(scale, scale)
     twin = base.with_values(dict(zip(names, solution.x, strict=True)))
+    coloured = None
+    _, truth = truth_of(solution.x)
+    gyro, accelerometer = sensor_readings(
+        inputs.time, truth["yaw_rate"], truth["lateral_acceleration"],
+        truth["yaw_acceleration"], twin.errors,
+    )  # fmt: skip
+    if steer_disturbance:
+        disturbance = steer_disturbance_estimate(twin, inputs, inputs.yaw_rate - gyro)
+        two_track = dataclasses.replace(
+            twin.vehicle.two_track,
+            replay_steer_disturbance_std_deg=math.degrees(disturbance[0]),
+            replay_steer_disturbance_time_s=disturbance[1],
+        )
+        twin.vehicle = dataclasses.replace(twin.vehicle, two_track=two_track)
+    if coloured_sensor_error:
+        gyro_std, gyro_time = markov_error_of(inputs.time, inputs.yaw_rate - gyro)
+        accel_std, accel_time = markov_error_of(
+            inputs.time, inputs.lateral_acceleration - accelerometer)  # fmt: skip
+        coloured = {
+            "gyro_error_markov_std_deg_s": math.degrees(gyro_std),
+            "gyro_error_markov_time_s": gyro_time,
+            "accelerometer_error_markov_std_m_s2": accel_std,
+            "accelerometer_error_markov_time_s": accel_time,
+        }
     fit = span_statistics(twin, inputs)
     checked = span_statistics(twin, validation) if validation is not None else None
     runs[0] += 1 + (1 if validation is not None else 0)
@@ -436,8 +512,65 @@ def calibrate(
         twin=twin, fit=fit, validation=checked, truth_runs=runs[0],
         seconds=clock.perf_counter() - started, message=str(solution.message),
         noise=(noise_level(inputs.yaw_rate), noise_level(inputs.lateral_acceleration)),
-        stiffness_scales=anchored,
+        stiffness_scales=anchored, coloured_errors=coloured,
     )  # fmt: skip
+
+
+def markov_error_of(time: np.ndarray, residual: np.ndarray,
+                    window: int = NOISE_WINDOW) -> tuple[float, float]:  # fmt: skip
+    """A first-order Gauss-Markov model (σ_m, τ_m [s]) of a calibration residual, measured
+    minus the twin's reading (:func:`truthsim.pipeline.sensors.gauss_markov`): the residual's
+    centred moving average over ``window`` samples (its white part is the channel's noise,
+    :func:`noise_level`) less its mean; σ_m its RMS, τ_m the lag at which its sample
+    autocorrelation first falls to 1/e (the Gauss-Markov autocorrelation exp(−|Δt|/τ_m),
+    Brown & Hwang, *Introduction to Random Signals and Applied Kalman Filtering*, ch. 2),
+    interpolated between samples; the grid's mean interval sets the lag's unit. Non-finite
+    residuals are left out."""
+    time = np.asarray(time, dtype=float)
+    residual = np.asarray(residual, dtype=float)
+    keep = np.isfinite(residual)
+    residual = residual[keep]
+    if residual.size <= window + 2:
+        raise ConfigError(
+            f"calibrate: {residual.size} finite residual samples are too few for a "
+            "coloured sensor error"
+        )
+    dt = float(np.mean(np.diff(time[keep])))
+    smooth = np.convolve(residual, np.ones(window) / window, mode="valid")
+    smooth = smooth - smooth.mean()
+    std = float(np.sqrt(np.mean(smooth**2)))
+    n = smooth.size
+    spectrum = np.fft.rfft(smooth, 2 * n)
+    autocovariance = np.fft.irfft(spectrum * np.conj(spectrum))[:n] / n
+    correlation = autocovariance / autocovariance[0]
+    below = np.nonzero(correlation < math.exp(-1.0))[0]
+    if below.size == 0:
+        return std, n * dt
+    k = int(below[0])
+    c0, c1 = correlation[k - 1], correlation[k]
+    lag = (k - 1) + (c0 - math.exp(-1.0)) / (c0 - c1)
+    return std, float(lag * dt)
+
+
+def steer_disturbance_estimate(
+    twin: Twin, inputs: ReplayInputs, yaw_rate_residual: np.ndarray
+) -> tuple[float, float]:
+    """σ [rad] and τ [s] of the twin's unmodelled front lateral-force disturbance, as a
+    road-wheel angle (:func:`truthsim.twin.replay.steer_disturbance_of`), from the calibration
+    span's yaw-rate residual e_r (measured − twin) [rad/s]: each sample turned into the steer
+    angle that gives it in steady state, δ_e = e_r / G(u), with the linear single-track yaw
+    gain G(u) = u / (L + K u²) and understeer gradient K = M (b / C_f − a / C_r) / L
+    (Gillespie, *Fundamentals of Vehicle Dynamics*, eqs. 6-15 and 6-17), C_f, C_r the twin's
+    axle cornering stiffness at static load; then :func:`markov_error_of` of δ_e (samples
+    below 5 m/s left out)."""
+    vehicle = twin.vehicle
+    front, rear = twin.model().static_cornering_stiffness()
+    a, b, length = vehicle.cg_to_front_axle, vehicle.cg_to_rear_axle, vehicle.wheelbase
+    understeer = vehicle.mass * (b / front - a / rear) / length
+    speed = np.asarray(inputs.speed, dtype=float)
+    gain = speed / (length + understeer * speed**2)
+    steer = np.where(speed > 5.0, yaw_rate_residual / np.where(speed > 5.0, gain, 1.0), np.nan)
+    return markov_error_of(inputs.time, steer)
 
 
 def stiffness_scales_from_vehicle(twin: Twin) -> tuple[float, float]:
@@ -506,10 +639,16 @@ def vehicle_yaml(result: CalibrationResult, name: str, tyre_files: tuple[str, st
         data["two_track"]["downforce_front_share"] = round(t.downforce_front_share, 5)
     if e.roll_gradient != 0.0:
         data["two_track"]["roll_gradient_deg_per_g"] = round(math.degrees(e.roll_gradient), 5)
+    if t.replay_steer_disturbance_std_deg > 0.0:
+        data["two_track"]["replay_steer_disturbance_std_deg"] = round(
+            t.replay_steer_disturbance_std_deg, 5)  # fmt: skip
+        data["two_track"]["replay_steer_disturbance_time_s"] = round(
+            t.replay_steer_disturbance_time_s, 5)  # fmt: skip
     # white noise of the twin's sensors: the measured channels' own noise (module docstring)
     noise = {
         "gyro_noise_std_deg_s": math.degrees(result.noise[0]),
         "accelerometer_noise_std_m_s2": result.noise[1],
+        **(result.coloured_errors or {}),
     }
     data["sensors"] = sensors_section(e, noise)
     sources = dict(v.sources)
@@ -518,18 +657,54 @@ def vehicle_yaml(result: CalibrationResult, name: str, tyre_files: tuple[str, st
         for n, x, s in zip(result.names, result.values, result.standard_errors, strict=True)
     )
     if result.stiffness_scales is not None:
-        sources["tyre_stiffness"] = (
-            "truthsim calibrate --stiffness-from-vehicle: λKyα front {:.5g}, rear {:.5g} set so "
-            "that each axle's cornering stiffness at static load is cornering_stiffness_front "
-            "/ _rear above (not fitted)".format(*result.stiffness_scales)
+        sources["tyre_stiffness"] = "truthsim calibrate --stiffness-from-vehicle: " + (
+            stiffness_note(result)
         )
     sources["sensors"] = (
         "truthsim calibrate: biases, steer offset, lever arm and latency as fitted (or the "
         "vehicle's); white-noise levels = the calibration span's measured yaw rate and a_y "
         "minus their 0.21 s moving average (RMS)"
     )
+    if t.replay_steer_disturbance_std_deg > 0.0:
+        sources["replay_steer_disturbance"] = (
+            "truthsim calibrate --steer-disturbance: the calibration span's yaw-rate residual "
+            "as the steady-state steer angle that gives it, its 0.21 s moving average's RMS "
+            "and autocorrelation 1/e time"
+        )
+    if result.coloured_errors is not None:
+        sources["sensors"] += (
+            "; Gauss-Markov errors (--coloured-sensor-error) = the calibration residuals' "
+            "0.21 s moving average: its RMS and its autocorrelation's 1/e time"
+        )
     data["sources"] = sources
     return header + yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
+
+
+def stiffness_note(result: CalibrationResult) -> str:
+    """What ``--stiffness-from-vehicle`` did: the λKyα that give the vehicle's axle stiffness,
+    and, when a cornering_stiffness_factor_* was fitted, the resulting λKyα and stiffness."""
+    anchored = result.stiffness_scales
+    text = (
+        "λKyα front {:.5g}, rear {:.5g} set so that each axle's cornering stiffness at "
+        "static load is cornering_stiffness_front / _rear above"
+    ).format(*anchored)
+    fitted = {n: x for n, x in zip(result.names, result.values, strict=True)
+              if PARAMETERS[n].home == "tyre_factor"}  # fmt: skip
+    if not fitted:
+        return text + " (not fitted)"
+    v = result.vehicle
+    parts = []
+    for axle, reference, published in (
+        ("front", anchored[0], v.cornering_stiffness_front),
+        ("rear", anchored[1], v.cornering_stiffness_rear),
+    ):
+        factor = fitted.get(f"cornering_stiffness_factor_{axle}")
+        if factor is not None:
+            parts.append(
+                f"{axle} × {factor:.5g} fitted (λKyα {factor * reference:.5g}, "
+                f"{factor * published / 1000.0:.1f} kN/rad)"
+            )
+    return text + "; " + ", ".join(parts)
 
 
 def report_markdown(result: CalibrationResult, command: str) -> str:
@@ -538,11 +713,7 @@ def report_markdown(result: CalibrationResult, command: str) -> str:
              f"{result.truth_runs} truth runs, {result.seconds:.0f} s; scipy: {result.message}",
              ""]  # fmt: skip
     if result.stiffness_scales is not None:
-        lines += [
-            "λKyα front {:.5g}, rear {:.5g} from the vehicle's axle cornering stiffness "
-            "(--stiffness-from-vehicle; not fitted)".format(*result.stiffness_scales),
-            "",
-        ]
+        lines += ["--stiffness-from-vehicle: " + stiffness_note(result), ""]
     lines += ["| parameter | unit | initial | value | standard error |",
               "|---|---|---:|---:|---:|"]  # fmt: skip
     for row in result.table().itertuples():

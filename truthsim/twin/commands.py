@@ -109,6 +109,8 @@ def calibrate_to_file(
     name: str | None = None,
     command: str = "",
     stiffness_from_vehicle: bool = False,
+    coloured_sensor_error: bool = False,
+    steer_disturbance: bool = False,
 ) -> CalibrationResult:
     """Calibrate and write the vehicle file ``out`` (YAML), its two tyre files beside it
     (``<stem>_front.tir``, ``<stem>_rear.tir``) and the report ``<stem>.calibration.md``."""
@@ -125,7 +127,9 @@ def calibrate_to_file(
     if validate_from_s is not None or validate_to_s is not None:
         validation = inputs.span(validate_from_s, validate_to_s)
     result = calibrate(vehicle, span, names, validation=validation, loss=loss, start=start,
-                       stiffness_from_vehicle=stiffness_from_vehicle)  # fmt: skip
+                       stiffness_from_vehicle=stiffness_from_vehicle,
+                       coloured_sensor_error=coloured_sensor_error,
+                       steer_disturbance=steer_disturbance)  # fmt: skip
     stem = out.stem
     tyre_names = (f"{stem}_front.tir", f"{stem}_rear.tir")
     tyres = []
@@ -196,6 +200,8 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         to_s=args.to_s, validate_from_s=args.validate_from_s, validate_to_s=args.validate_to_s,
         start=_start_values(args.start), loss=args.loss, name=args.name, command=command,
         stiffness_from_vehicle=args.stiffness_from_vehicle,
+        coloured_sensor_error=args.coloured_sensor_error,
+        steer_disturbance=args.steer_disturbance,
     )  # fmt: skip
     print(result.table().to_string(index=False))
     for label, stats in (("calibration", result.fit), ("validation", result.validation)):
@@ -210,7 +216,7 @@ def cmd_transfer(args: argparse.Namespace) -> int:
 
     result = run_transfer(
         args.log, _vehicle(args.vehicle), args.channels, observers=args.observer,
-        from_s=args.from_s, to_s=args.to_s, out=args.out, force=args.force,
+        from_s=args.from_s, to_s=args.to_s, out=args.out, force=args.force, seed=args.seed,
     )  # fmt: skip
     print(result.table.to_string(index=False, float_format=lambda v: f"{v:.3f}"))
     print(f"Spearman rho of the beta RMSE ranking: {result.spearman:.2f}; written {args.out}")
