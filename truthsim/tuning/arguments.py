@@ -46,6 +46,10 @@ def add_command(
     p.add_argument("--measured-noise", action="store_true",
                    help="hold the measurement-noise settings (gyro, accelerometer) at the noise "
                    "measured on the tuning data (no truth), tune the rest")  # fmt: skip
+    p.add_argument("--horizon-s", type=finite_number, metavar="H",
+                   help="with innovation-likelihood: score the measurements H seconds apart, "
+                   "each predicted H s ahead by the filter updated only with the ones before "
+                   "(default: every sample's one-step prediction)")  # fmt: skip
     p.add_argument("--out", required=True, help="tuning folder (its storage: resumable)")
     p.add_argument("--force", action="store_true", help="write into --out even if truthsim "
                    "did not write it")  # fmt: skip
@@ -70,7 +74,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
             trials=args.trials, seed=args.seed, vehicle=args.vehicle, channels=args.channels,
             from_s=args.from_s, to_s=args.to_s, settings=held, workers=args.workers,
             blocks=args.blocks, block_score=args.block_score,
-            measured_noise=args.measured_noise, force=args.force,
+            measured_noise=args.measured_noise, horizon_s=args.horizon_s, force=args.force,
             command=command,
             progress=lambda done, _total, label: progress.update(done, label),
         )  # fmt: skip

@@ -45,12 +45,22 @@ class TuningCase:
     truth: dict[str, np.ndarray]
     prepared: PreparedLog | None = None
     log: pd.DataFrame | None = None
+    #: (n,) bools, False at the samples of a simulated ``log`` whose measurements the
+    #: observer does not get (:func:`updates_every`); None: every sample is measured
+    measured: np.ndarray | None = None
 
     def run(self, observer: Observer) -> ObserverRun:
         """The observer's run on this case (the compiled loop where it has one)."""
         if self.prepared is not None:
             return run_with_gaps(observer, self.prepared)
-        return observer.run(self.log)
+        return observer.run(self.log, measured=self.measured)
+
+    @property
+    def time_step(self) -> float:
+        """The case's sample interval [s] (the median one of a simulated log)."""
+        if self.prepared is not None:
+            return float(self.prepared.time_step)
+        return float(np.median(np.diff(self.log[signal_names.TIME].to_numpy(dtype=float))))
 
     @property
     def has_sideslip_truth(self) -> bool:
@@ -123,6 +133,35 @@ def suite_cases(
                 )  # fmt: skip
             )
     return cases
+
+
+def updates_every(case: TuningCase, every: int, phase: int = 0) -> TuningCase:
+    """The case with the measurements of only every ``every``-th sample, from sample
+    ``phase`` on (counted from the case's first sample), the others predicted to and not
+    updated, as inside a short gap (:meth:`observers.base.Observer.run` with ``measured``).
+    Each update's innovation is then the prediction of the measurement ``every`` samples
+    ahead of the previous update, and its covariance the filter's own predicted one: the
+    horizon of ``innovation-likelihood --horizon-s`` (:mod:`truthsim.tuning.objectives`).
+    A sample the filter restarts at (after a long gap) keeps its measurement; samples that
+    carried none still carry none. ``every`` = 1 (and ``phase`` 0) is the case itself."""
+    if not (isinstance(every, int) and every >= 1 and isinstance(phase, int)
+            and 0 <= phase < every):  # fmt: skip
+        raise ValueError(f"updates_every: every = {every!r}, phase = {phase!r}: expected "
+                         "integers with 0 <= phase < every")  # fmt: skip
+    if every == 1:
+        return case
+    name = f"{case.name}, an update every {every} samples from sample {phase}"
+    if case.prepared is not None:
+        from observers.logs.resample import PREDICTED, REINITIALISED
+
+        marks = case.prepared.gap_marks.copy()
+        index = np.arange(marks.size)
+        marks[(index % every != phase) & (marks != REINITIALISED)] = PREDICTED
+        prepared = dataclasses.replace(case.prepared, gap_marks=marks)
+        return dataclasses.replace(case, name=name, prepared=prepared)
+    measured = np.ones(len(case.log), dtype=bool) if case.measured is None else case.measured
+    keep = np.arange(measured.size) % every == phase
+    return dataclasses.replace(case, name=name, measured=measured & keep)
 
 
 def require_sideslip_truth(cases: list[TuningCase], source: str) -> None:

@@ -109,6 +109,7 @@ def finish(
     header = [
         f"{job.observer} settings tuned by truthsim tune ({job.objective}"
         + (f" over {job.blocks} blocks, {_block_label(job)}" if job.blocks != 1 else "")
+        + (f", horizon {job.horizon_s:g} s" if job.horizon_s is not None else "")
         + f", {len(trials)} trials, seed {job.seed})",
         f"on {source}{span}",
         f"best {job.objective} {best.value:.6g} {goal.unit} (trial {best.number}); defaults "
@@ -142,6 +143,8 @@ def _command_line(job: Any, on, from_s, to_s) -> str:
         words += ["--to-s", f"{to_s:g}"]
     if job.blocks != 1:
         words += ["--blocks", str(job.blocks)]
+    if job.horizon_s is not None:
+        words += ["--horizon-s", f"{job.horizon_s:g}"]
     for key, value in job.held.items():
         words += ["--set", f"{key}={value}"]
     return shlex.join(words)

@@ -73,6 +73,7 @@ from truthsim.tuning.data import (
     measured_noise_settings,
     require_sideslip_truth,
     suite_cases,
+    updates_every,
 )
 from truthsim.tuning.objectives import (
     BLOCK_SCORES,
@@ -98,6 +99,11 @@ OUTPUTS = (STORAGE, LOCK, BEST, TRIALS, FIGURE)
 STARTUP_TRIALS = 10
 #: the most blocks a run may be cut into (--blocks)
 MAX_BLOCKS = 100
+#: the longest prediction horizon of ``--horizon-s`` [s]
+MAX_HORIZON_S = 10.0
+#: the decimated runs of ``--horizon-s``: this many, their first updates spread evenly over
+#: one horizon (docs/guide/tuning.md, "Tuning without truth")
+HORIZON_PHASES = 4
 
 
 def require_optuna() -> Any:
@@ -127,8 +133,12 @@ class _Job:
     trials: int
     folder: str
     blocks: int = 1
-    #: worst-regret: the defaults' per-block values, one tuple per case (None: mean-spread)
+    #: worst-regret: the defaults' per-block values, one tuple per scored run
+    #: (:func:`scored_runs`, over the cases in order; None: mean-spread)
     baseline: tuple[tuple[float, ...], ...] | None = None
+    #: ``--horizon-s``: the objective scores runs with an update every this many seconds
+    #: (:func:`horizon_cases`); None: every sample's update
+    horizon_s: float | None = None
 
 
 def _seed_of(seed: int, number: int) -> int:
@@ -136,24 +146,65 @@ def _seed_of(seed: int, number: int) -> int:
     return int(np.random.SeedSequence([seed, number]).generate_state(1)[0])
 
 
+def horizon_cases(case: TuningCase, horizon_s: float | None) -> list[TuningCase]:
+    """The runs ``--horizon-s`` scores on a case: :data:`HORIZON_PHASES` copies of it with
+    an update every h = round(horizon_s / Δt) samples (at least 1), the first update of
+    copy j at sample j·h // HORIZON_PHASES (:func:`truthsim.tuning.data.updates_every`);
+    fewer copies when h is smaller. None: the case itself."""
+    if horizon_s is None:
+        return [case]
+    every = max(1, round(horizon_s / case.time_step))
+    phases = sorted({j * every // HORIZON_PHASES for j in range(HORIZON_PHASES)})
+    return [updates_every(case, every, phase) for phase in phases]
+
+
+def scored_runs(
+    job: _Job, case: TuningCase, observer: Any
+) -> tuple[list[tuple[TuningCase, Any]], str]:
+    """The observer's runs the objective scores on ``case`` (:func:`horizon_cases`), with
+    "" or the reason of a failure: the run over every sample of the case diverged (the run
+    a user gets), or one of the scored runs did."""
+    run = case.run(observer)
+    divergence = find_divergence(run, case.vehicle)
+    if divergence is not None:
+        return [], f"diverged on {case.name}: {divergence}"
+    if job.horizon_s is None:
+        return [(case, run)], ""
+    runs = []
+    for scored in horizon_cases(case, job.horizon_s):
+        run = scored.run(observer)
+        divergence = find_divergence(run, case.vehicle)
+        if divergence is not None:
+            return [], f"diverged on {scored.name}: {divergence}"
+        runs.append((scored, run))
+    return runs, ""
+
+
 def evaluate(job: _Job, values: Mapping[str, float]) -> tuple[float, str, dict[str, float]]:
-    """(objective, failure reason or "", value per case) of one set of tuned values."""
+    """(objective, failure reason or "", value per case) of one set of tuned values; a
+    case's value is the mean over its scored runs (:func:`scored_runs`)."""
     observer_class = get_observer(job.observer)
     objective = get_objective(job.objective)
     settings = settings_with(observer_class.Settings, values, job.held)
     metric_settings = MetricSettings(adaptation_window=job.adaptation_window)
     per_case = {}
-    for number, case in enumerate(job.cases):
+    number = 0  # the scored run's place in job.baseline
+    for case in job.cases:
         try:
             observer = observer_class.from_settings(case.vehicle, settings)
         except ObserverSettingsError as exc:
             return math.nan, f"settings refused: {exc}", per_case
-        run = case.run(observer)
-        divergence = find_divergence(run, case.vehicle)
-        if divergence is not None:
-            return math.nan, f"diverged on {case.name}: {divergence}", per_case
-        baseline = None if job.baseline is None else np.array(job.baseline[number])
-        value = block_score(objective, run, case.truth, metric_settings, job.blocks, baseline)
+        runs, failure = scored_runs(job, case, observer)
+        if failure:
+            return math.nan, failure, per_case
+        case_values = []
+        for scored, run in runs:
+            baseline = None if job.baseline is None else np.array(job.baseline[number])
+            number += 1
+            case_values.append(
+                block_score(objective, run, scored.truth, metric_settings, job.blocks, baseline)
+            )
+        value = float(np.mean(case_values))
         if not math.isfinite(value):
             return math.nan, f"objective not finite on {case.name}", per_case
         per_case[case.name] = value
@@ -271,6 +322,7 @@ def tune(
     blocks: int = 1,
     block_score: str = "mean-spread",
     measured_noise: bool = False,
+    horizon_s: float | None = None,
     force: bool = False,
     progress: Callable[[int, int, str], None] | None = None,
     command: str | None = None,
@@ -281,7 +333,9 @@ def tune(
     contiguous blocks of each run (1: over the whole run), or (``block_score`` =
     ``"worst-regret"``) its largest per-block loss against the defaults; ``measured_noise``:
     the measurement-noise settings held at the noise measured on the tuning data
-    (:func:`truthsim.tuning.data.measured_noise_settings`);
+    (:func:`truthsim.tuning.data.measured_noise_settings`); ``horizon_s``: with
+    ``innovation-likelihood``, the likelihood of the measurements ``horizon_s`` seconds
+    apart, each predicted that far ahead (:func:`horizon_cases`; None: every sample's);
     ``progress(done, total, label)`` after each finished trial; ``command``: the command
     line for the settings file's header (default: this call as a ``truthsim tune`` line)."""
     from truthsim.output.files import prepare_output_folder
@@ -304,6 +358,7 @@ def tune(
         )
     observer_class = get_observer(observer)
     goal = get_objective(objective)
+    check_horizon(horizon_s, objective)
     held = dict(settings or {})
     _space_of(observer_class, held, measured_noise)
     is_suite = _is_suite(on)
@@ -334,6 +389,8 @@ def tune(
         identity["blocks"] = f"{blocks} {block_score}"
     if measured_noise:  # the measured values join the held settings once the data are read
         identity["measured noise"] = "yes"
+    if horizon_s is not None:
+        identity["horizon_s"] = repr(float(horizon_s))
     folder = Path(os.path.abspath(out))
     from truthsim.output.files import check_output_folder
 
@@ -356,7 +413,7 @@ def tune(
     if goal.needs_truth:
         require_sideslip_truth(cases, source)
     job = _Job(observer, space, held, objective, tuple(cases), window, seed, trials, str(folder),
-               blocks)  # fmt: skip
+               blocks, horizon_s=None if horizon_s is None else float(horizon_s))  # fmt: skip
     if blocks != 1 and block_score == "worst-regret":
         job = dataclasses.replace(job, baseline=_default_blocks(job, goal))
     prepare_output_folder(folder, kind="tune", files=OUTPUTS, force=force, inputs=inputs)
@@ -367,20 +424,38 @@ def tune(
 
 
 def _default_blocks(job: _Job, goal: Objective) -> tuple[tuple[float, ...], ...]:
-    """The defaults' (and held settings') objective on each block of each case; NaN where
-    they fail (worst-regret's baseline, :func:`truthsim.tuning.objectives.worst_regret`)."""
+    """The defaults' (and held settings') objective on each block of each scored run
+    (:func:`scored_runs`); NaN where they fail (worst-regret's baseline,
+    :func:`truthsim.tuning.objectives.worst_regret`)."""
     observer_class = get_observer(job.observer)
     settings = settings_with(observer_class.Settings, {}, job.held)
     metric_settings = MetricSettings(adaptation_window=job.adaptation_window)
     found = []
     for case in job.cases:
-        run = case.run(observer_class.from_settings(case.vehicle, settings))
-        if find_divergence(run, case.vehicle) is not None:
-            found.append((math.nan,) * job.blocks)
+        runs, failure = scored_runs(job, case, observer_class.from_settings(case.vehicle, settings))
+        if failure:
+            found += [(math.nan,) * job.blocks] * len(horizon_cases(case, job.horizon_s))
             continue
-        values = block_values(goal, run, case.truth, metric_settings, job.blocks)
-        found.append(tuple(float(v) for v in values))
+        for scored, run in runs:
+            values = block_values(goal, run, scored.truth, metric_settings, job.blocks)
+            found.append(tuple(float(v) for v in values))
     return tuple(found)
+
+
+def check_horizon(horizon_s: float | None, objective: str) -> None:
+    """ConfigError unless ``horizon_s`` is None or a number in (0, MAX_HORIZON_S] seconds
+    given with ``innovation-likelihood``."""
+    if horizon_s is None:
+        return
+    if objective != "innovation-likelihood":
+        raise ConfigError(
+            f"--horizon-s: applies to --objective innovation-likelihood, not {objective!r}"
+        )
+    if not (isinstance(horizon_s, int | float) and not isinstance(horizon_s, bool)
+            and 0 < horizon_s <= MAX_HORIZON_S):  # fmt: skip
+        raise ConfigError(
+            f"--horizon-s {horizon_s!r}: expected a number of seconds in (0, {MAX_HORIZON_S:g}]"
+        )
 
 
 def _space_of(
@@ -517,20 +592,24 @@ def score_settings(
     from_s: float | None = None,
     to_s: float | None = None,
     objective: str = "beta-rmse",
+    horizon_s: float | None = None,
 ) -> float:
     """The objective of ``observer`` at ``settings`` on the span of a log (what a trial
-    computes, without a study): e.g. the β RMSE of tuned settings on a held-out span.
-    ConfigError when the run fails (the reason of a failed trial)."""
+    computes, without a study): e.g. the β RMSE of tuned settings on a held-out span;
+    ``horizon_s`` as :func:`tune` takes it. ConfigError when the run fails (the reason of a
+    failed trial)."""
     from truthsim.vehicle import load_vehicle
 
     observer_class = get_observer(observer)
     goal = get_objective(objective)
+    check_horizon(horizon_s, objective)
     held = dict(settings or {})
     base = observer_class.from_settings(load_vehicle(vehicle).single_track(), held)
     case = log_case(log, base, channels, from_s, to_s)
     if goal.needs_truth:
         require_sideslip_truth([case], str(log))
-    job = _Job(observer, (), held, objective, (case,), MetricSettings().adaptation_window, 0, 1, "")
+    job = _Job(observer, (), held, objective, (case,), MetricSettings().adaptation_window, 0, 1, "",
+               horizon_s=None if horizon_s is None else float(horizon_s))  # fmt: skip
     value, failure, _ = evaluate(job, {})
     if failure:
         raise ConfigError(f"{observer} on {case.name}: {failure}")
