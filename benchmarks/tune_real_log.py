@@ -41,7 +41,7 @@ OBJECTIVES = ("beta-rmse", "innovation-likelihood")
 #: the tuning method of each objective, chosen on the first half alone (docs/guide/tuning.md)
 METHOD = {
     "beta-rmse": ["--blocks", "5", "--block-score", "worst-regret"],
-    "innovation-likelihood": ["--blocks", "5", "--block-score", "worst-regret"],
+    "innovation-likelihood": ["--horizon-s", "3"],
 }
 TUNED = ROOT / "benchmarks" / "suites" / "tuned"
 
@@ -76,6 +76,11 @@ def main() -> int:
     parser.add_argument("--trials", type=int, default=100)
     parser.add_argument("--work", default="truthsim-tunings", help="the tuning folders")
     parser.add_argument(
+        "--objective", action="append", choices=OBJECTIVES, dest="objectives",
+        help="tune for this objective only (repeatable; default: both); the other's "
+        "committed settings file is scored",
+    )  # fmt: skip
+    parser.add_argument(
         "--score-only", action="store_true",
         help="no tuning: score the settings files in benchmarks/suites/tuned (both halves, "
         "β RMSE, innovation likelihood and NIS consistency)",
@@ -102,6 +107,11 @@ def main() -> int:
         common = {"vehicle": VEHICLE, "channels": ROOT / CHANNELS, **second}
         scores["defaults"] = score_settings(observer, ROOT / LOG, **common)
         for objective in OBJECTIVES:
+            if objective not in (args.objectives or OBJECTIVES):
+                settings = read_settings_file(TUNED / f"{observer}.{objective}.yaml")
+                scores[objective] = score_settings(observer, ROOT / LOG, settings=settings,
+                                                   **common)  # fmt: skip
+                continue
             out = work / f"{observer}.{objective}"
             command = tune_command(observer, objective, args.trials, out)
             started = time.perf_counter()

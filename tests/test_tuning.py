@@ -475,7 +475,7 @@ def test_the_committed_tuned_files_are_settings_of_their_observers():
         assert "FIRST HALF" in text and f"--objective {objective}" in text, path.name
         assert "--from-s 149.99 --to-s 274.99" in text, path.name  # the leaderboard's half
         method = {"beta-rmse": "--blocks 5 --block-score worst-regret",
-                  "innovation-likelihood": "--measured-noise"}[objective]  # fmt: skip
+                  "innovation-likelihood": "--horizon-s 3"}[objective]  # fmt: skip
         assert method in text, path.name
         get_observer(observer).from_settings(vehicle, read_settings_file(path))
     tuned = {path.name.split(".")[0] for path in files}

@@ -192,3 +192,33 @@ def test_a_bad_horizon_is_one_line(horizon, objective, message):
 def test_updates_every_refuses_a_phase_outside_the_horizon():
     with pytest.raises(ValueError, match="0 <= phase < every"):
         updates_every(simulated_case(n=20), 5, 5)
+
+
+@pytest.mark.slow
+def test_a_horizon_tuning_is_reproducible_for_a_seed_and_its_folder_remembers_it(tmp_path):
+    import truthsim
+    from observers.logs.tables import with_truth
+    from truthsim.tuning import score_settings, tune
+
+    truth = truthsim.simulate("sine-passing", speed_kph=80, seed=1)
+    path = tmp_path / "log.csv"
+    with_truth(truthsim.measure(truth, seed=1), truth).to_csv(path, index=False)
+    options = {"objective": "innovation-likelihood", "trials": 4, "seed": 2,
+               "vehicle": "paper-sedan", "horizon_s": 0.5}  # fmt: skip
+    first = tune("fixed-ekf", path, out=tmp_path / "a", **options)
+    again = tune("fixed-ekf", path, out=tmp_path / "b", **options)
+    columns = ["trial", "state", "objective"]
+    pd.testing.assert_frame_equal(first.frame()[columns], again.frame()[columns])
+    assert first.best.value <= first.default_value
+    # the best trial's value is what score_settings gives for its settings at that horizon
+    value = score_settings("fixed-ekf", path, vehicle="paper-sedan", settings=first.best_settings,
+                           objective="innovation-likelihood", horizon_s=0.5)  # fmt: skip
+    assert value == pytest.approx(first.best.value, rel=1e-9)
+    plain = score_settings("fixed-ekf", path, vehicle="paper-sedan", settings=first.best_settings,
+                           objective="innovation-likelihood")  # fmt: skip
+    assert plain != pytest.approx(value)
+    header = (tmp_path / "a" / "best-settings.yaml").read_text()
+    assert "horizon 0.5 s" in header
+    # another horizon is another tuning
+    with pytest.raises(ConfigError, match="horizon_s"):
+        tune("fixed-ekf", path, out=tmp_path / "a", **{**options, "horizon_s": 1.0})

@@ -162,22 +162,17 @@ def scored_runs(
     job: _Job, case: TuningCase, observer: Any
 ) -> tuple[list[tuple[TuningCase, Any]], str]:
     """The observer's runs the objective scores on ``case`` (:func:`horizon_cases`), with
-    "" or the reason of a failure: the run over every sample of the case diverged (the run
-    a user gets), or one of the scored runs did."""
+    "" or the reason of a failure: the run over every sample of the case (the run a user
+    gets) diverged. The decimated runs of a horizon are not checked for divergence (the
+    check costs more than the run): one that went wrong scores badly or not at all (NaN: a
+    failed trial)."""
     run = case.run(observer)
     divergence = find_divergence(run, case.vehicle)
     if divergence is not None:
         return [], f"diverged on {case.name}: {divergence}"
     if job.horizon_s is None:
         return [(case, run)], ""
-    runs = []
-    for scored in horizon_cases(case, job.horizon_s):
-        run = scored.run(observer)
-        divergence = find_divergence(run, case.vehicle)
-        if divergence is not None:
-            return [], f"diverged on {scored.name}: {divergence}"
-        runs.append((scored, run))
-    return runs, ""
+    return [(scored, scored.run(observer)) for scored in horizon_cases(case, job.horizon_s)], ""
 
 
 def evaluate(job: _Job, values: Mapping[str, float]) -> tuple[float, str, dict[str, float]]:
