@@ -138,24 +138,27 @@ def main() -> int:
 
 
 def score_only(observers: list[str]) -> int:
-    """The table of every settings file on both halves, each objective, and the second
-    half's β RMSE summary."""
+    """The table of every settings file on both halves, each objective (the likelihood also
+    at the horizon of :data:`METHOD`), and the second half's β RMSE summary."""
     from truthsim.config import read_settings_file
     from truthsim.errors import ConfigError
     from truthsim.tuning import score_settings
 
     def score(observer: str, settings: dict, span: tuple[float, float], objective: str) -> float:
+        objective, _, horizon = objective.partition(" --horizon-s ")
         try:
             return score_settings(
                 observer, ROOT / LOG, vehicle=VEHICLE, channels=ROOT / CHANNELS,
                 settings=settings, from_s=span[0], to_s=span[1], objective=objective,
+                horizon_s=float(horizon) if horizon else None,
             )  # fmt: skip
         except ConfigError:  # the run diverged: no score
             return math.nan
 
     halves = {"first": (float(FIRST_HALF[0]), float(FIRST_HALF[1])), "second": SECOND_HALF}
     summary = []
-    objectives = ("beta-rmse", "innovation-likelihood", "nis-consistency")
+    objectives = ("beta-rmse", "innovation-likelihood", "innovation-likelihood --horizon-s 3",
+                  "nis-consistency")  # fmt: skip
     print("| observer | settings | " + " | ".join(
         f"{o}, {h} half" for h in halves for o in objectives) + " |")  # fmt: skip
     print("|---|---|" + "---:|" * (len(halves) * len(objectives)))

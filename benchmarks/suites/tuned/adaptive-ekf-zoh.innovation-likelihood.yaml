@@ -1,11 +1,11 @@
 # Tuned on the FIRST HALF of the shared real log only (t = 149.99-274.99 s of examples/real-log/data/stanford_track_20140222_part1.csv);
 # scored on the second half in docs/guide/tuning.md (python benchmarks/tune_real_log.py).
-# adaptive-ekf-zoh settings tuned by truthsim tune (innovation-likelihood, 100 trials, seed 1)
+# adaptive-ekf-zoh settings tuned by truthsim tune (innovation-likelihood, horizon 3 s, 100 trials, seed 1)
 # on examples/real-log/data/stanford_track_20140222_part1.csv, span t = 149.99 to 274.99 s
-# best innovation-likelihood -7.35326 - (trial 97); defaults -3.43962
-# command: truthsim tune adaptive-ekf-zoh --on examples/real-log/data/stanford_track_20140222_part1.csv --channels examples/real-log/stanford-track.channels.yaml --vehicle stanford-track-car --trials 100 --seed 1 --objective innovation-likelihood --from-s 149.99 --to-s 274.99 --measured-noise --workers 1 --quiet --out truthsim-tunings/adaptive-ekf-zoh.innovation-likelihood
-steer_noise_std_deg: 6.58624734
-stiffness_noise_std: 1491.164366
-gyro_noise_std_deg_s: 0.4247089537
-accelerometer_noise_std: 1.091823337
-initial_stiffness_std_fraction: 0.07221441725
+# best innovation-likelihood -3.72618 - (trial 83); defaults 2.52498
+# command: truthsim tune adaptive-ekf-zoh --on examples/real-log/data/stanford_track_20140222_part1.csv --channels examples/real-log/stanford-track.channels.yaml --vehicle stanford-track-car --trials 100 --seed 1 --objective innovation-likelihood --from-s 149.99 --to-s 274.99 --horizon-s 3 --quiet --out truthsim-tunings/adaptive-ekf-zoh.innovation-likelihood
+steer_noise_std_deg: 0.01680723306
+stiffness_noise_std: 150.4167721
+gyro_noise_std_deg_s: 2.324418061
+accelerometer_noise_std: 1.265447398
+initial_stiffness_std_fraction: 0.06548451813
