@@ -2,6 +2,7 @@
 the second half (docs/guide/tuning.md, "On the real log").
 
     python benchmarks/tune_real_log.py [--trials 100] [--work DIR] [OBSERVER ...]
+    python benchmarks/tune_real_log.py --objective innovation-likelihood [OBSERVER ...]
     python benchmarks/tune_real_log.py --score-only [OBSERVER ...]   # the committed files
 
 The log (``examples/real-log/data/stanford_track_20140222_part1.csv``) spans t = 149.99 to
@@ -12,7 +13,7 @@ is scored after its first second.
 
 For each observer, two ``truthsim tune`` commands on the first half (``beta-rmse``, against
 the log's INS sideslip; ``innovation-likelihood``, no truth), each with the method's options
-(:data:`METHOD`, docs/guide/tuning.md "Tuning that generalises"), each timed, then the β RMSE
+(:data:`METHOD`, docs/guide/tuning.md "On the real log"), each timed, then the β RMSE
 on the second half at the defaults and at both tuned settings. The tuned settings files are
 copied to ``benchmarks/suites/tuned/OBSERVER.OBJECTIVE.yaml`` with their command in the
 header. Prints the table (Markdown) and the timings. One core per tuning.

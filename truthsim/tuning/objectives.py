@@ -25,6 +25,11 @@ innovation and S_k its covariance at update k (p measurements), NIS_k = ν_kᵀ 
 
 A mean over a suite's runs (:mod:`truthsim.tuning.study`) is the plain mean of these.
 
+With ``--horizon-s H`` the ``innovation-likelihood`` is computed, as above, on runs that get
+the measurements of only every h-th sample (:func:`truthsim.tuning.study.horizon_cases`): each
+update's ν and S are then the prediction h samples ahead and its covariance, and L is the
+likelihood of the measurements H apart (docs/guide/tuning.md, "The prediction horizon").
+
 Blocks (``--blocks K``): :func:`block_masks` cuts a run's scored samples into K contiguous
 blocks; :func:`block_score` makes one number of the objective on each, their
 :func:`mean_plus_spread` or their :func:`worst_regret` against the defaults' values.

@@ -2,7 +2,8 @@
 
     truthsim tune OBSERVER --on SUITE|LOG [--channels MAP] [--vehicle V] --trials N --seed S
                   --objective beta-rmse|innovation-likelihood|nis-consistency
-                  [--from-s A --to-s B] [--set KEY=VALUE ...] [--workers K] --out DIR
+                  [--from-s A --to-s B] [--set KEY=VALUE ...] [--workers K]
+                  [--blocks K] [--measured-noise] [--horizon-s H] --out DIR
 
 The search space is the observer's own declaration (:func:`observers.base.search_space`):
 every setting marked ``tune=...`` with its range and scale; settings given with ``--set``
@@ -25,7 +26,10 @@ trial's value is their mean plus spread or (``--block-score worst-regret``) its 
 against the defaults' value on the same block, the defaults run once before the first trial
 (:mod:`truthsim.tuning.objectives`, docs/guide/tuning.md "Blocks"). ``--measured-noise``
 holds the gyro and accelerometer noise at the tuning data's own measured noise
-(:func:`truthsim.tuning.data.measured_noise_settings`).
+(:func:`truthsim.tuning.data.measured_noise_settings`). ``--horizon-s H`` (with
+``innovation-likelihood``) scores the measurements H apart, each predicted H ahead by the
+filter updated only with the ones before (:func:`horizon_cases`; docs/guide/tuning.md, "The
+prediction horizon").
 
 Reproducibility: the sampler of trial n is seeded by (S, n), so with ``--workers 1`` a seed
 gives the same trials, and a run interrupted and resumed gives the trials an uninterrupted
