@@ -2,6 +2,7 @@
 the second half (docs/guide/tuning.md, "On the real log").
 
     python benchmarks/tune_real_log.py [--trials 100] [--work DIR] [OBSERVER ...]
+    python benchmarks/tune_real_log.py --objective innovation-likelihood [OBSERVER ...]
     python benchmarks/tune_real_log.py --score-only [OBSERVER ...]   # the committed files
 
 The log (``examples/real-log/data/stanford_track_20140222_part1.csv``) spans t = 149.99 to
@@ -12,7 +13,7 @@ is scored after its first second.
 
 For each observer, two ``truthsim tune`` commands on the first half (``beta-rmse``, against
 the log's INS sideslip; ``innovation-likelihood``, no truth), each with the method's options
-(:data:`METHOD`, docs/guide/tuning.md "Tuning that generalises"), each timed, then the β RMSE
+(:data:`METHOD`, docs/guide/tuning.md "On the real log"), each timed, then the β RMSE
 on the second half at the defaults and at both tuned settings. The tuned settings files are
 copied to ``benchmarks/suites/tuned/OBSERVER.OBJECTIVE.yaml`` with their command in the
 header. Prints the table (Markdown) and the timings. One core per tuning.
@@ -41,7 +42,7 @@ OBJECTIVES = ("beta-rmse", "innovation-likelihood")
 #: the tuning method of each objective, chosen on the first half alone (docs/guide/tuning.md)
 METHOD = {
     "beta-rmse": ["--blocks", "5", "--block-score", "worst-regret"],
-    "innovation-likelihood": ["--blocks", "5", "--block-score", "worst-regret"],
+    "innovation-likelihood": ["--horizon-s", "3"],
 }
 TUNED = ROOT / "benchmarks" / "suites" / "tuned"
 
@@ -76,6 +77,11 @@ def main() -> int:
     parser.add_argument("--trials", type=int, default=100)
     parser.add_argument("--work", default="truthsim-tunings", help="the tuning folders")
     parser.add_argument(
+        "--objective", action="append", choices=OBJECTIVES, dest="objectives",
+        help="tune for this objective only (repeatable; default: both); the other's "
+        "committed settings file is scored",
+    )  # fmt: skip
+    parser.add_argument(
         "--score-only", action="store_true",
         help="no tuning: score the settings files in benchmarks/suites/tuned (both halves, "
         "β RMSE, innovation likelihood and NIS consistency)",
@@ -102,6 +108,11 @@ def main() -> int:
         common = {"vehicle": VEHICLE, "channels": ROOT / CHANNELS, **second}
         scores["defaults"] = score_settings(observer, ROOT / LOG, **common)
         for objective in OBJECTIVES:
+            if objective not in (args.objectives or OBJECTIVES):
+                settings = read_settings_file(TUNED / f"{observer}.{objective}.yaml")
+                scores[objective] = score_settings(observer, ROOT / LOG, settings=settings,
+                                                   **common)  # fmt: skip
+                continue
             out = work / f"{observer}.{objective}"
             command = tune_command(observer, objective, args.trials, out)
             started = time.perf_counter()
@@ -128,24 +139,27 @@ def main() -> int:
 
 
 def score_only(observers: list[str]) -> int:
-    """The table of every settings file on both halves, each objective, and the second
-    half's β RMSE summary."""
+    """The table of every settings file on both halves, each objective (the likelihood also
+    at the horizon of :data:`METHOD`), and the second half's β RMSE summary."""
     from truthsim.config import read_settings_file
     from truthsim.errors import ConfigError
     from truthsim.tuning import score_settings
 
     def score(observer: str, settings: dict, span: tuple[float, float], objective: str) -> float:
+        objective, _, horizon = objective.partition(" --horizon-s ")
         try:
             return score_settings(
                 observer, ROOT / LOG, vehicle=VEHICLE, channels=ROOT / CHANNELS,
                 settings=settings, from_s=span[0], to_s=span[1], objective=objective,
+                horizon_s=float(horizon) if horizon else None,
             )  # fmt: skip
         except ConfigError:  # the run diverged: no score
             return math.nan
 
     halves = {"first": (float(FIRST_HALF[0]), float(FIRST_HALF[1])), "second": SECOND_HALF}
     summary = []
-    objectives = ("beta-rmse", "innovation-likelihood", "nis-consistency")
+    objectives = ("beta-rmse", "innovation-likelihood", "innovation-likelihood --horizon-s 3",
+                  "nis-consistency")  # fmt: skip
     print("| observer | settings | " + " | ".join(
         f"{o}, {h} half" for h in halves for o in objectives) + " |")  # fmt: skip
     print("|---|---|" + "---:|" * (len(halves) * len(objectives)))
