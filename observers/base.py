@@ -292,7 +292,15 @@ class ObserverRun:
 
     def normalised_innovation_squared(self) -> np.ndarray:
         """NIS_k = ν_kᵀ S_k⁻¹ ν_k (NaN where no update was made, and everywhere for an
-        observer without measurements, such as ``learned-sideslip``)."""
+        observer without measurements, such as ``learned-sideslip``). Computed once per run
+        (a run's arrays are not changed after it is made; an hour-long run's NIS is asked
+        for by the divergence check, the metrics, the consistency summary and the CSV);
+        each call returns a copy."""
+        if "_nis" not in self.__dict__:
+            object.__setattr__(self, "_nis", self._compute_nis())  # a frozen dataclass
+        return self.__dict__["_nis"].copy()
+
+    def _compute_nis(self) -> np.ndarray:
         nis = np.full(self.time.size, np.nan)
         done = self.updated
         if np.any(done) and self.innovations.shape[1] > 0:

@@ -222,6 +222,73 @@ def test_a_log_shorter_than_the_nis_window_has_no_nis_rule():
     assert NIS_FACTOR * nis_band(2, 500)[1] == pytest.approx(_THRESHOLD, rel=1e-3)
 
 
+# --- rule 3: the compiled screen passes only what the numpy rule passes -------------------
+def _covariance_cases(seed: int, rows: int = 400, m: int = 5) -> np.ndarray:
+    """Random covariances (n, m, m) with broken rows of every kind of rule 3, and rows too
+    close to call (a correlation of 1 − 1e-12, a smallest eigenvalue at m² ε)."""
+    rng = np.random.default_rng(seed)
+    factors = rng.normal(size=(rows, m, m)) * rng.uniform(1e-4, 1e4, size=(rows, 1, m))
+    P = factors @ factors.transpose(0, 2, 1)
+    kinds = rng.integers(0, 9, size=rows)
+    for k in np.flatnonzero(kinds == 1):
+        P[k, rng.integers(m), rng.integers(m)] = rng.choice([np.nan, np.inf, -np.inf])
+    for k in np.flatnonzero(kinds == 2):
+        P[k, 1, 1] = -1e-12
+    for k in np.flatnonzero(kinds == 3):  # a held state: zero row and column
+        P[k, 2, :] = P[k, :, 2] = 0.0
+    for k in np.flatnonzero(kinds == 4):  # held, but a covariance left
+        P[k, 2, :] = P[k, :, 2] = 0.0
+        P[k, 2, 3] = P[k, 3, 2] = 1e-20
+    for k in np.flatnonzero(kinds == 5):  # two states almost perfectly correlated
+        P[k, 1, :] = P[k, 0, :] * (1 + 1e-12)
+        P[k, :, 1] = P[k, 1, :]
+        P[k, 1, 1] = P[k, 0, 0] * (1 + 1e-12) ** 2
+    for k in np.flatnonzero(kinds == 6):  # the smallest eigenvalue near m² ε, either side
+        values, vectors = np.linalg.eigh(P[k])
+        values[0] = values[-1] * m * m * np.finfo(float).eps * rng.uniform(0.5, 2.0)
+        P[k] = (vectors * values) @ vectors.T
+    for k in np.flatnonzero(kinds == 7):  # indefinite
+        P[k, 0, 1] = P[k, 1, 0] = 3 * math.sqrt(P[k, 0, 0] * P[k, 1, 1])
+    return P
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_compiled_covariance_screen_judges_as_the_numpy_rule(seed, monkeypatch):
+    from observers.truth_free import divergence
+    from observers.truth_free.covariance_screen import PIVOT_MARGIN, first_doubtful_row
+
+    P = _covariance_cases(seed)
+    shift = 25 * np.finfo(float).eps
+    screened = [first_doubtful_row(P[k : k + 1], shift, PIVOT_MARGIN) < 0 for k in range(len(P))]
+    numpy_passes = [divergence._bad_covariance_in(P[k : k + 1], 5) is None for k in range(len(P))]
+    for k in range(len(P)):  # a row the screen passes, the numpy rule passes
+        assert numpy_passes[k] or not screened[k], k
+    assert 0.2 * len(P) < sum(screened) < 0.8 * len(P)  # both paths are taken
+    monkeypatch.setattr(divergence, "_CHUNK", 16)  # blocks of 16 rows: many blocks
+    for start in (0, 37, 150, 399):  # whole runs: the same first sample and reason
+        covariances = P[start:].copy()
+        n = len(covariances)
+        run = ObserverRun(
+            "test", tuple(f"x{i}" for i in range(5)), np.arange(n) * 0.01, np.zeros((n, 5)),
+            covariances, np.zeros((n, 0)), np.zeros((n, 0, 0)), np.zeros(n, dtype=bool), 0.0,
+        )  # fmt: skip
+        expected = None
+        for block in range(0, n, 16):
+            found = divergence._bad_covariance_in(covariances[block : block + 16], 5)
+            if found is not None:
+                expected = (block + found[0], found[1])
+                break
+        assert divergence._bad_covariance(run) == expected
+
+
+def test_the_covariance_screen_passes_a_filters_run_whole(sine_log):
+    from observers.truth_free.covariance_screen import PIVOT_MARGIN, first_doubtful_row
+
+    run = get_observer("track-ekf").from_settings(PAPER_VEHICLE, {}).run(sine_log)
+    m = len(run.state_names)
+    assert first_doubtful_row(run.covariances, m * m * np.finfo(float).eps, PIVOT_MARGIN) == -1
+
+
 # --- the compiled and the Python loops detect the same ---------------------------------------
 @pytest.mark.parametrize("name", COMPILED_EKFS)
 @pytest.mark.parametrize(

@@ -197,12 +197,21 @@ def _outside_envelope(
 
 
 def _bad_covariance(run: ObserverRun) -> tuple[int, str] | None:
+    """Rule 3: the numpy rule (:func:`_bad_covariance_in`) on each block of covariances
+    that the compiled screen does not pass whole."""
     covariances = run.covariances
     n, m = run.time.size, len(run.state_names)
     if n == 0 or covariances.shape[0] != n or np.all(np.isnan(covariances[0])):
         return None  # not kept (module docstring, rule 3)
+    from observers.truth_free.covariance_screen import PIVOT_MARGIN, first_doubtful_row
+
+    shift = m * m * np.finfo(float).eps
     for start in range(0, n, _CHUNK):
-        found = _bad_covariance_in(np.asarray(covariances[start : start + _CHUNK]), m)
+        block = np.asarray(covariances[start : start + _CHUNK])
+        screened = np.ascontiguousarray(block, dtype=float)
+        if first_doubtful_row(screened, shift, PIVOT_MARGIN) < 0:
+            continue  # every row clearly passes (observers.truth_free.covariance_screen)
+        found = _bad_covariance_in(block, m)
         if found is not None:
             return start + found[0], found[1]
     return None
