@@ -42,6 +42,7 @@ atomic files, the same result gives the same bytes).
 
 from __future__ import annotations
 
+import functools
 import re
 from collections.abc import Callable
 from pathlib import Path
@@ -56,7 +57,7 @@ from truthsim.output.case_figures import (
     tyre_curves_figure,
 )
 from truthsim.output.figure_helpers import first_seed_runs
-from truthsim.output.plotting import DPI, save_figure
+from truthsim.output.plotting import DPI, FigureJobs, save_figure
 from truthsim.output.suite_figures import mean_errors_figure, regime_figure, stiffness_sweep_figure
 
 if TYPE_CHECKING:
@@ -81,26 +82,50 @@ def write_figures(
 
     Per case (first seed): ``<case>__<figure>.png`` for each applicable figure of
     :data:`CASE_FIGURES`; then ``<suite>__<figure>.png`` for :data:`SUITE_FIGURES`.
-    on_figure(label) is called before each of the :func:`figure_candidates`.
+    on_figure(label) is called before each of the :func:`figure_candidates` is collected.
+    The figures are drawn in worker processes, one per processor
+    (:class:`~truthsim.output.plotting.FigureJobs`).
     """
+    with start_figures(result, folder, dpi=dpi) as jobs:
+        return collect_figures(jobs, on_figure)
+
+
+def start_figures(result: BenchResult, folder: Path, *, dpi: float = DPI) -> FigureJobs:
+    """Start drawing the figures of :func:`write_figures` (in worker processes where there
+    is more than one processor); :func:`collect_figures` waits for them."""
     folder = Path(folder)
-    written: list[Path] = []
+    jobs, labels = [], []
     for case_run in first_seed_runs(result):
         for name, build in CASE_FIGURES.items():
-            if on_figure:
-                on_figure(f"{case_run.case.name} {name}")
-            figure = build(result, case_run)
-            if figure is not None:
-                written.append(
-                    save_figure(figure, figure_path(folder, case_run.case.name, name), dpi)
-                )
+            labels.append(f"{case_run.case.name} {name}")
+            path = figure_path(folder, case_run.case.name, name)
+            jobs.append(functools.partial(_draw, build, (result, case_run), path, dpi))
     for name, build in SUITE_FIGURES.items():
+        labels.append(f"{result.suite.name} {name}")
+        path = figure_path(folder, result.suite.name, name)
+        jobs.append(functools.partial(_draw, build, (result,), path, dpi))
+    return FigureJobs(jobs, labels=labels)
+
+
+def collect_figures(
+    jobs: FigureJobs, on_figure: Callable[[str], None] | None = None
+) -> list[Path]:
+    """The PNG files the jobs of :func:`start_figures` wrote, in their order;
+    on_figure(label) before each job's result is collected."""
+    written = []
+    results = jobs.results()
+    for label in jobs.labels:
         if on_figure:
-            on_figure(f"{result.suite.name} {name}")
-        figure = build(result)
-        if figure is not None:
-            written.append(save_figure(figure, figure_path(folder, result.suite.name, name), dpi))
+            on_figure(label)
+        path = next(results)
+        if path is not None:
+            written.append(path)
     return written
+
+
+def _draw(build: Callable[..., Figure | None], data: tuple, path: Path, dpi: float) -> Path | None:
+    figure = build(*data)
+    return None if figure is None else save_figure(figure, path, dpi)
 
 
 def figure_path(folder: Path, owner: str, figure: str) -> Path:

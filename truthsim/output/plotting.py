@@ -14,8 +14,10 @@ matplotlib is imported only when a figure is made (``truthsim --help`` stays fas
 
 from __future__ import annotations
 
+import os
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, TypeVar
 
 import numpy as np
 
@@ -23,6 +25,8 @@ from truthsim.output.files import atomic_write
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
+
+T = TypeVar("T")
 
 #: resolution of every PNG file [dots per inch]
 DPI = 110
@@ -135,3 +139,79 @@ def plot_series(
     start, low, high = column_extremes(x, y, columns)
     ax.fill_between(start, low, high, facecolor=color, edgecolor=color, linewidth=lw,
                     **style)  # fmt: skip
+
+
+class FigureJobs:
+    """Figures drawn in worker processes while the caller goes on: each job is a function
+    of no argument that draws and saves one figure (:func:`save_figure`) and returns what the
+    caller wants back (its path, or None when it draws nothing).
+
+    On a machine with more than one processor the jobs run in ``fork``-started worker
+    processes (at most one per processor), which inherit the jobs and their data from this
+    process: nothing is pickled but the job's index and its result, and a figure's bytes do
+    not depend on the process that draws it. With one processor, where ``fork`` does not
+    exist, or in a daemonic worker process (which may start none), :meth:`results` runs
+    them here, one after the other. A job's exception is raised from :meth:`results`. Use
+    it as a context manager: leaving it stops the workers.
+    """
+
+    def __init__(
+        self,
+        jobs: Sequence[Callable[[], T]],
+        *,
+        labels: Sequence[str] = (),
+        processes: int | None = None,
+    ) -> None:
+        global _JOBS
+        self._jobs = list(jobs)
+        self.labels = tuple(labels)  # what each job draws, for a progress display
+        self._pool = None
+        processes = min(available_processors() if processes is None else processes,
+                        len(self._jobs))  # fmt: skip
+        if processes >= 1 and available_processors() > 1:
+            import multiprocessing
+
+            if ("fork" in multiprocessing.get_all_start_methods()
+                    and not multiprocessing.current_process().daemon):  # fmt: skip
+                import matplotlib.backends.backend_agg  # noqa: F401 - the workers inherit it
+                import matplotlib.figure  # noqa: F401
+
+                _JOBS = self._jobs
+                self._pool = multiprocessing.get_context("fork").Pool(processes)
+                self._results = self._pool.imap(_run_job, range(len(self._jobs)))
+
+    def results(self) -> Iterator[T]:
+        """Each job's result, in the order of the jobs, as it is ready."""
+        if self._pool is None:
+            for job in self._jobs:
+                yield job()
+            return
+        for _ in self._jobs:
+            yield next(self._results)
+
+    def __enter__(self) -> FigureJobs:
+        return self
+
+    def __exit__(self, *exc_info) -> None:
+        global _JOBS
+        if self._pool is not None:
+            self._pool.terminate()  # the results are in; on an error, stop the others
+            self._pool.join()
+            self._pool = None
+        _JOBS = ()
+
+
+#: the jobs of the running FigureJobs (the fork-started workers inherit them)
+_JOBS: Sequence[Callable[[], object]] = ()
+
+
+def _run_job(index: int) -> object:
+    return _JOBS[index]()
+
+
+def available_processors() -> int:
+    """The processors this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not on Linux
+        return os.cpu_count() or 1

@@ -38,6 +38,21 @@ def write_report(
     normally a staging folder, :func:`~truthsim.output.files.output_folder`); returns the
     files written. Every path is checked to lie inside ``out``. on_figure: called before each
     figure (:func:`~truthsim.output.figures.write_figures`)."""
+    from contextlib import nullcontext
+
+    from truthsim.output.figures import collect_figures, start_figures
+
+    # the figures are drawn in worker processes while the tables are written here
+    drawing = start_figures(result, inside(out, "figures")) if figures else nullcontext()
+    with drawing:
+        written = _write_tables(result, out)
+        if figures:
+            written += collect_figures(drawing, on_figure)
+    return written
+
+
+def _write_tables(result: BenchResult, out: Path) -> list[Path]:
+    """results.csv, results.md and the time series of :func:`write_report`."""
     written = []
     results = result.results_frame()
     write_frame(results, inside(out, "results.csv"))
@@ -54,10 +69,6 @@ def write_report(
             path = inside(out, *folder, f"{label}.csv")
             write_frame(run.columns(), path)
             written.append(path)
-    if figures:
-        from truthsim.output.figures import write_figures
-
-        written += write_figures(result, inside(out, "figures"), on_figure=on_figure)
     return written
 
 
