@@ -69,3 +69,46 @@ def test_a_failed_save_leaves_no_file(tmp_path, monkeypatch):
     with pytest.raises(OSError, match="disk full"):
         save_figure(figure, tmp_path / "figure.png")
     assert list(tmp_path.iterdir()) == []
+
+
+def _sine_figure(path, frequency):
+    figure = new_figure(3, 2)
+    x = np.linspace(0, 1, 200)
+    figure.subplots().plot(x, np.sin(2 * np.pi * frequency * x))
+    return save_figure(figure, path)
+
+
+def _refuse(path):
+    raise ValueError(f"{path.name}: no figure")
+
+
+@pytest.mark.skipif(plotting.available_processors() < 2, reason="one processor: no workers")
+def test_figures_drawn_by_workers_have_the_bytes_of_figures_drawn_here(tmp_path):
+    import functools
+
+    jobs = [functools.partial(_sine_figure, tmp_path / f"worker-{k}.png", k) for k in (1, 2, 3)]
+    jobs.append(lambda: None)  # a job that draws nothing
+    with plotting.FigureJobs(jobs, labels=["1", "2", "3", "none"]) as drawing:
+        assert drawing._pool is not None  # in worker processes
+        results = list(drawing.results())
+    assert results == [tmp_path / f"worker-{k}.png" for k in (1, 2, 3)] + [None]  # in order
+    drawn_by_workers = [path.read_bytes() for path in results[:3]]
+    here_jobs = [functools.partial(_sine_figure, tmp_path / f"here-{k}.png", k) for k in (1, 2, 3)]
+    with plotting.FigureJobs(here_jobs, processes=0) as here:  # processes=0: drawn here
+        assert here._pool is None
+        drawn_here = [path.read_bytes() for path in here.results()]
+    assert drawn_here == drawn_by_workers
+    assert len(set(drawn_here)) == 3  # three different figures
+
+
+def test_a_workers_error_is_raised_by_results(tmp_path):
+    import functools
+
+    jobs = [functools.partial(_sine_figure, tmp_path / "first.png", 1),
+            functools.partial(_refuse, tmp_path / "second.png")]  # fmt: skip
+    with plotting.FigureJobs(jobs) as drawing:
+        results = drawing.results()
+        assert next(results) == tmp_path / "first.png"
+        with pytest.raises(ValueError, match="second.png: no figure"):
+            next(results)
+    assert not (tmp_path / "second.png").exists()

@@ -14,6 +14,7 @@ matplotlib is imported only when a figure is drawn (``truthsim --help`` stays fa
 
 from __future__ import annotations
 
+import functools
 import math
 from pathlib import Path
 
@@ -30,7 +31,7 @@ from observers.truth_free.consistency import (
 )
 from truthsim.core import signal_names
 from truthsim.output.files import inside, write_frame, write_text
-from truthsim.output.plotting import new_figure, plot_series, save_figure
+from truthsim.output.plotting import FigureJobs, new_figure, plot_series, save_figure
 from truthsim.pipeline.estimate import EstimateResult
 from truthsim.pipeline.metrics import OBSERVER_METRICS
 
@@ -50,20 +51,23 @@ def metric_lines(result: EstimateResult) -> list[str]:
 
 
 def write_estimate(result: EstimateResult, folder: Path, *, figures: bool = True) -> list[Path]:
-    """Write the files of the module docstring into ``folder``; returns their paths."""
+    """Write the files of the module docstring into ``folder``; returns their paths. The
+    NIS figure is drawn in a worker process while the tables are written
+    (:class:`~truthsim.output.plotting.FigureJobs`)."""
     name = result.observer
-    written = [inside(folder, f"{name}.csv")]
-    write_frame(result.estimates, written[-1])
-    written.append(inside(folder, f"{name}_metrics.txt"))
-    write_text("\n".join(metric_lines(result)) + "\n", written[-1])
-    written.append(inside(folder, "checks.md"))
-    write_text(findings_markdown(list(result.findings), result.prepared.source.path), written[-1])
     figure = inside(folder, f"{name}_nis.png") if figures else None
-    written.append(inside(folder, f"{name}_consistency.md"))
-    write_text(consistency_markdown(result, figure), written[-1])
-    if figure is not None:
-        save_nis_figure(result.consistency, name, figure)
-        written.append(figure)
+    jobs = [functools.partial(save_nis_figure, result.consistency, name, figure)] if figures else []
+    with FigureJobs(jobs) as drawing:
+        written = [inside(folder, f"{name}.csv")]
+        write_frame(result.estimates, written[-1])
+        written.append(inside(folder, f"{name}_metrics.txt"))
+        write_text("\n".join(metric_lines(result)) + "\n", written[-1])
+        written.append(inside(folder, "checks.md"))
+        write_text(findings_markdown(list(result.findings), result.prepared.source.path),
+                   written[-1])  # fmt: skip
+        written.append(inside(folder, f"{name}_consistency.md"))
+        write_text(consistency_markdown(result, figure), written[-1])
+        written += list(drawing.results())
     return written
 
 

@@ -173,10 +173,7 @@ class FigureJobs:
 
             if ("fork" in multiprocessing.get_all_start_methods()
                     and not multiprocessing.current_process().daemon):  # fmt: skip
-                import matplotlib.backends.backend_agg  # noqa: F401 - the workers inherit it
-                import matplotlib.figure  # noqa: F401
-
-                _JOBS = self._jobs
+                _JOBS = self._jobs  # (each worker imports matplotlib: not this process)
                 self._pool = multiprocessing.get_context("fork").Pool(processes)
                 self._results = self._pool.imap(_run_job, range(len(self._jobs)))
 
