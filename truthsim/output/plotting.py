@@ -173,7 +173,10 @@ class FigureJobs:
 
             if ("fork" in multiprocessing.get_all_start_methods()
                     and not multiprocessing.current_process().daemon):  # fmt: skip
-                _JOBS = self._jobs  # (each worker imports matplotlib: not this process)
+                if processes > 1:  # imported once here, not once in every worker
+                    import matplotlib.backends.backend_agg  # noqa: F401
+                    import matplotlib.figure  # noqa: F401
+                _JOBS = self._jobs  # (one worker imports matplotlib while this process goes on)
                 self._pool = multiprocessing.get_context("fork").Pool(processes)
                 self._results = self._pool.imap(_run_job, range(len(self._jobs)))
 
