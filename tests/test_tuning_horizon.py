@@ -127,7 +127,8 @@ def test_the_horizon_likelihood_is_the_exact_density_of_the_decimated_measuremen
 
 @pytest.mark.slow  # a fresh process loads fixed-ekf's compiled kernel: seconds
 def test_a_horizon_of_one_sample_is_the_plain_innovation_likelihood():
-    from truthsim.tuning.study import _Job, evaluate, horizon_cases
+    from truthsim.tuning.horizon import horizon_cases
+    from truthsim.tuning.study import _Job, evaluate
 
     case = simulated_case(n=300)
     assert horizon_cases(case, TIME_STEP) == [case]
@@ -144,7 +145,7 @@ def test_a_horizon_of_one_sample_is_the_plain_innovation_likelihood():
 
 
 def test_horizon_cases_spread_their_first_updates_over_one_horizon():
-    from truthsim.tuning.study import HORIZON_PHASES, horizon_cases
+    from truthsim.tuning.horizon import HORIZON_PHASES, horizon_cases
 
     case = simulated_case(n=300)
     cases = horizon_cases(case, 0.4)  # h = 40 samples
@@ -183,7 +184,7 @@ def test_decimating_a_prepared_log_keeps_a_restart_and_the_gaps():
     ],
 )
 def test_a_bad_horizon_is_one_line(horizon, objective, message):
-    from truthsim.tuning.study import check_horizon
+    from truthsim.tuning.horizon import check_horizon
 
     with pytest.raises(ConfigError, match=message):
         check_horizon(horizon, objective)

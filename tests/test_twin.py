@@ -30,14 +30,13 @@ from truthsim.twin.calibrate import Twin, calibrate, fast_truth, parse_fit_names
 from truthsim.twin.commands import replay_to_folder
 from truthsim.twin.replay import (
     ReplayInputs,
-    SensorErrors,
     fit_table,
     read_replay_inputs,
     replay_controls,
     replay_truth,
-    sensor_readings,
     twin_log,
 )
+from truthsim.twin.sensor_errors import SensorErrors, sensor_readings
 from truthsim.vehicle import GRAVITY, load_vehicle
 
 REPO = Path(__file__).resolve().parents[1]
@@ -311,7 +310,7 @@ def test_calibrate_recovers_a_stiffness_factor(sedan_log):
     """A log made by the twin with the front axle 20 % stiffer than the vehicle file's
     stiffness: --stiffness-from-vehicle with the front factor fitted recovers 1.2, and the
     report gives the fitted axle stiffness."""
-    from truthsim.twin.calibrate import report_markdown
+    from truthsim.twin.calibration_files import report_markdown
     from truthsim.twin.replay import sensor_errors_of
 
     path, _ = sedan_log

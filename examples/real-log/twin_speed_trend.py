@@ -18,7 +18,8 @@ import argparse
 import numpy as np
 
 from truthsim.twin.calibrate import Twin, fast_truth
-from truthsim.twin.replay import read_replay_inputs, sensor_errors_of
+from truthsim.twin.replay import read_replay_inputs
+from truthsim.twin.sensor_errors import sensor_errors_of
 from truthsim.vehicle import load_vehicle
 
 LOG = "examples/real-log/data/stanford_track_20140222_part1.csv"

@@ -26,7 +26,7 @@ innovation and S_k its covariance at update k (p measurements), NIS_k = ν_kᵀ 
 A mean over a suite's runs (:mod:`truthsim.tuning.study`) is the plain mean of these.
 
 With ``--horizon-s H`` the ``innovation-likelihood`` is computed, as above, on runs that get
-the measurements of only every h-th sample (:func:`truthsim.tuning.study.horizon_cases`): each
+the measurements of only every h-th sample (:func:`truthsim.tuning.horizon.horizon_cases`): each
 update's ν and S are then the prediction h samples ahead and its covariance, and L is the
 likelihood of the measurements H apart (docs/guide/tuning.md, "The prediction horizon").
 

@@ -77,8 +77,8 @@ from truthsim.tuning.data import (
     measured_noise_settings,
     require_sideslip_truth,
     suite_cases,
-    updates_every,
 )
+from truthsim.tuning.horizon import check_horizon, horizon_cases
 from truthsim.tuning.objectives import (
     BLOCK_SCORES,
     Objective,
@@ -103,11 +103,6 @@ OUTPUTS = (STORAGE, LOCK, BEST, TRIALS, FIGURE)
 STARTUP_TRIALS = 10
 #: the most blocks a run may be cut into (--blocks)
 MAX_BLOCKS = 100
-#: the longest prediction horizon of ``--horizon-s`` [s]
-MAX_HORIZON_S = 10.0
-#: the decimated runs of ``--horizon-s``: this many, their first updates spread evenly over
-#: one horizon (docs/guide/tuning.md, "Tuning without truth")
-HORIZON_PHASES = 4
 
 
 def require_optuna() -> Any:
@@ -148,18 +143,6 @@ class _Job:
 def _seed_of(seed: int, number: int) -> int:
     """The sampler seed of trial ``number`` of a tuning seeded ``seed``."""
     return int(np.random.SeedSequence([seed, number]).generate_state(1)[0])
-
-
-def horizon_cases(case: TuningCase, horizon_s: float | None) -> list[TuningCase]:
-    """The runs ``--horizon-s`` scores on a case: :data:`HORIZON_PHASES` copies of it with
-    an update every h = round(horizon_s / Δt) samples (at least 1), the first update of
-    copy j at sample j·h // HORIZON_PHASES (:func:`truthsim.tuning.data.updates_every`);
-    fewer copies when h is smaller. None: the case itself."""
-    if horizon_s is None:
-        return [case]
-    every = max(1, round(horizon_s / case.time_step))
-    phases = sorted({j * every // HORIZON_PHASES for j in range(HORIZON_PHASES)})
-    return [updates_every(case, every, phase) for phase in phases]
 
 
 def scored_runs(
@@ -439,22 +422,6 @@ def _default_blocks(job: _Job, goal: Objective) -> tuple[tuple[float, ...], ...]
             values = block_values(goal, run, scored.truth, metric_settings, job.blocks)
             found.append(tuple(float(v) for v in values))
     return tuple(found)
-
-
-def check_horizon(horizon_s: float | None, objective: str) -> None:
-    """ConfigError unless ``horizon_s`` is None or a number in (0, MAX_HORIZON_S] seconds
-    given with ``innovation-likelihood``."""
-    if horizon_s is None:
-        return
-    if objective != "innovation-likelihood":
-        raise ConfigError(
-            f"--horizon-s: applies to --objective innovation-likelihood, not {objective!r}"
-        )
-    if not (isinstance(horizon_s, int | float) and not isinstance(horizon_s, bool)
-            and 0 < horizon_s <= MAX_HORIZON_S):  # fmt: skip
-        raise ConfigError(
-            f"--horizon-s {horizon_s!r}: expected a number of seconds in (0, {MAX_HORIZON_S:g}]"
-        )
 
 
 def _space_of(

@@ -24,14 +24,8 @@ from truthsim.errors import ConfigError
 from truthsim.output.files import atomic_write, output_folder, write_frame, write_text
 from truthsim.output.plotting import save_figure
 from truthsim.pipeline.inputs import estimate_inputs
-from truthsim.twin.calibrate import (
-    CalibrationResult,
-    calibrate,
-    parse_fit_names,
-    report_markdown,
-    scaled_tir_text,
-    vehicle_yaml,
-)
+from truthsim.twin.calibrate import CalibrationResult, calibrate, parse_fit_names
+from truthsim.twin.calibration_files import report_markdown, scaled_tir_text, vehicle_yaml
 from truthsim.twin.replay import (
     TRUTH,
     ReplayResult,

@@ -7,7 +7,7 @@ own time grid (:func:`observers.logs.resample.prepare_log`):
   them (``inputs: steer_angle_front_left / _right``), with their difference δ_FL − δ_FR
   passed to the truth (:class:`truthsim.models.base.ControlInput`), else the map's
   ``steer_angle`` (both fronts at that angle); minus the steer sensor's offset when the
-  vehicle's sensor errors give one (:class:`SensorErrors`);
+  vehicle's sensor errors give one (:class:`truthsim.twin.sensor_errors.SensorErrors`);
 * the speed: the speed hold's set point follows the measured speed u_m with a feed-forward
   of its rate, v_target = u_m + u̇_m / k_p, so that the PI law (module docstring of
   :mod:`truthsim.models.two_track`) asks for a ≈ u̇_m when it tracks; u̇_m is the map's
@@ -21,8 +21,8 @@ own time grid (:func:`observers.logs.resample.prepare_log`):
   eq. 6-11, with the vehicle file's nominal rear stiffness), wheel spins at their equilibrium.
   The sideslip channel is not used: it stays the validation truth.
 
-The twin's sensors (:class:`SensorErrors`, deterministic part): the gyro reads
-r(t − τ) + b_r, the accelerometer at (x_s, 0) from the CG reads
+The twin's sensors (:class:`truthsim.twin.sensor_errors.SensorErrors`, deterministic part):
+the gyro reads r(t − τ) + b_r, the accelerometer at (x_s, 0) from the CG reads
 a_y(t − τ) + x_s ṙ(t − τ) + g sin(φ) + b_a with the quasi-static body roll φ = k_φ a_y / g
 (k_φ the roll gradient [rad per g]; the body rolls outward, so the lateral axis of the
 body-fixed accelerometer tilts up and reads gravity's share in the sense of a_y), τ the
@@ -76,7 +76,8 @@ from truthsim.pipeline.sensors import (
     sensor_settings_for,
     with_markov_errors,
 )
-from truthsim.vehicle import GRAVITY, VehicleParameters
+from truthsim.twin.sensor_errors import SensorErrors, sensor_errors_of, twin_readings
+from truthsim.vehicle import VehicleParameters
 
 #: |a_y| bands of the fit table [m/s^2]: (label, low, high)
 BANDS = (("all", 0.0, math.inf), ("0-4", 0.0, 4.0), ("4-8", 4.0, 8.0), ("8+", 8.0, math.inf))
@@ -85,39 +86,6 @@ BANDS = (("all", 0.0, math.inf), ("0-4", 0.0, 4.0), ("4-8", 4.0, 8.0), ("8+", 8.
 REPLAY_SPEED_HOLD = SpeedHoldGains(proportional=4.0, integral=4.0, max_acceleration=15.0)
 #: the truth's name (the only one a replay drives: it needs two front wheels and a speed hold)
 TRUTH = "two-track-7dof"
-
-
-@dataclass(frozen=True)
-class SensorErrors:
-    """The deterministic errors of the twin's sensors (module docstring), SI units.
-
-    gyro_bias [rad/s]; accelerometer_bias [m/s^2]; steer_angle_offset [rad]: the steer sensor
-    reads gain × δ + offset; accelerometer_position_x [m]: ahead of the CG; roll_gradient
-    [rad per g]: quasi-static body roll per lateral acceleration; latency [s] of the gyro and
-    the accelerometer behind the steer and speed channels (negative: ahead of them);
-    steer_angle_gain [-]: the steer sensor's gain (1: none; the measured angle over the
-    gain is the road-wheel angle, docs/models/sensor-errors.md); accelerometer_position_y
-    [m]: left of the CG (reads − y_s r²).
-    """
-
-    gyro_bias: float = 0.0
-    accelerometer_bias: float = 0.0
-    steer_angle_offset: float = 0.0
-    accelerometer_position_x: float = 0.0
-    roll_gradient: float = 0.0
-    latency: float = 0.0
-    steer_angle_gain: float = 1.0
-    accelerometer_position_y: float = 0.0
-
-    def __post_init__(self) -> None:
-        for name in self.__dataclass_fields__:
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value)):
-                raise ConfigError(f"sensor error {name} = {value!r}: expected a finite number")
-        if not self.steer_angle_gain > 0.0:
-            raise ConfigError(
-                f"sensor error steer_angle_gain = {self.steer_angle_gain!r}: expected a number > 0"
-            )
 
 
 @dataclass(frozen=True)
@@ -292,10 +260,14 @@ def initial_state(model: TwoTrackModel, inputs: ReplayInputs) -> np.ndarray:
     return state
 
 
+#: a twin whose sensors read the truth as it is
+NO_SENSOR_ERRORS = SensorErrors()
+
+
 def replay_truth(
     vehicle: VehicleParameters,
     inputs: ReplayInputs,
-    errors: SensorErrors = SensorErrors(),
+    errors: SensorErrors = NO_SENSOR_ERRORS,
     model: TwoTrackModel | None = None,
     steer_disturbance: np.ndarray | None = None,
 ) -> pd.DataFrame:
@@ -335,46 +307,6 @@ def replay_truth(
     truth[STEER_ANGLE_COMMAND] = steer
     truth[TARGET_SPEED] = target
     return truth
-
-
-def delayed(time: np.ndarray, values: np.ndarray, latency: float) -> np.ndarray:
-    """values(t − latency) by linear interpolation, the first sample held before the start."""
-    if latency == 0.0:
-        return values
-    return np.interp(time - latency, time, values)
-
-
-def sensor_readings(
-    time: np.ndarray,
-    yaw_rate: np.ndarray,
-    lateral_acceleration: np.ndarray,
-    yaw_acceleration: np.ndarray,
-    errors: SensorErrors,
-) -> tuple[np.ndarray, np.ndarray]:
-    """The gyro's and the accelerometer's deterministic readings [rad/s, m/s^2] (module
-    docstring)."""
-    roll = errors.roll_gradient * lateral_acceleration / GRAVITY
-    specific_force = (
-        lateral_acceleration
-        + errors.accelerometer_position_x * yaw_acceleration
-        + GRAVITY * np.sin(roll)
-    )
-    if errors.accelerometer_position_y != 0.0:
-        specific_force = specific_force - errors.accelerometer_position_y * yaw_rate**2
-    gyro = delayed(time, yaw_rate, errors.latency) + errors.gyro_bias
-    accelerometer = delayed(time, specific_force, errors.latency) + errors.accelerometer_bias
-    return gyro, accelerometer
-
-
-def twin_readings(truth: pd.DataFrame, errors: SensorErrors) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`sensor_readings` of a truth frame."""
-    return sensor_readings(
-        truth[signal_names.TIME].to_numpy(),
-        truth[signal_names.YAW_RATE].to_numpy(),
-        truth[signal_names.LATERAL_ACCELERATION].to_numpy(),
-        truth[signal_names.YAW_ACCELERATION].to_numpy(),
-        errors,
-    )
 
 
 def twin_log(
@@ -563,47 +495,3 @@ def steer_disturbance_of(
         time, math.radians(data.replay_steer_disturbance_std_deg),
         data.replay_steer_disturbance_time_s, rng.standard_normal(time.size),
     )  # fmt: skip
-
-
-def sensor_errors_of(vehicle: VehicleParameters) -> SensorErrors:
-    """The deterministic sensor errors of a vehicle file: its ``sensors`` section
-    (:func:`truthsim.pipeline.sensors.sensor_settings_for`: biases, steer offset, lever arm
-    x, latencies) and the body roll of its ``two_track`` section
-    (:meth:`~truthsim.vehicle.VehicleParameters.roll_gradient`: the roll gradient, or from
-    the roll stiffness). The replay's one latency is the
-    gyro's behind the steer sensor's (gyro_latency − steer_angle_latency; the accelerometer
-    is taken to share the gyro's, as in a calibrated vehicle file)."""
-    settings = sensor_settings_for(vehicle)
-    per_specific_force = vehicle.roll_gradient()  # rad per m/s^2, or None: no roll
-    roll = 0.0 if per_specific_force is None else per_specific_force * GRAVITY  # rad per g
-    return SensorErrors(
-        gyro_bias=settings.gyro_bias,
-        accelerometer_bias=settings.accelerometer_bias,
-        steer_angle_offset=settings.steer_angle_offset,
-        accelerometer_position_x=settings.accelerometer_position_x,
-        roll_gradient=roll,
-        latency=settings.gyro_latency - settings.steer_angle_latency,
-        steer_angle_gain=settings.steer_angle_gain,
-        accelerometer_position_y=settings.accelerometer_position_y,
-    )
-
-
-def sensors_section(errors: SensorErrors, noise: dict[str, float]) -> dict[str, float]:
-    """A vehicle file's ``sensors`` section (the :data:`truthsim.sensor_settings.SENSOR_KEYS`
-    format) for ``errors`` and the white-noise levels ``noise`` (gyro_noise_std_deg_s,
-    accelerometer_noise_std_m_s2); a negative latency delays the steer sensor instead."""
-    section = {
-        **noise,
-        "gyro_bias_deg_s": math.degrees(errors.gyro_bias),
-        "accelerometer_bias_m_s2": errors.accelerometer_bias,
-        "steer_angle_offset_deg": math.degrees(errors.steer_angle_offset),
-        "accelerometer_position_x_m": errors.accelerometer_position_x,
-        **({"accelerometer_position_y_m": errors.accelerometer_position_y}
-           if errors.accelerometer_position_y != 0.0 else {}),
-        **({"steer_angle_gain": errors.steer_angle_gain}
-           if errors.steer_angle_gain != 1.0 else {}),
-        "gyro_latency_s": max(errors.latency, 0.0),
-        "accelerometer_latency_s": max(errors.latency, 0.0),
-        "steer_angle_latency_s": max(-errors.latency, 0.0),
-    }
-    return {key: round(float(value), 6) for key, value in section.items()}
