@@ -609,3 +609,32 @@ def test_transfer_seed_reaches_the_replay(monkeypatch, sedan_log):
                    "--observer", "fixed-ekf", "--out", "unused", *extra]  # fmt: skip
         assert main(command) != 0
         assert seeds[-1] == expected
+
+
+def test_transfer_records_a_diverged_run_and_ranks_the_others(tmp_path):
+    """On 151-156 s of the real log adaptive-ekf-zoh's rear stiffness goes negative at
+    151.56 s (the divergence rules of ``estimate``): the transfer keeps its row with empty
+    real-log scores and the reason, scores the twin run, and ranks the two that finished."""
+    out = tmp_path / "transfer"
+    command = ["transfer", "--log", str(REAL_LOG), "--channels", str(REAL_MAP),
+               "--vehicle", "stanford-track-car", "--from-s", "151", "--to-s", "156",
+               "--observer", "adaptive-ekf-zoh,fixed-ekf,track-ekf", "--out", str(out)]  # fmt: skip
+    assert main(command) == 0
+    table = pd.read_csv(out / "transfer.csv")
+    assert list(table.columns[:6]) == [
+        "observer", "beta_rmse_real_deg", "beta_rmse_twin_deg", "ratio_twin_over_real",
+        "yaw_rate_rmse_real_deg_s", "yaw_rate_rmse_twin_deg_s",
+    ]  # fmt: skip
+    zoh = table.set_index("observer").loc["adaptive-ekf-zoh"]
+    assert math.isnan(zoh.beta_rmse_real_deg) and math.isnan(zoh.ratio_twin_over_real)
+    assert zoh.real_run.startswith("diverged at sample 56 (t = 151.56 s)")
+    assert "cornering_stiffness_rear" in zoh.real_run
+    assert zoh.twin_run == "ok" and zoh.beta_rmse_twin_deg > 0.0
+    others = table[table.observer != "adaptive-ekf-zoh"]
+    assert (others.real_run == "ok").all() and (others.twin_run == "ok").all()
+    assert np.isfinite(others.ratio_twin_over_real).all()
+    report = (out / "transfer.md").read_text()
+    assert "| adaptive-ekf-zoh | diverged |" in report
+    assert "(the 2 observers that finished on both logs)" in report
+    assert "adaptive-ekf-zoh on the real log: diverged at sample 56" in report
+    assert (out / "transfer.png").stat().st_size > 0

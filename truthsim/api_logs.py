@@ -209,8 +209,9 @@ def transfer(
     seed: int = 1,
 ):
     """Observers on the real log and on its twin (``truthsim transfer``,
-    :mod:`truthsim.twin.transfer`); returns a TransferResult (.table, .spearman). ``seed``:
-    the twin log's noise and disturbance draws."""
+    :mod:`truthsim.twin.transfer`); returns a TransferResult (.table, .spearman, .finished).
+    A diverged run is a row with NaN scores and its reason in ``real_run`` / ``twin_run``.
+    ``seed``: the twin log's noise and disturbance draws."""
     from truthsim.twin.transfer import run_transfer
 
     if isinstance(observers, str):

@@ -206,12 +206,23 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
 
 
 def cmd_transfer(args: argparse.Namespace) -> int:
-    from truthsim.twin.transfer import run_transfer
+    from truthsim.twin.transfer import OK, run_transfer
 
     result = run_transfer(
         args.log, _vehicle(args.vehicle), args.channels, observers=args.observer,
         from_s=args.from_s, to_s=args.to_s, out=args.out, force=args.force, seed=args.seed,
     )  # fmt: skip
-    print(result.table.to_string(index=False, float_format=lambda v: f"{v:.3f}"))
-    print(f"Spearman rho of the beta RMSE ranking: {result.spearman:.2f}; written {args.out}")
+    shown = result.table.copy()
+    for column in ("real_run", "twin_run"):  # the reasons are listed below the table
+        shown[column] = shown[column].where(shown[column] == OK, "diverged")
+    print(shown.to_string(index=False, float_format=lambda v: f"{v:.3f}"))
+    for row in result.table.itertuples():
+        for side, status in (("real log", row.real_run), ("twin", row.twin_run)):
+            if status != OK:
+                print(f"{row.observer} on the {side}: {status}")
+    finished = len(result.finished)
+    print(
+        f"Spearman rho of the beta RMSE ranking: {result.spearman:.2f} (the {finished} of "
+        f"{len(result.table)} observers that finished on both logs); written {args.out}"
+    )
     return 0

@@ -9,6 +9,11 @@ sensor errors and noise), scored against the twin's truth.
 The table gives β RMSE real, β RMSE twin, their ratio (twin / real) and the r RMSE of both,
 and the Spearman rank correlation ρ of the observers' β RMSE on the two (ranks with ties
 averaged; ρ = Pearson correlation of the ranks: Spearman, Am. J. Psychol. 15, 1904).
+
+A run that diverges (:mod:`observers.truth_free.divergence`, the rules of ``truthsim
+estimate``) is a result, not a stop: its row keeps the observer with empty (NaN) scores on
+that side and says where and why in ``real_run`` / ``twin_run`` (``ok`` otherwise; columns
+after the published six), and ρ is taken over the observers that finished on both.
 """
 
 from __future__ import annotations
@@ -23,6 +28,7 @@ import pandas as pd
 
 from observers.installed import get_observer, observer_names
 from observers.logs.channels import ChannelMap, load_channel_map
+from observers.truth_free.divergence import DivergenceError
 from truthsim.errors import ConfigError
 from truthsim.output.files import output_folder, write_frame, write_text
 from truthsim.output.plotting import save_figure
@@ -45,10 +51,29 @@ def spearman(first: np.ndarray, second: np.ndarray) -> float:
 
 @dataclass(frozen=True)
 class TransferResult:
-    """The table (one row per observer) and Spearman's ρ of the β RMSE ranking."""
+    """The table (one row per observer) and Spearman's ρ of the β RMSE ranking over the
+    observers that finished on both logs (NaN with fewer than two)."""
 
     table: pd.DataFrame
     spearman: float
+
+    @property
+    def finished(self) -> pd.DataFrame:
+        """The rows of the observers whose runs on both logs finished."""
+        return self.table[(self.table.real_run == OK) & (self.table.twin_run == OK)]
+
+
+#: the ``real_run`` / ``twin_run`` entry of a run that finished
+OK = "ok"
+
+
+def _scores(path: Path, observer, channel_map: ChannelMap | None) -> tuple[float, float, str]:
+    """β RMSE [deg], r RMSE [deg/s] and ``ok``; NaN, NaN and where it diverged if it did."""
+    try:
+        result = estimate_log(path, observer, channel_map, keep_run=False)
+    except DivergenceError as error:
+        return math.nan, math.nan, str(error.divergence)
+    return result.metrics["beta_rmse_deg"], result.metrics["yaw_rate_rmse_deg_s"], OK
 
 
 def _span_copy(log: Path, channel_map: ChannelMap | None, from_s, to_s, folder: Path) -> Path:
@@ -95,23 +120,25 @@ def run_transfer(
         write_frame(replay.log, twin_path)
         for name in names:
             observer = get_observer(name).from_settings(vehicle.single_track(), {})
-            real = estimate_log(real_path, observer, channel_map, keep_run=False)
-            twin = estimate_log(twin_path, observer, None, keep_run=False)
+            beta_real, yaw_rate_real, real_run = _scores(real_path, observer, channel_map)
+            beta_twin, yaw_rate_twin, twin_run = _scores(twin_path, observer, None)
             rows.append(
                 {
                     "observer": name,
-                    "beta_rmse_real_deg": real.metrics["beta_rmse_deg"],
-                    "beta_rmse_twin_deg": twin.metrics["beta_rmse_deg"],
-                    "ratio_twin_over_real": twin.metrics["beta_rmse_deg"]
-                    / real.metrics["beta_rmse_deg"],
-                    "yaw_rate_rmse_real_deg_s": real.metrics["yaw_rate_rmse_deg_s"],
-                    "yaw_rate_rmse_twin_deg_s": twin.metrics["yaw_rate_rmse_deg_s"],
+                    "beta_rmse_real_deg": beta_real,
+                    "beta_rmse_twin_deg": beta_twin,
+                    "ratio_twin_over_real": beta_twin / beta_real,
+                    "yaw_rate_rmse_real_deg_s": yaw_rate_real,
+                    "yaw_rate_rmse_twin_deg_s": yaw_rate_twin,
+                    "real_run": real_run,
+                    "twin_run": twin_run,
                 }
             )
     table = pd.DataFrame(rows)
+    finished = table[(table.real_run == OK) & (table.twin_run == OK)]
     rho = (
-        spearman(table.beta_rmse_real_deg, table.beta_rmse_twin_deg)
-        if len(table) >= 2
+        spearman(finished.beta_rmse_real_deg, finished.beta_rmse_twin_deg)
+        if len(finished) >= 2
         else math.nan
     )
     result = TransferResult(table, rho)
@@ -136,14 +163,30 @@ def transfer_markdown(result: TransferResult, vehicle: str, log: str, span: str)
         "[deg/s] | r RMSE twin [deg/s] |",
         "|---|---:|---:|---:|---:|---:|",
     ]  # fmt: skip
+    diverged = []
     for row in result.table.itertuples():
+        for side, status in (("real log", row.real_run), ("twin", row.twin_run)):
+            if status != OK:
+                diverged.append(f"- {row.observer} on the {side}: {status}")
         lines.append(
-            f"| {row.observer} | {row.beta_rmse_real_deg:.3f} | {row.beta_rmse_twin_deg:.3f} | "
-            f"{row.ratio_twin_over_real:.2f} | {row.yaw_rate_rmse_real_deg_s:.3f} | "
-            f"{row.yaw_rate_rmse_twin_deg_s:.3f} |"
+            f"| {row.observer} | {_cell(row.beta_rmse_real_deg, 3, row.real_run)} | "
+            f"{_cell(row.beta_rmse_twin_deg, 3, row.twin_run)} | "
+            f"{_cell(row.ratio_twin_over_real, 2, OK)} | "
+            f"{_cell(row.yaw_rate_rmse_real_deg_s, 3, row.real_run)} | "
+            f"{_cell(row.yaw_rate_rmse_twin_deg_s, 3, row.twin_run)} |"
         )
-    lines += ["", f"Spearman rank correlation of the β RMSE: ρ = {result.spearman:.2f}"]
+    count = len(result.finished)
+    lines += ["", f"Spearman rank correlation of the β RMSE: ρ = {result.spearman:.2f} "
+              f"(the {count} observers that finished on both logs)"]  # fmt: skip
+    if diverged:
+        lines += ["", "Diverged runs (nothing of them scored):", *diverged]
     return "\n".join(lines) + "\n"
+
+
+def _cell(value: float, decimals: int, status: str) -> str:
+    if status != OK:
+        return "diverged"
+    return "–" if math.isnan(value) else f"{value:.{decimals}f}"
 
 
 def transfer_figure(result: TransferResult):
@@ -152,9 +195,9 @@ def transfer_figure(result: TransferResult):
 
     figure = new_figure(6, 5.5, layout="constrained")
     ax = figure.subplots()
-    table = result.table
+    table = result.finished
     real, twin = table.beta_rmse_real_deg.to_numpy(), table.beta_rmse_twin_deg.to_numpy()
-    top = 1.15 * float(np.nanmax(np.concatenate([real, twin])))
+    top = 1.15 * float(np.max(np.concatenate([real, twin]))) if len(table) else 1.0
     line = np.array([0.0, top])
     ax.plot(line, line, color="0.3", lw=1, label="twin = real")
     ax.fill_between(line, 0.67 * line, 1.5 * line, color="tab:green", alpha=0.12,
@@ -166,6 +209,8 @@ def transfer_figure(result: TransferResult):
     ax.set_ylim(0, top)
     ax.set_xlabel("β RMSE on the real log [deg]")
     ax.set_ylabel("β RMSE on the twin [deg]")
-    ax.set_title(f"transfer: Spearman ρ = {result.spearman:.2f}")
+    left_out = len(result.table) - len(table)
+    note = f" ({left_out} diverged, not shown)" if left_out else ""
+    ax.set_title(f"transfer: Spearman ρ = {result.spearman:.2f}{note}")
     ax.legend(loc="upper left", fontsize=8)
     return figure
