@@ -517,6 +517,46 @@ def test_calibrate_writes_a_vehicle_every_command_reads(tmp_path, sedan_log):
     )
 
 
+def test_calibrate_body_disturbance_writes_the_fields_a_replay_draws(tmp_path, sedan_log):
+    """``body_disturbance=True`` (``--body-disturbance``): the written vehicle carries the four
+    ``two_track.replay_*_disturbance_*`` fields of the estimate from the solution's residuals
+    (here a coloured yaw-rate error added to the log: σ_M > 0, σ_F > 0); its replay's fit is
+    the undisturbed twin's, its written log the disturbed one's (a different yaw rate and
+    a_y), and a second seed draws another disturbance."""
+    from truthsim.twin.commands import calibrate_to_file
+    from truthsim.twin.replay import run_replay
+
+    path, _ = sedan_log
+    log = pd.read_csv(path)
+    time = log[signal_names.TIME].to_numpy()
+    log[signal_names.YAW_RATE] += 0.5 * math.radians(1.0) * np.sin(2.0 * math.pi * 0.4 * time)
+    coloured = tmp_path / "coloured.csv"
+    log.to_csv(coloured, index=False)
+    out = tmp_path / "car" / "twin.yaml"
+    result = calibrate_to_file(coloured, "paper-sedan", "gyro_bias_deg_s", out,
+                               body_disturbance=True)  # fmt: skip
+    fitted = result.vehicle.two_track
+    car = load_vehicle(out)
+    for name in ("replay_lateral_force_disturbance_std_n",
+                 "replay_lateral_force_disturbance_time_s",
+                 "replay_yaw_moment_disturbance_std_n_m",
+                 "replay_yaw_moment_disturbance_time_s"):  # fmt: skip
+        assert getattr(fitted, name) > 0.0
+        assert getattr(car.two_track, name) == pytest.approx(getattr(fitted, name), abs=1e-5)
+    assert "replay_body_disturbance" in car.sources
+    plain = dataclasses.replace(car, two_track=dataclasses.replace(
+        car.two_track, replay_lateral_force_disturbance_std_n=0.0,
+        replay_yaw_moment_disturbance_std_n_m=0.0))  # fmt: skip
+    disturbed, undisturbed = run_replay(coloured, car), run_replay(coloured, plain)
+    pd.testing.assert_frame_equal(disturbed.fit, undisturbed.fit)
+    for column in (signal_names.YAW_RATE, signal_names.LATERAL_ACCELERATION):
+        change = disturbed.log[column] - undisturbed.log[column]
+        assert np.sqrt(np.mean(change**2)) > 1e-3
+    other_seed = run_replay(coloured, car, seed=2)
+    assert not np.allclose(other_seed.log[signal_names.YAW_RATE],
+                           disturbed.log[signal_names.YAW_RATE])  # fmt: skip
+
+
 @pytest.mark.slow
 def test_cli_calibrate_with_the_vehicles_stiffness_writes_it_into_the_tyre_files(
     tmp_path, sedan_log

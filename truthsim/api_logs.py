@@ -173,6 +173,7 @@ def calibrate(
     stiffness_from_vehicle: bool = False,
     coloured_sensor_error: bool = False,
     steer_disturbance: bool = False,
+    body_disturbance: bool = False,
 ):
     """Fit the twin's parameters to a log's yaw rate and a_y (``truthsim calibrate``,
     :mod:`truthsim.twin.calibrate`) and write the vehicle file ``out``; returns the
@@ -182,7 +183,9 @@ def calibrate(
     scale it); ``coloured_sensor_error``: the twin's sensors get Gauss-Markov errors estimated
     from the calibration residuals (``--coloured-sensor-error``); ``steer_disturbance``: the
     twin gets an unmodelled front lateral-force disturbance for its replays, estimated from
-    the yaw-rate residual (``--steer-disturbance``)."""
+    the yaw-rate residual (``--steer-disturbance``); ``body_disturbance``: an unmodelled
+    lateral force and yaw moment in its body equations, estimated from the yaw-rate and a_y
+    residuals (``--body-disturbance``)."""
     from truthsim.twin.commands import calibrate_to_file
 
     return calibrate_to_file(
@@ -193,6 +196,7 @@ def calibrate(
         stiffness_from_vehicle=stiffness_from_vehicle,
         coloured_sensor_error=coloured_sensor_error,
         steer_disturbance=steer_disturbance,
+        body_disturbance=body_disturbance,
     )  # fmt: skip
 
 

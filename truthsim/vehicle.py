@@ -46,6 +46,15 @@ class BodyDimensions:
         _require_positive(self, ("width", "length", "cg_to_front_bumper"))
 
 
+#: the replay disturbances of a calibrated twin, (standard deviation, correlation time) field
+#: names of :class:`TwoTrackData`
+REPLAY_DISTURBANCE_FIELDS = (
+    ("replay_steer_disturbance_std_deg", "replay_steer_disturbance_time_s"),
+    ("replay_lateral_force_disturbance_std_n", "replay_lateral_force_disturbance_time_s"),
+    ("replay_yaw_moment_disturbance_std_n_m", "replay_yaw_moment_disturbance_time_s"),
+)
+
+
 @dataclass(frozen=True)
 class TwoTrackData:
     """Data of the 7-DOF two-track truth (docs/models/truth-models.md).
@@ -74,6 +83,14 @@ class TwoTrackData:
     a replay's twin log (:func:`truthsim.twin.replay.run_replay`): a first-order Gauss-Markov
     process of this standard deviation and correlation time added to the road-wheel angle the
     truth gets and not read by the steer sensor (docs/guide/twin.md).
+
+    replay_lateral_force_disturbance_std_n [N], replay_lateral_force_disturbance_time_s [s],
+    replay_yaw_moment_disturbance_std_n_m [N m], replay_yaw_moment_disturbance_time_s [s]
+    (optional, 0 = none): an unmodelled body disturbance of a calibrated twin, used only by a
+    replay's twin log: two independent first-order Gauss-Markov processes of these standard
+    deviations and correlation times, a lateral force F_d at the CG and a yaw moment M_d, added
+    to the 7-DOF body equations (:func:`truthsim.twin.replay.body_disturbance_of`,
+    :func:`truthsim.models.two_track_equations.body_rates`; docs/guide/twin.md).
     """
 
     cg_height: float
@@ -91,19 +108,23 @@ class TwoTrackData:
     downforce_front_share: float = 0.5
     replay_steer_disturbance_std_deg: float = 0.0
     replay_steer_disturbance_time_s: float = 0.0
+    replay_lateral_force_disturbance_std_n: float = 0.0
+    replay_lateral_force_disturbance_time_s: float = 0.0
+    replay_yaw_moment_disturbance_std_n_m: float = 0.0
+    replay_yaw_moment_disturbance_time_s: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("replay_steer_disturbance_std_deg", "replay_steer_disturbance_time_s"):
-            value = non_negative(f"two_track.{name}", getattr(self, name), error=ConfigError)
-            object.__setattr__(self, name, value)
-        if self.replay_steer_disturbance_std_deg > 0.0 and not (
-            self.replay_steer_disturbance_time_s > 0.0
-        ):
-            raise ConfigError(
-                "two_track.replay_steer_disturbance_time_s = "
-                f"{self.replay_steer_disturbance_time_s!r}: expected a correlation time > 0 s "
-                "with replay_steer_disturbance_std_deg > 0"
-            )
+        # the replay disturbances (off by default): a standard deviation and, with it, a
+        # correlation time > 0 each
+        for std_name, time_name in REPLAY_DISTURBANCE_FIELDS:
+            for name in (std_name, time_name):
+                value = non_negative(f"two_track.{name}", getattr(self, name), error=ConfigError)
+                object.__setattr__(self, name, value)
+            if getattr(self, std_name) > 0.0 and not getattr(self, time_name) > 0.0:
+                raise ConfigError(
+                    f"two_track.{time_name} = {getattr(self, time_name)!r}: expected a "
+                    f"correlation time > 0 s with {std_name} > 0"
+                )
         # aerodynamic downforce (off by default)
         area = non_negative("two_track.downforce_area", self.downforce_area, "m^2",
                             error=ConfigError)  # fmt: skip

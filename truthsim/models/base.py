@@ -152,12 +152,17 @@ class ControlInput:
     target_speed: set point of the speed-hold controller [m/s]; steer_angle_difference:
     δ_FL − δ_FR [rad], a measured difference of the front wheels' angles that a truth model
     with two front wheels adds to its steer geometry (half to each wheel; 0 by default, only
-    :mod:`truthsim.twin.replay` sets it).
+    :mod:`truthsim.twin.replay` sets it); lateral_force_disturbance F_d [N] at the CG and
+    yaw_moment_disturbance M_d [N m]: an external body disturbance the 7-DOF truth adds to
+    its body equations (:func:`truthsim.models.two_track_equations.body_rates`; 0 by
+    default, only a calibrated twin's replay sets them).
     """
 
     steer_angle: float
     target_speed: float
     steer_angle_difference: float = 0.0
+    lateral_force_disturbance: float = 0.0
+    yaw_moment_disturbance: float = 0.0
 
 
 #: the columns of a road-bank trace file (:meth:`RoadBank.from_csv`)

@@ -403,14 +403,10 @@ class TwoTrackModel(TruthModel):
                 control.target_speed,
                 bank_lateral_gravity=gravity,
                 steer_angle_difference=control.steer_angle_difference,
+                lateral_force_disturbance=control.lateral_force_disturbance,
+                yaw_moment_disturbance=control.yaw_moment_disturbance,
             )
-        return self._rates(
-            state,
-            control.steer_angle,
-            control.target_speed,
-            bank_lateral_gravity=gravity,
-            steer_angle_difference=control.steer_angle_difference,
-        )[0]
+        return self.reference_derivatives(time, state, control)
 
     def reference_derivatives(
         self, time: float, state: np.ndarray, control: ControlInput
@@ -423,6 +419,8 @@ class TwoTrackModel(TruthModel):
             control.target_speed,
             bank_lateral_gravity=gravity,
             steer_angle_difference=control.steer_angle_difference,
+            lateral_force_disturbance=control.lateral_force_disturbance,
+            yaw_moment_disturbance=control.yaw_moment_disturbance,
         )[0]
 
     def bank_lateral_gravity(self, time: float | np.ndarray) -> float | np.ndarray:
@@ -451,11 +449,17 @@ class TwoTrackModel(TruthModel):
         steer_angle: np.ndarray,
         target_speed: np.ndarray,
         steer_angle_difference: np.ndarray | None = None,
+        body_disturbance: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> pd.DataFrame:
         """Ground truth at the samples (controls held from each sample: right-continuous);
         ``steer_angle_difference``: δ_FL − δ_FR [rad] per sample (:class:`ControlInput`),
-        None for none. The columns: :func:`truthsim.models.two_track_truth.truth_frame`."""
-        return truth_frame(self, time, states, steer_angle, target_speed, steer_angle_difference)
+        None for none; ``body_disturbance``: (F_d [N], M_d [N m]) per sample
+        (:class:`ControlInput`), None for none. The columns:
+        :func:`truthsim.models.two_track_truth.truth_frame`."""
+        return truth_frame(
+            self, time, states, steer_angle, target_speed, steer_angle_difference,
+            body_disturbance,
+        )  # fmt: skip
 
     def loss_of_control(self, time: float, state: np.ndarray, control: ControlInput) -> str | None:
         """Why the car at ``state`` is out of control or out of the model's range, or None:
@@ -524,12 +528,16 @@ class TwoTrackModel(TruthModel):
         target_speed: float | np.ndarray,
         bank_lateral_gravity: float | np.ndarray = 0.0,
         steer_angle_difference: float | np.ndarray = 0.0,
+        lateral_force_disturbance: float | np.ndarray = 0.0,
+        yaw_moment_disturbance: float | np.ndarray = 0.0,
     ) -> tuple[np.ndarray, WheelStates]:
         """State derivative (shape of ``state``) and the wheel quantities behind it.
 
         ``state`` is (13,) or (n, 13); steer_angle and target_speed are scalars or (n,);
         bank_lateral_gravity g sin θ [m/s^2] a scalar or (n, 1) (:meth:`bank_lateral_gravity`);
         steer_angle_difference (δ_FL − δ_FR [rad], half added to each front wheel) a scalar
+        or (n,); lateral_force_disturbance F_d [N] and yaw_moment_disturbance M_d [N m] (the
+        body disturbance, :func:`~truthsim.models.two_track_equations.body_rates`) scalars
         or (n,).
         Every per-wheel array has a last axis of 4 (FL, FR, RL, RR).
         """
@@ -580,6 +588,8 @@ class TwoTrackModel(TruthModel):
             p, np.sum(body_fx, axis=-1, keepdims=True), np.sum(body_fy, axis=-1, keepdims=True),
             yaw_moment, drag, vx, vy, yaw_rate, state[..., YAW_ANGLE_INDEX : YAW_ANGLE_INDEX + 1],
             integral_rate, load_ax, load_ay, bank_lateral_gravity,
+            np.asarray(lateral_force_disturbance, dtype=float)[..., None],
+            np.asarray(yaw_moment_disturbance, dtype=float)[..., None],
         )  # fmt: skip
         rates = np.concatenate([*body[:3], wheel_acceleration, *body[3:9]], axis=-1)
         wheels = WheelStates(

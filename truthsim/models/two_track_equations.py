@@ -238,21 +238,31 @@ def wheel_spin_acceleration(p, torque, fx, rolling_moment, wheel_inertia):  # no
 
 def body_rates(  # noqa: ANN201
     p, sum_fx, sum_fy, yaw_moment, drag, vx, vy, yaw_rate, yaw_angle, integral_rate,  # noqa: ANN001
-    load_ax, load_ay, bank_gravity,  # noqa: ANN001
+    load_ax, load_ay, bank_gravity, lateral_force_disturbance, yaw_moment_disturbance,  # noqa: ANN001
 ):  # fmt: skip
     """(v̇_x, v̇_y, ṙ, Ẋ, Ẏ, ψ̇, ż, ȧ_x,load, ȧ_y,load, a_x, a_y): the rigid body in body
     axes from the summed body forces [N] and yaw moment [N m], drag [N], the road's
     bank_gravity g sin θ [m/s^2], the position, the controller and the load filters
-    (module docstring of two_track); a_x = (Σ F_x − F_drag) / M and a_y = Σ F_y / M [m/s^2]
-    last."""
+    (module docstring of two_track); a_x = (Σ F_x − F_drag) / M and
+    a_y = (Σ F_y + F_d) / M [m/s^2] last.
+
+    F_d = ``lateral_force_disturbance`` [N] at the CG and M_d = ``yaw_moment_disturbance``
+    [N m] are an external body disturbance (0.0 but in a calibrated twin's replay,
+    :func:`truthsim.twin.replay.body_disturbance_of`)::
+
+        M (v̇_y + v_x r) = Σ F_y,i + F_d,     I_z ṙ = Σ (x_i F_y,i − y_i F_x,i) + M_d
+
+    F_d is a real force, so the accelerometer reads it (a_y includes it) and the loads'
+    lateral transfer follows it (a force at the CG's height rolls the body like the tyres'
+    do)."""
     mass = p.mass
     longitudinal_acceleration = (sum_fx - drag) / mass
-    lateral_acceleration = sum_fy / mass
+    lateral_acceleration = (sum_fy + lateral_force_disturbance) / mass
     lag = p.load_transfer_time_constant
     return (
         longitudinal_acceleration + vy * yaw_rate,  # v̇_x
         lateral_acceleration - bank_gravity - vx * yaw_rate,  # v̇_y
-        yaw_moment / p.yaw_inertia,  # ṙ
+        (yaw_moment + yaw_moment_disturbance) / p.yaw_inertia,  # ṙ
         vx * np.cos(yaw_angle) - vy * np.sin(yaw_angle),  # Ẋ
         vx * np.sin(yaw_angle) + vy * np.cos(yaw_angle),  # Ẏ
         yaw_rate,  # ψ̇

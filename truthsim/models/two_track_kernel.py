@@ -120,13 +120,18 @@ class TwoTrackKernel:
         target_speed: float,
         bank_lateral_gravity: float = 0.0,
         steer_angle_difference: float = 0.0,
+        lateral_force_disturbance: float = 0.0,
+        yaw_moment_disturbance: float = 0.0,
     ) -> np.ndarray:
         """dx/dt (13,) of one state (13,); steer_angle [rad], target_speed [m/s],
         bank_lateral_gravity g sin θ [m/s^2] of the road's bank (0: flat),
-        steer_angle_difference δ_FL − δ_FR [rad] added to the steer geometry's."""
+        steer_angle_difference δ_FL − δ_FR [rad] added to the steer geometry's,
+        lateral_force_disturbance F_d [N] at the CG and yaw_moment_disturbance M_d [N m]
+        (:func:`~truthsim.models.two_track_equations.body_rates`)."""
         return two_track_rates(
             state, float(steer_angle), float(target_speed), self.vehicle, self.tyre_front,
             self.tyre_rear, float(steer_angle_difference), float(bank_lateral_gravity),
+            float(lateral_force_disturbance), float(yaw_moment_disturbance),
         )  # fmt: skip
 
     def rates_many(
@@ -147,12 +152,15 @@ class TwoTrackKernel:
 
 @njit(cache=True)
 def _rates_into(
-    out, state, steer_angle, target_speed, p, tyre_front, tyre_rear, difference, bank_gravity
-):
+    out, state, steer_angle, target_speed, p, tyre_front, tyre_rear, difference, bank_gravity,
+    lateral_force, moment,
+):  # fmt: skip
     """Write dx/dt of ``state`` into ``out`` (both (13,)); p: a VEHICLE_DTYPE record,
     tyre_front/tyre_rear: COEFFICIENT_DTYPE records; difference: δ_FL − δ_FR [rad] added
     to the steer geometry's (half to each front wheel); bank_gravity: g sin θ [m/s^2] of the
-    road's bank. The equations: :mod:`truthsim.models.two_track_equations`, wheel by wheel."""
+    road's bank; lateral_force F_d [N] at the CG, moment M_d [N m]: the body disturbance
+    (:func:`~truthsim.models.two_track_equations.body_rates`). The equations:
+    :mod:`truthsim.models.two_track_equations`, wheel by wheel."""
     vx = state[0]
     vy = state[1]
     yaw_rate = state[2]
@@ -206,7 +214,7 @@ def _rates_into(
         )
     rates = equations.body_rates(
         p, sum_fx, sum_fy, yaw_moment, drag, vx, vy, yaw_rate, state[9], integral_rate,
-        state[11], state[12], bank_gravity,
+        state[11], state[12], bank_gravity, lateral_force, moment,
     )  # fmt: skip
     out[0] = rates[0]
     out[1] = rates[1]
@@ -236,15 +244,17 @@ def axle_slip_angles(vx, vy, yaw_rate, steer_angle, vehicle):
 
 @njit(cache=True)
 def two_track_rates(
-    state, steer_angle, target_speed, vehicle, tyre_front, tyre_rear, difference, bank_gravity
-):
+    state, steer_angle, target_speed, vehicle, tyre_front, tyre_rear, difference, bank_gravity,
+    lateral_force, moment,
+):  # fmt: skip
     """dx/dt (13,) of one state (13,): vehicle a VEHICLE_DTYPE record array, tyre_front and
     tyre_rear COEFFICIENT_DTYPE record arrays (one element each); difference δ_FL − δ_FR
-    [rad]; bank_gravity g sin θ [m/s^2]."""
+    [rad]; bank_gravity g sin θ [m/s^2]; lateral_force F_d [N], moment M_d [N m] (the body
+    disturbance)."""
     out = np.empty(N_STATES)
     _rates_into(
         out, state, steer_angle, target_speed, vehicle[0], tyre_front[0], tyre_rear[0],
-        difference, bank_gravity,
+        difference, bank_gravity, lateral_force, moment,
     )  # fmt: skip
     return out
 
@@ -262,7 +272,8 @@ def two_track_rates_many(
     rear = tyre_rear[0]
     for k in range(n):
         _rates_into(
-            out[k], states[k], steer_angles[k], target_speeds[k], p, front, rear, 0.0, bank_gravity
+            out[k], states[k], steer_angles[k], target_speeds[k], p, front, rear, 0.0,
+            bank_gravity, 0.0, 0.0,
         )
     return out
 
@@ -298,22 +309,22 @@ def integrate_held_controls(
         steer = steer_angles[k]
         difference = steer_differences[k]
         target = target_speeds[k]
-        _rates_into(k1, x, steer, target, p, front, rear, difference, 0.0)
+        _rates_into(k1, x, steer, target, p, front, rear, difference, 0.0, 0.0, 0.0)
         rates[k] = k1
         if k == n - 1:
             break
         for step in range(substeps):
             if step > 0:
-                _rates_into(k1, x, steer, target, p, front, rear, difference, 0.0)
+                _rates_into(k1, x, steer, target, p, front, rear, difference, 0.0, 0.0, 0.0)
             for j in range(N_STATES):
                 stage[j] = x[j] + 0.5 * h * k1[j]
-            _rates_into(k2, stage, steer, target, p, front, rear, difference, 0.0)
+            _rates_into(k2, stage, steer, target, p, front, rear, difference, 0.0, 0.0, 0.0)
             for j in range(N_STATES):
                 stage[j] = x[j] + 0.5 * h * k2[j]
-            _rates_into(k3, stage, steer, target, p, front, rear, difference, 0.0)
+            _rates_into(k3, stage, steer, target, p, front, rear, difference, 0.0, 0.0, 0.0)
             for j in range(N_STATES):
                 stage[j] = x[j] + h * k3[j]
-            _rates_into(k4, stage, steer, target, p, front, rear, difference, 0.0)
+            _rates_into(k4, stage, steer, target, p, front, rear, difference, 0.0, 0.0, 0.0)
             for j in range(N_STATES):
                 x[j] += h * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]) / 6.0
         finite = True

@@ -129,10 +129,12 @@ def truth_frame(
     steer_angle: np.ndarray,
     target_speed: np.ndarray,
     steer_angle_difference: np.ndarray | None = None,
+    body_disturbance: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> pd.DataFrame:
     """Ground truth at the samples (controls held from each sample: right-continuous);
     ``steer_angle_difference``: δ_FL − δ_FR [rad] per sample (:class:`ControlInput`),
-    None for none.
+    None for none; ``body_disturbance``: the lateral force F_d [N] and yaw moment M_d [N m]
+    per sample (:class:`ControlInput`), None for none (a_y and ṙ then include them).
 
     Core columns (:data:`truthsim.core.signal_names.CORE_TRUTH_COLUMNS`): sideslip
     β = atan2(v_y, v_x)
@@ -170,12 +172,14 @@ def truth_frame(
     target_speed = np.asarray(target_speed, dtype=float)
     difference = 0.0 if steer_angle_difference is None else np.asarray(
         steer_angle_difference, dtype=float)  # fmt: skip
+    force, moment = (0.0, 0.0) if body_disturbance is None else body_disturbance
     time = np.asarray(time, dtype=float)
     bank_gravity = model.bank_lateral_gravity(time)
     if model.road_bank is None:
         rates, wheels = model._rates(
-            states, steer_angle, target_speed, steer_angle_difference=difference
-        )
+            states, steer_angle, target_speed, steer_angle_difference=difference,
+            lateral_force_disturbance=force, yaw_moment_disturbance=moment,
+        )  # fmt: skip
     else:
         rates, wheels = model._rates(
             states,
@@ -183,6 +187,8 @@ def truth_frame(
             target_speed,
             bank_lateral_gravity=bank_gravity[:, None],
             steer_angle_difference=difference,
+            lateral_force_disturbance=force,
+            yaw_moment_disturbance=moment,
         )
     vx, vy = states[:, LONGITUDINAL_VELOCITY], states[:, LATERAL_VELOCITY]
     r = states[:, YAW_RATE]

@@ -74,6 +74,10 @@ def add_commands(sub, finite_number) -> None:
                            help="give the twin an unmodelled front lateral-force disturbance "
                            "(a steer angle the steer sensor does not read) for its replays, "
                            "estimated from the yaw-rate residual")  # fmt: skip
+            p.add_argument("--body-disturbance", action="store_true",
+                           help="give the twin an unmodelled lateral force at the CG and yaw "
+                           "moment in its body equations for its replays, estimated from the "
+                           "yaw-rate and lateral-acceleration residuals")  # fmt: skip
             p.add_argument("--validate-from-s", type=finite_number, help="validation start")
             p.add_argument("--validate-to-s", type=finite_number, help="validation end")
             p.add_argument("--name", help="the calibrated vehicle's name (default: file stem)")

@@ -50,7 +50,7 @@ import numpy as np
 import pandas as pd
 from scipy.optimize import least_squares
 
-from truthsim.core.checks import near_miss
+from truthsim.core.checks import near_miss, positive
 from truthsim.errors import ConfigError
 from truthsim.models.two_track_kernel import TwoTrackKernel, integrate_held_controls
 from truthsim.twin.replay import ReplayInputs, initial_state, replay_controls, twin_model
@@ -344,6 +344,7 @@ def calibrate(
     stiffness_from_vehicle: bool = False,
     coloured_sensor_error: bool = False,
     steer_disturbance: bool = False,
+    body_disturbance: bool = False,
 ) -> CalibrationResult:
     """Fit ``names`` to the measured r and a_y of ``inputs`` (module docstring); ``start``:
     initial values of some of them (each in its unit) instead of the vehicle's;
@@ -353,7 +354,10 @@ def calibrate(
     the vehicle's); ``coloured_sensor_error``: the residuals at the solution give the twin's
     sensors a Gauss-Markov error per channel (:func:`markov_error_of`);
     ``steer_disturbance``: the yaw-rate residual at the solution gives the twin an unmodelled
-    front lateral-force disturbance for its replays (:func:`steer_disturbance_estimate`)."""
+    front lateral-force disturbance for its replays (:func:`steer_disturbance_estimate`);
+    ``body_disturbance``: the yaw-rate and a_y residuals at the solution give it an
+    unmodelled lateral force and yaw moment in the body equations
+    (:func:`body_disturbance_estimate`)."""
     started = clock.perf_counter()
     if vehicle.two_track is None:
         raise ConfigError(
@@ -483,6 +487,18 @@ def calibrate(
             replay_steer_disturbance_time_s=disturbance[1],
         )
         twin.vehicle = dataclasses.replace(twin.vehicle, two_track=two_track)
+    if body_disturbance:
+        (force_std, force_time), (moment_std, moment_time) = body_disturbance_estimate(
+            twin, inputs, inputs.yaw_rate - gyro, inputs.lateral_acceleration - accelerometer
+        )
+        two_track = dataclasses.replace(
+            twin.vehicle.two_track,
+            replay_lateral_force_disturbance_std_n=force_std,
+            replay_lateral_force_disturbance_time_s=force_time,
+            replay_yaw_moment_disturbance_std_n_m=moment_std,
+            replay_yaw_moment_disturbance_time_s=moment_time,
+        )
+        twin.vehicle = dataclasses.replace(twin.vehicle, two_track=two_track)
     if coloured_sensor_error:
         gyro_std, gyro_time = markov_error_of(inputs.time, inputs.yaw_rate - gyro)
         accel_std, accel_time = markov_error_of(
@@ -553,14 +569,118 @@ def steer_disturbance_estimate(
     (Gillespie, *Fundamentals of Vehicle Dynamics*, eqs. 6-15 and 6-17), C_f, C_r the twin's
     axle cornering stiffness at static load; then :func:`markov_error_of` of δ_e (samples
     below 5 m/s left out)."""
-    vehicle = twin.vehicle
-    front, rear = twin.model().static_cornering_stiffness()
-    a, b, length = vehicle.cg_to_front_axle, vehicle.cg_to_rear_axle, vehicle.wheelbase
-    understeer = vehicle.mass * (b / front - a / rear) / length
+    axles = LinearAxles.of(twin)
     speed = np.asarray(inputs.speed, dtype=float)
-    gain = speed / (length + understeer * speed**2)
-    steer = np.where(speed > 5.0, yaw_rate_residual / np.where(speed > 5.0, gain, 1.0), np.nan)
+    moving = speed > DISTURBANCE_MIN_SPEED
+    gain = speed / (axles.wheelbase + axles.understeer_gradient * speed**2)
+    steer = np.where(moving, yaw_rate_residual / np.where(moving, gain, 1.0), np.nan)
     return markov_error_of(inputs.time, steer)
+
+
+#: [m/s] residual samples at or below this speed are left out of the disturbance estimates
+#: (the steady yaw gains divide by the speed)
+DISTURBANCE_MIN_SPEED = 5.0
+
+
+@dataclass(frozen=True)
+class LinearAxles:
+    """The twin's linear single-track data for the disturbance estimates: mass M [kg], CG to
+    front and rear axle a, b [m], wheelbase L [m], the axles' cornering stiffness at static
+    load C_f, C_r [N/rad] (the 7-DOF truth's, :meth:`~truthsim.models.two_track.TwoTrackModel.
+    static_cornering_stiffness`) and the understeer gradient K = M (b / C_f − a / C_r) / L
+    [s²/m] (Gillespie, *Fundamentals of Vehicle Dynamics*, eq. 6-15)."""
+
+    mass: float
+    cg_to_front_axle: float
+    cg_to_rear_axle: float
+    front: float
+    rear: float
+
+    def __post_init__(self) -> None:
+        for name in ("mass", "cg_to_front_axle", "cg_to_rear_axle", "front", "rear"):
+            object.__setattr__(self, name, positive(name, getattr(self, name), error=ConfigError))
+
+    @classmethod
+    def of(cls, twin: Twin) -> LinearAxles:
+        front, rear = twin.model().static_cornering_stiffness()
+        vehicle = twin.vehicle
+        return cls(vehicle.mass, vehicle.cg_to_front_axle, vehicle.cg_to_rear_axle, front, rear)
+
+    @property
+    def wheelbase(self) -> float:
+        return self.cg_to_front_axle + self.cg_to_rear_axle
+
+    @property
+    def understeer_gradient(self) -> float:
+        length = self.wheelbase
+        return self.mass * (self.cg_to_rear_axle / self.front
+                            - self.cg_to_front_axle / self.rear) / length  # fmt: skip
+
+
+def body_disturbance_series(
+    axles: LinearAxles,
+    speed: np.ndarray,
+    yaw_rate_residual: np.ndarray,
+    lateral_acceleration_residual: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The lateral force F_e [N] at the CG and the yaw moment M_e [N m] per sample that
+    explain the residuals (measured − twin) e_r [rad/s] and e_a [m/s²] at the speed u [m/s]
+    in the linear single-track with a body disturbance (F_d, M_d):
+
+        M (v̇_y + u r) = F_f + F_r + F_d,    I_z ṙ = a F_f − b F_r + M_d
+        F_f = −C_f (v_y + a r) / u,         F_r = −C_r (v_y − b r) / u  (perturbations, δ held)
+
+    * **The moment from the yaw rate, through the steady yaw response.** With F_d = 0 and
+      v̇_y = ṙ = 0 the two equations and α_f − α_r = −L r / u give
+      r = M_d u (C_f + C_r) / (L C_f C_r (L + K u²)) (K the understeer gradient), so
+
+          M_e = e_r L C_f C_r (L + K u²) / (u (C_f + C_r))
+
+      (a yaw moment's steady yaw gain; with C_f δ at the front axle it is the steer
+      disturbance's δ_e = e_r (L + K u²) / u times L C_f C_r / (C_f + C_r)).
+    * **The force from the lateral acceleration the yaw rate does not explain.** In steady
+      state a_y = u r whatever the disturbance (kinematics), so the a_y residual's share
+      u e_r is the yaw residual's, already explained by M_e; the rest is e_a − u e_r = v̇_y,
+      the lateral velocity's acceleration, which a side force F_d drives directly
+      (M v̇_y = F_d before the tyres respond, their lag M u / (C_f + C_r) ≈ 0.1 s):
+
+          F_e = M (e_a − u e_r)
+
+    From r and a_y alone the split of a slow disturbance into F_d and M_d is not
+    identifiable (both give a_y = u r in steady state; they differ in the sideslip, which
+    the calibration does not use): this one gives the yaw rate to the moment and to the
+    force what the lateral acceleration shows beyond it. NaN at u ≤ 5 m/s."""
+    speed = np.asarray(speed, dtype=float)
+    moving = speed > DISTURBANCE_MIN_SPEED
+    safe_speed = np.where(moving, speed, 1.0)
+    length = axles.wheelbase
+    moment_per_yaw_rate = (
+        length * axles.front * axles.rear * (length + axles.understeer_gradient * speed**2)
+        / (safe_speed * (axles.front + axles.rear))
+    )  # fmt: skip
+    moment = np.where(moving, yaw_rate_residual * moment_per_yaw_rate, np.nan)
+    force = np.where(
+        moving, axles.mass * (lateral_acceleration_residual - speed * yaw_rate_residual), np.nan
+    )
+    return force, moment
+
+
+def body_disturbance_estimate(
+    twin: Twin,
+    inputs: ReplayInputs,
+    yaw_rate_residual: np.ndarray,
+    lateral_acceleration_residual: np.ndarray,
+) -> tuple[tuple[float, float], tuple[float, float]]:
+    """((σ_F [N], τ_F [s]), (σ_M [N m], τ_M [s])) of the twin's unmodelled body disturbance
+    (:func:`truthsim.twin.replay.body_disturbance_of`) from the calibration span's yaw-rate
+    and lateral-acceleration residuals (measured − twin reading) [rad/s, m/s²]: the force and
+    moment series of :func:`body_disturbance_series` with the twin's linear axles, then
+    :func:`markov_error_of` of each (their moving average less its mean; σ its RMS, τ its
+    autocorrelation's 1/e lag). The sideslip channel is not used."""
+    force, moment = body_disturbance_series(
+        LinearAxles.of(twin), inputs.speed, yaw_rate_residual, lateral_acceleration_residual
+    )
+    return markov_error_of(inputs.time, force), markov_error_of(inputs.time, moment)
 
 
 def stiffness_scales_from_vehicle(twin: Twin) -> tuple[float, float]:

@@ -64,11 +64,19 @@ def vehicle_yaml(result: CalibrationResult, name: str, tyre_files: tuple[str, st
         data["two_track"]["downforce_front_share"] = round(t.downforce_front_share, 5)
     if e.roll_gradient != 0.0:
         data["two_track"]["roll_gradient_deg_per_g"] = round(math.degrees(e.roll_gradient), 5)
+    body_disturbance = max(t.replay_lateral_force_disturbance_std_n,
+                           t.replay_yaw_moment_disturbance_std_n_m) > 0.0  # fmt: skip
     if t.replay_steer_disturbance_std_deg > 0.0:
         data["two_track"]["replay_steer_disturbance_std_deg"] = round(
             t.replay_steer_disturbance_std_deg, 5)  # fmt: skip
         data["two_track"]["replay_steer_disturbance_time_s"] = round(
             t.replay_steer_disturbance_time_s, 5)  # fmt: skip
+    if body_disturbance:
+        for name in ("replay_lateral_force_disturbance_std_n",
+                     "replay_lateral_force_disturbance_time_s",
+                     "replay_yaw_moment_disturbance_std_n_m",
+                     "replay_yaw_moment_disturbance_time_s"):  # fmt: skip
+            data["two_track"][name] = round(getattr(t, name), 5)
     # white noise of the twin's sensors: the measured channels' own noise (module docstring)
     noise = {
         "gyro_noise_std_deg_s": math.degrees(result.noise[0]),
@@ -95,6 +103,13 @@ def vehicle_yaml(result: CalibrationResult, name: str, tyre_files: tuple[str, st
             "truthsim calibrate --steer-disturbance: the calibration span's yaw-rate residual "
             "as the steady-state steer angle that gives it, its 0.21 s moving average's RMS "
             "and autocorrelation 1/e time"
+        )
+    if body_disturbance:
+        sources["replay_body_disturbance"] = (
+            "truthsim calibrate --body-disturbance: the calibration span's residuals as the "
+            "yaw moment whose steady yaw response is the yaw-rate residual and the lateral force "
+            "M (e_a - u e_r) (docs/guide/twin.md), each one's 0.21 s moving average's RMS and "
+            "autocorrelation 1/e time"
         )
     if result.coloured_errors is not None:
         sources["sensors"] += (

@@ -105,6 +105,7 @@ def calibrate_to_file(
     stiffness_from_vehicle: bool = False,
     coloured_sensor_error: bool = False,
     steer_disturbance: bool = False,
+    body_disturbance: bool = False,
 ) -> CalibrationResult:
     """Calibrate and write the vehicle file ``out`` (YAML), its two tyre files beside it
     (``<stem>_front.tir``, ``<stem>_rear.tir``) and the report ``<stem>.calibration.md``."""
@@ -123,7 +124,8 @@ def calibrate_to_file(
     result = calibrate(vehicle, span, names, validation=validation, loss=loss, start=start,
                        stiffness_from_vehicle=stiffness_from_vehicle,
                        coloured_sensor_error=coloured_sensor_error,
-                       steer_disturbance=steer_disturbance)  # fmt: skip
+                       steer_disturbance=steer_disturbance,
+                       body_disturbance=body_disturbance)  # fmt: skip
     stem = out.stem
     tyre_names = (f"{stem}_front.tir", f"{stem}_rear.tir")
     tyres = []
@@ -196,6 +198,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         stiffness_from_vehicle=args.stiffness_from_vehicle,
         coloured_sensor_error=args.coloured_sensor_error,
         steer_disturbance=args.steer_disturbance,
+        body_disturbance=args.body_disturbance,
     )  # fmt: skip
     print(result.table().to_string(index=False))
     for label, stats in (("calibration", result.fit), ("validation", result.validation)):

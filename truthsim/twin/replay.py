@@ -29,8 +29,11 @@ body-fixed accelerometer tilts up and reads gravity's share in the sense of a_y)
 latency (linear interpolation on the grid, the first sample held before the start). The
 random part (white noise of the vehicle's or the default sensor settings) is added only to
 the written log, not to the fit; so is a calibrated twin's unmodelled front lateral-force
-disturbance (``two_track.replay_steer_disturbance_*``, :func:`steer_disturbance_of`): the
-written log then comes from a second truth run steered with it, the fit from the first.
+disturbance (``two_track.replay_steer_disturbance_*``, :func:`steer_disturbance_of`) and
+its unmodelled body disturbance, a lateral force and a yaw moment in the body equations
+(``two_track.replay_lateral_force_disturbance_*``, ``replay_yaw_moment_disturbance_*``,
+:func:`body_disturbance_of`): the written log then comes from a second truth run with them,
+the fit from the first.
 
 Fit (:func:`fit_table`): RMSE, bias (mean of twin − measured) and R² = 1 − SSE / SST of the
 twin's yaw rate and lateral acceleration readings against the measured ones and of its
@@ -270,24 +273,32 @@ def replay_truth(
     errors: SensorErrors = NO_SENSOR_ERRORS,
     model: TwoTrackModel | None = None,
     steer_disturbance: np.ndarray | None = None,
+    body_disturbance: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> pd.DataFrame:
     """The twin's truth frame on the inputs' grid, integrated by the truth's own solver
     (:class:`~truthsim.pipeline.held_control.HeldControlIntegrator`, controls held over each
     sample), with the loop's input columns as :func:`truthsim.pipeline.simulate.simulate`;
     ``steer_disturbance`` [rad] per sample, when given, is added to both front wheels'
-    road-wheel angle (:func:`steer_disturbance_of`). SimulationError when the twin loses
+    road-wheel angle (:func:`steer_disturbance_of`); ``body_disturbance``, when given, the
+    lateral force F_d [N] and yaw moment M_d [N m] per sample, held over each sample, enters
+    the body equations (:func:`body_disturbance_of`). SimulationError when the twin loses
     control (it has left the drive)."""
     model = model or twin_model(vehicle)
     steer, difference, target = replay_controls(model, inputs, errors)
     if steer_disturbance is not None:
         steer = steer + steer_disturbance
     time = inputs.time
+    force, moment = body_disturbance if body_disturbance is not None else (
+        np.zeros(time.size), np.zeros(time.size))  # fmt: skip
     state = initial_state(model, inputs)
     integrator = HeldControlIntegrator(model.derivatives, model.solver, model.name)
     states = np.empty((time.size, state.size))
     for k in range(time.size):
         states[k] = state
-        control = ControlInput(float(steer[k]), float(target[k]), float(difference[k]))
+        control = ControlInput(
+            float(steer[k]), float(target[k]), float(difference[k]),
+            lateral_force_disturbance=float(force[k]), yaw_moment_disturbance=float(moment[k]),
+        )  # fmt: skip
         if k > 0:
             reason = model.loss_of_control(float(time[k]), state, control)
             if reason is not None:
@@ -302,7 +313,7 @@ def replay_truth(
                     f"replay of {inputs.source}: the state became non-finite after "
                     f"t = {time[k]:.2f} s"
                 )
-    truth = model.truth(time, states, steer, target, difference)
+    truth = model.truth(time, states, steer, target, difference, body_disturbance)
     truth[STEERING_WHEEL_ANGLE] = steer * vehicle.steering_ratio
     truth[STEER_ANGLE_COMMAND] = steer
     truth[TARGET_SPEED] = target
@@ -466,9 +477,11 @@ def run_replay(
     table = fit_table(
         inputs, yaw_rate, lateral_acceleration, truth[signal_names.SIDESLIP].to_numpy()
     )
-    disturbance = steer_disturbance_of(vehicle, inputs.time, seed)
-    if disturbance is not None:
-        truth = replay_truth(vehicle, inputs, errors, steer_disturbance=disturbance)
+    steer_disturbance = steer_disturbance_of(vehicle, inputs.time, seed)
+    body_disturbance = body_disturbance_of(vehicle, inputs.time, seed)
+    if steer_disturbance is not None or body_disturbance is not None:
+        truth = replay_truth(vehicle, inputs, errors, steer_disturbance=steer_disturbance,
+                             body_disturbance=body_disturbance)  # fmt: skip
     twin = twin_log(truth, inputs, errors, noise, seed)
     return ReplayResult(inputs, truth, twin, table, yaw_rate, lateral_acceleration)
 
@@ -495,3 +508,34 @@ def steer_disturbance_of(
         time, math.radians(data.replay_steer_disturbance_std_deg),
         data.replay_steer_disturbance_time_s, rng.standard_normal(time.size),
     )  # fmt: skip
+
+
+#: the extra seed entry of the body disturbance's Generator (its own stream: it changes none
+#: of the sensor draws of :func:`twin_log` nor the steer disturbance's)
+BODY_DISTURBANCE_STREAM = 4
+
+
+def body_disturbance_of(
+    vehicle: VehicleParameters, time: np.ndarray, seed: int
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """The twin's unmodelled body disturbance per sample of ``time``, (F_d [N], M_d [N m]),
+    or None when the vehicle has none: two independent first-order Gauss-Markov processes
+    (:func:`truthsim.pipeline.sensors.gauss_markov`), the lateral force at the CG of σ
+    ``two_track.replay_lateral_force_disturbance_std_n`` and τ ``_time_s``, the yaw moment
+    of σ ``replay_yaw_moment_disturbance_std_n_m`` and τ ``_time_s``, drawn from
+    ``default_rng((seed, 4))`` (the force's n standard normals, then the moment's). They
+    enter the body equations, M (v̇_y + v_x r) = Σ F_y,i + F_d and I_z ṙ = Σ M_z,i + M_d
+    (:func:`truthsim.models.two_track_equations.body_rates`): the gyro and the
+    accelerometer see them through the motion, the steer sensor does not."""
+    data = vehicle.require_two_track()
+    force_std = data.replay_lateral_force_disturbance_std_n
+    moment_std = data.replay_yaw_moment_disturbance_std_n_m
+    if force_std == 0.0 and moment_std == 0.0:
+        return None
+    rng = np.random.default_rng((seed, BODY_DISTURBANCE_STREAM))
+    force_draws = rng.standard_normal(time.size)
+    moment_draws = rng.standard_normal(time.size)
+    return (
+        gauss_markov(time, force_std, data.replay_lateral_force_disturbance_time_s, force_draws),
+        gauss_markov(time, moment_std, data.replay_yaw_moment_disturbance_time_s, moment_draws),
+    )
