@@ -517,12 +517,18 @@ def test_calibrate_writes_a_vehicle_every_command_reads(tmp_path, sedan_log):
     )
 
 
+BODY_DISTURBANCE_FIELDS = (
+    "replay_lateral_force_disturbance_std_n", "replay_lateral_force_disturbance_time_s",
+    "replay_yaw_moment_disturbance_std_n_m", "replay_yaw_moment_disturbance_time_s",
+)  # fmt: skip
+
+
 def test_calibrate_body_disturbance_writes_the_fields_a_replay_draws(tmp_path, sedan_log):
     """``body_disturbance=True`` (``--body-disturbance``): the written vehicle carries the four
     ``two_track.replay_*_disturbance_*`` fields of the estimate from the solution's residuals
     (here a coloured yaw-rate error added to the log: σ_M > 0, σ_F > 0); its replay's fit is
     the undisturbed twin's, its written log the disturbed one's (a different yaw rate and
-    a_y), and a second seed draws another disturbance."""
+    a_y), and a second seed draws another disturbance; the CLI flag writes the same fields."""
     from truthsim.twin.commands import calibrate_to_file
     from truthsim.twin.replay import run_replay
 
@@ -537,10 +543,7 @@ def test_calibrate_body_disturbance_writes_the_fields_a_replay_draws(tmp_path, s
                                body_disturbance=True)  # fmt: skip
     fitted = result.vehicle.two_track
     car = load_vehicle(out)
-    for name in ("replay_lateral_force_disturbance_std_n",
-                 "replay_lateral_force_disturbance_time_s",
-                 "replay_yaw_moment_disturbance_std_n_m",
-                 "replay_yaw_moment_disturbance_time_s"):  # fmt: skip
+    for name in BODY_DISTURBANCE_FIELDS:
         assert getattr(fitted, name) > 0.0
         assert getattr(car.two_track, name) == pytest.approx(getattr(fitted, name), abs=1e-5)
     assert "replay_body_disturbance" in car.sources
@@ -555,6 +558,12 @@ def test_calibrate_body_disturbance_writes_the_fields_a_replay_draws(tmp_path, s
     other_seed = run_replay(coloured, car, seed=2)
     assert not np.allclose(other_seed.log[signal_names.YAW_RATE],
                            disturbed.log[signal_names.YAW_RATE])  # fmt: skip
+    cli_out = tmp_path / "cli" / "twin.yaml"
+    assert main(["calibrate", "--log", str(coloured), "--vehicle", "paper-sedan", "--fit",
+                 "gyro_bias_deg_s", "--body-disturbance", "--out", str(cli_out)]) == 0  # fmt: skip
+    cli_car = load_vehicle(cli_out)
+    for name in BODY_DISTURBANCE_FIELDS:
+        assert getattr(cli_car.two_track, name) == getattr(car.two_track, name)
 
 
 @pytest.mark.slow
