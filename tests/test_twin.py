@@ -609,3 +609,26 @@ def test_transfer_seed_reaches_the_replay(monkeypatch, sedan_log):
                    "--observer", "fixed-ekf", "--out", "unused", *extra]  # fmt: skip
         assert main(command) != 0
         assert seeds[-1] == expected
+
+
+@pytest.mark.parametrize("seed", ["-1", "1.5", "one"])
+def test_transfer_refuses_a_seed_that_is_not_an_integer_from_0(tmp_path, capsys, seed):
+    """``--seed`` is an integer >= 0 as every other command's: one line, status 2, before the
+    log is read (the log named here does not exist) and nothing written."""
+    command = ["transfer", "--log", str(tmp_path / "absent.csv"), "--vehicle", "paper-sedan",
+               "--out", str(tmp_path / "out"), "--seed", seed]  # fmt: skip
+    with pytest.raises(SystemExit) as stopped:
+        main(command)
+    assert stopped.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert f"argument --seed: {seed!r}: expected an integer >= 0" in err, err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_api_transfer_refuses_a_negative_or_fractional_seed(tmp_path):
+    absent = tmp_path / "absent.csv"
+    with pytest.raises(ConfigError, match=r"^transfer: seed = -1: expected an integer >= 0$"):
+        truthsim.transfer(absent, "paper-sedan", seed=-1, out=tmp_path / "out")
+    with pytest.raises(TypeError, match=r"^transfer: seed = 1\.5: expected an integer >= 0"):
+        truthsim.transfer(absent, "paper-sedan", seed=1.5, out=tmp_path / "out")
+    assert list(tmp_path.iterdir()) == []

@@ -213,6 +213,7 @@ def transfer(
     the twin log's noise and disturbance draws."""
     from truthsim.twin.transfer import run_transfer
 
+    seed = seed_of("transfer", seed)
     if isinstance(observers, str):
         observers = [observers]
     return run_transfer(log, vehicle_of(vehicle), _channel_map(channels),

@@ -332,7 +332,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     from truthsim.twin.arguments import add_commands as add_twin_commands
 
-    add_twin_commands(sub, _finite_number)
+    add_twin_commands(sub, _finite_number, _seed)
 
     train = sub.add_parser(
         "train",

@@ -24,8 +24,9 @@ def _names(text: str) -> list[str]:
     return names
 
 
-def add_commands(sub, finite_number) -> None:
-    """The replay and calibrate subcommands on the CLI's subparsers."""
+def add_commands(sub, finite_number: Callable[[str], float], seed: Callable[[str], int]) -> None:
+    """The replay, calibrate and transfer subcommands on the CLI's subparsers;
+    ``finite_number`` and ``seed`` (an integer >= 0): the CLI's argparse types."""
     for command, help_text in (
         ("replay", "drive the 7-DOF twin with a log's measured steer and speed, compare"),
         ("calibrate", "fit the twin's parameters to a log's yaw rate and a_y"),
@@ -44,7 +45,7 @@ def add_commands(sub, finite_number) -> None:
             p.add_argument("--out", required=True, help="output folder")
             p.add_argument("--force", action="store_true", help="replace --out even if "
                            "truthsim did not write it")  # fmt: skip
-            p.add_argument("--seed", type=int, default=1, help="seed of the twin log's noise "
+            p.add_argument("--seed", type=seed, default=1, help="seed of the twin log's noise "
                            "and disturbance draws (default 1)")  # fmt: skip
             p.set_defaults(func=_run("cmd_transfer"))
         elif command == "replay":
