@@ -632,3 +632,33 @@ def test_api_transfer_refuses_a_negative_or_fractional_seed(tmp_path):
     with pytest.raises(TypeError, match=r"^transfer: seed = 1\.5: expected an integer >= 0"):
         truthsim.transfer(absent, "paper-sedan", seed=1.5, out=tmp_path / "out")
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    "value, message",
+    [
+        (5.0, r"^--start cg_height=5: outside the fit's bounds 0\.15\.\.0\.8 m; expected a start"),
+        (math.nan, r"^--start cg_height = nan: expected a finite number \[m\]$"),
+        ("abc", r"^--start cg_height = 'abc': expected a number \[m\]$"),
+    ],
+)
+def test_api_calibrate_names_a_bad_start_value_as_the_start(tmp_path, sedan_log, value, message):
+    """A start value outside the fit's bounds, or not a number, is the --start's fault (not
+    "the vehicle's value"): ConfigError before any truth run, nothing written."""
+    path, _ = sedan_log
+    out = tmp_path / "car" / "twin.yaml"
+    with pytest.raises(ConfigError, match=message):
+        truthsim.calibrate(path, "paper-sedan", "cg_height", out, start={"cg_height": value})
+    assert not out.parent.exists()
+
+
+def test_cli_calibrate_start_outside_its_bounds_is_one_line(tmp_path, capsys, sedan_log):
+    path, _ = sedan_log
+    out = tmp_path / "car.yaml"
+    command = ["calibrate", "--log", str(path), "--vehicle", "paper-sedan", "--fit",
+               "cg_height", "--start", "cg_height=5", "--out", str(out)]  # fmt: skip
+    assert main(command) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == ("truthsim calibrate: error: --start cg_height=5: outside the fit's bounds "
+                   "0.15..0.8 m; expected a start value inside them")  # fmt: skip
+    assert list(tmp_path.iterdir()) == []

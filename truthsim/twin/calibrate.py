@@ -50,7 +50,7 @@ import numpy as np
 import pandas as pd
 from scipy.optimize import least_squares
 
-from truthsim.core.checks import near_miss
+from truthsim.core.checks import near_miss, number
 from truthsim.errors import ConfigError
 from truthsim.models.two_track_kernel import TwoTrackKernel, integrate_held_controls
 from truthsim.twin.replay import ReplayInputs, initial_state, replay_controls, twin_model
@@ -382,18 +382,23 @@ def calibrate(
             "needs --stiffness-from-vehicle (without it, fit cornering_stiffness_scale_front"
             "/_rear, the tyres' λKyα)"
         )
-    for name in start or {}:
+    start = dict(start or {})
+    for name, value in start.items():
         if name not in names:
             raise ConfigError(f"--start {name}: not among the fitted parameters (--fit)")
-    initial = np.array([float((start or {}).get(n, base.value(n))) for n in names])
+        start[name] = number(f"--start {name}", value, PARAMETERS[name].unit, error=ConfigError)
+    initial = np.array([start.get(n, base.value(n)) for n in names], dtype=float)
     low = np.array([PARAMETERS[n].bounds[0] for n in names])
     high = np.array([PARAMETERS[n].bounds[1] for n in names])
     for name, value, lo, hi in zip(names, initial, low, high, strict=True):
+        bounds = f"{lo:g}..{hi:g} {PARAMETERS[name].unit}"
+        if name in start and not lo < value < hi:
+            raise ConfigError(f"--start {name}={value:g}: outside the fit's bounds {bounds}; "
+                              "expected a start value inside them")  # fmt: skip
         if not lo < value < hi:
             raise ConfigError(
                 f"--fit {name}: the vehicle's value {value:g} is outside the fit's bounds "
-                f"{lo:g}..{hi:g} {PARAMETERS[name].unit}; give a start value inside them with "
-                f"--start {name}=VALUE"
+                f"{bounds}; give a start value inside them with --start {name}=VALUE"
             )
     truth_names = [n for n in names if PARAMETERS[n].home != "sensor" or
                    n in ("steer_angle_offset_deg", "steer_angle_gain")]  # fmt: skip
