@@ -662,3 +662,24 @@ def test_cli_calibrate_start_outside_its_bounds_is_one_line(tmp_path, capsys, se
     assert err == ("truthsim calibrate: error: --start cg_height=5: outside the fit's bounds "
                    "0.15..0.8 m; expected a start value inside them")  # fmt: skip
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    "span, message",
+    [
+        ({"from_s": "1"}, r"^--from-s = '1': expected a number \[s\]$"),
+        ({"to_s": math.inf}, r"^--to-s = inf: expected a finite number \[s\]$"),
+        ({"from_s": True}, r"^--from-s = True: expected a number \[s\]$"),
+    ],
+)
+def test_api_span_bounds_that_are_not_numbers_are_config_errors(tmp_path, sedan_log, span, message):
+    """truthsim.replay / calibrate: a span bound that is not a finite number is the project's
+    ConfigError naming the bound (not float()'s ValueError), and nothing is written."""
+    path, _ = sedan_log
+    with pytest.raises(ConfigError, match=message):
+        truthsim.replay(path, "paper-sedan", **span)
+    with pytest.raises(ConfigError, match=message):
+        truthsim.replay(path, "paper-sedan", out=tmp_path / "replay", **span)
+    with pytest.raises(ConfigError, match=message):
+        truthsim.calibrate(path, "paper-sedan", "cg_height", tmp_path / "car.yaml", **span)
+    assert list(tmp_path.iterdir()) == []

@@ -51,6 +51,7 @@ from observers.logs.channels import ChannelMap, load_channel_map
 from observers.logs.resample import median_interval, prepare_log
 from observers.logs.sources import read_source
 from truthsim.core import signal_names
+from truthsim.core.checks import number
 from truthsim.errors import ConfigError, SimulationError
 from truthsim.models.base import (
     STEER_ANGLE_COMMAND,
@@ -132,13 +133,14 @@ class ReplayInputs:
 def span_mask(
     time: np.ndarray, from_s: float | None, to_s: float | None, source: str
 ) -> np.ndarray:
-    """Samples with from_s ≤ t ≤ to_s; ConfigError for a span outside the log or too short."""
+    """Samples with from_s ≤ t ≤ to_s [s, log time]; ConfigError for a bound that is not a
+    number, a span outside the log or one shorter than 1 s."""
     start, end = float(time[0]), float(time[-1])
-    low = start if from_s is None else float(from_s)
-    high = end if to_s is None else float(to_s)
+    low = start if from_s is None else number("--from-s", from_s, "s", error=ConfigError)
+    high = end if to_s is None else number("--to-s", to_s, "s", error=ConfigError)
     slack = float(np.median(np.diff(time))) + 1e-9  # a bound within one sample of the ends
     for flag, value in (("--from-s", low), ("--to-s", high)):
-        if not math.isfinite(value) or not start - slack <= value <= end + slack:
+        if not start - slack <= value <= end + slack:
             raise ConfigError(
                 f"{flag} {value:g}: outside the log's span {start:g}-{end:g} s ({source})"
             )
