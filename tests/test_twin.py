@@ -683,3 +683,26 @@ def test_api_span_bounds_that_are_not_numbers_are_config_errors(tmp_path, sedan_
     with pytest.raises(ConfigError, match=message):
         truthsim.calibrate(path, "paper-sedan", "cg_height", tmp_path / "car.yaml", **span)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_gap_inside_the_span_is_refused_and_a_span_beside_it_is_not(tmp_path, sedan_log):
+    """Speed missing for 0.5 s (NaN cells): the grid leaves those samples out, so a replay
+    across them would integrate over the hole; refused (replay, calibrate) with the gap's
+    times, nothing written. A span on one side of the gap is read as before."""
+    path, _ = sedan_log
+    log = pd.read_csv(path)
+    time = log[signal_names.TIME]
+    log.loc[(time > 3.0) & (time < 3.5), signal_names.SPEED] = np.nan
+    gapped = tmp_path / "gapped.csv"
+    log.to_csv(gapped, index=False)
+    message = (r"gapped\.csv: no speed \[m/s\] data from t = 3 to 3\.5 s \(0\.50 s\) inside the "
+               r"span 0-6 s; a replay needs every sample")  # fmt: skip
+    with pytest.raises(ConfigError, match=message):
+        truthsim.replay(gapped, "paper-sedan", out=tmp_path / "replay")
+    with pytest.raises(ConfigError, match=message.replace("0-6 s", "1-5 s")):
+        truthsim.calibrate(gapped, "paper-sedan", "cg_height", tmp_path / "car.yaml",
+                           from_s=1.0, to_s=5.0)  # fmt: skip
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["gapped.csv"]
+    inputs = read_replay_inputs(gapped)  # the grid keeps t <= 2.99 s and t >= 3.5 s
+    assert inputs.span(0.5, 3.0).time[-1] == pytest.approx(2.99)
+    assert inputs.span(3.5, 6.0).time[0] == pytest.approx(3.5)

@@ -19,7 +19,10 @@ own time grid (:func:`observers.logs.resample.prepare_log`):
   the loads' accelerations = measured a_y and u̇_m, v_y from the steady-state single-track
   relation β = r (b − M a u² / (C_r L)) / u (Gillespie, *Fundamentals of Vehicle Dynamics*,
   eq. 6-11, with the vehicle file's nominal rear stiffness), wheel spins at their equilibrium.
-  The sideslip channel is not used: it stays the validation truth.
+  The sideslip channel is not used: it stays the validation truth;
+* a span holds no gap longer than a short one (0.1 s): the grid leaves the samples of such a
+  gap out (:func:`observers.logs.resample.prepare_log`), and :meth:`ReplayInputs.span` refuses
+  a span across one.
 
 The twin's sensors (:class:`truthsim.twin.sensor_errors.SensorErrors`, deterministic part):
 the gyro reads r(t − τ) + b_r, the accelerometer at (x_s, 0) from the CG reads
@@ -48,7 +51,7 @@ import numpy as np
 import pandas as pd
 
 from observers.logs.channels import ChannelMap, load_channel_map
-from observers.logs.resample import median_interval, prepare_log
+from observers.logs.resample import Gap, median_interval, prepare_log
 from observers.logs.sources import read_source
 from truthsim.core import signal_names
 from truthsim.core.checks import number
@@ -96,7 +99,9 @@ class ReplayInputs:
     time [s]; steer_angle (mean road-wheel angle as measured) [rad]; steer_angle_difference
     δ_FL − δ_FR [rad] (zeros without per-wheel channels); speed [m/s]; speed_rate u̇_m
     [m/s^2]; yaw_rate, lateral_acceleration: measured [rad/s], [m/s^2]; sideslip: the
-    sideslip channel [rad] or None; source: the file; described: what was taken from where.
+    sideslip channel [rad] or None; source: the file; described: what was taken from where;
+    gaps: the log's gaps longer than a short one (:mod:`observers.logs.resample`), whose
+    samples the grid leaves out: a span must not hold one.
     """
 
     time: np.ndarray
@@ -109,14 +114,25 @@ class ReplayInputs:
     sideslip: np.ndarray | None
     source: str
     described: tuple[str, ...] = field(default=())
+    gaps: tuple[Gap, ...] = field(default=())
 
     @property
     def sample_interval(self) -> float:
         return float(np.median(np.diff(self.time)))
 
     def span(self, from_s: float | None, to_s: float | None) -> ReplayInputs:
-        """The samples with from_s ≤ t ≤ to_s (ConfigError when outside the log's span)."""
+        """The samples with from_s ≤ t ≤ to_s (ConfigError when outside the log's span, or
+        when a gap of the log's is inside it)."""
         keep = span_mask(self.time, from_s, to_s, self.source)
+        low, high = float(self.time[keep][0]), float(self.time[keep][-1])
+        for gap in self.gaps:
+            if gap.start < high and gap.end > low:
+                raise ConfigError(
+                    f"{self.source}: no {', '.join(gap.channels)} data from t = {gap.start:g} "
+                    f"to {gap.end:g} s ({gap.duration:.2f} s) inside the span {low:g}-{high:g} "
+                    "s; a replay needs every sample of steer, speed, yaw rate and lateral "
+                    "acceleration: choose --from-s and --to-s on one side of the gap"
+                )
         return replace(
             self,
             time=self.time[keep],
@@ -217,6 +233,7 @@ def read_replay_inputs(
         sideslip=sideslip,
         source=str(log),
         described=tuple(described),
+        gaps=tuple(gap for gap in prepared.gaps if gap.kind != "predicted"),
     )
 
 
