@@ -390,6 +390,14 @@ def test_bad_input_is_one_line_and_writes_nothing(short_log, log_without_truth, 
         (["--on", str(short_log), "--objective", "innovation-likelihod"],
          "did you mean 'innovation-likelihood'"),
         (["--on", str(log_without_truth)], "needs a sideslip truth channel"),
+        (["--on", str(short_log), "--from-s", "0", "--to-s", "1.5", "--blocks", "100"],
+         "--blocks 100: log.csv t=0-1.5 s has 51 sample(s) to score (measured, 1 s or more "
+         "after its start), fewer than the 100 blocks (one each): every trial would fail; "
+         "expected at most 51 blocks or a longer span"),
+        (["--on", str(short_log), "--from-s", "0", "--to-s", "3", "--objective",
+          "innovation-likelihood", "--horizon-s", "5"],
+         "--horizon-s 5: log.csv t=0-3 s, an update every 500 samples from sample 0 has 0 "
+         "sample(s) to score"),
     ]  # fmt: skip
     for extra, message in cases:
         status, err = _cli([*base, *extra, "--out", str(out)], capsys)

@@ -190,6 +190,30 @@ def test_a_bad_horizon_is_one_line(horizon, objective, message):
         check_horizon(horizon, objective)
 
 
+def test_every_horizon_run_and_block_needs_a_sample_to_score():
+    """400 samples at 0.01 s, adaptation window 1 s: samples 100-399 can be scored (300).
+    A horizon of 2 s gives each of its four runs at least one (phases 0, 50, 100, 150: the
+    samples 200, 250, 100 and 300, 150 and 350); one of 3.5 s leaves the run from sample 87
+    none (87 < 100, 437 is past the end)."""
+    from truthsim.tuning.horizon import check_scored_samples
+
+    case = simulated_case(n=400)
+    check_scored_samples([case], 300, None, 1.0)
+    check_scored_samples([case], 1, 2.0, 1.0)
+    with pytest.raises(ConfigError, match=r"^--blocks 301: linear has 300 sample\(s\) to score "
+                       r".*fewer than the 301 blocks .*expected at most 300 blocks or a longer"):
+        check_scored_samples([case], 301, None, 1.0)
+    with pytest.raises(ConfigError, match=r"^--horizon-s 2: linear, an update every 200 "
+                       r"samples from sample 0 has 1 sample\(s\) .*fewer than the 2 blocks"):
+        check_scored_samples([case], 2, 2.0, 1.0)
+    with pytest.raises(ConfigError, match=r"^--horizon-s 3\.5: linear, an update every 350 "
+                       r"samples from sample 87 has 0 sample\(s\) to score .*: every trial "
+                       r"would fail; expected a shorter horizon or a longer span$"):
+        check_scored_samples([case], 1, 3.5, 1.0)
+    with pytest.raises(ConfigError, match=r"^--from-s/--to-s: linear has 0 sample"):
+        check_scored_samples([case], 1, None, 4.0)
+
+
 def test_updates_every_refuses_a_phase_outside_the_horizon():
     with pytest.raises(ValueError, match="0 <= phase < every"):
         updates_every(simulated_case(n=20), 5, 5)

@@ -63,6 +63,20 @@ class TuningCase:
         return float(np.median(np.diff(self.log[signal_names.TIME].to_numpy(dtype=float))))
 
     @property
+    def time(self) -> np.ndarray:
+        """(n,) the case's sample times [s]."""
+        frame = self.prepared.frame if self.prepared is not None else self.log
+        return frame[signal_names.TIME].to_numpy(dtype=float)
+
+    @property
+    def measured_mask(self) -> np.ndarray:
+        """(n,) bools: the samples whose measurements the observer gets (the others it
+        predicts through: a short gap, :func:`updates_every`)."""
+        if self.prepared is not None:
+            return self.prepared.measured
+        return np.ones(len(self.log), dtype=bool) if self.measured is None else self.measured
+
+    @property
     def has_sideslip_truth(self) -> bool:
         values = self.truth.get(signal_names.SIDESLIP)
         return values is not None and bool(np.isfinite(values).any())

@@ -8,6 +8,8 @@ their updates.
 
 from __future__ import annotations
 
+import numpy as np
+
 from truthsim.errors import ConfigError
 from truthsim.tuning.data import TuningCase, updates_every
 
@@ -44,3 +46,33 @@ def check_horizon(horizon_s: float | None, objective: str) -> None:
         raise ConfigError(
             f"--horizon-s {horizon_s!r}: expected a number of seconds in (0, {MAX_HORIZON_S:g}]"
         )
+
+
+def check_scored_samples(
+    cases: list[TuningCase], blocks: int, horizon_s: float | None, adaptation_window: float
+) -> None:
+    """ConfigError when a case, or one of its runs of ``--horizon-s`` (:func:`horizon_cases`),
+    has fewer samples the objective can score than ``blocks``: each block needs one, and
+    every trial would fail. A sample can be scored when the observer gets its measurement
+    and it is ``adaptation_window`` [s] or more after the case's first sample (the samples
+    :class:`truthsim.pipeline.metrics.RunContext` scores, before the filter may skip one)."""
+    for case in cases:
+        for scored in horizon_cases(case, horizon_s):
+            time = scored.time
+            count = int(np.count_nonzero(scored.measured_mask
+                                         & (time >= time[0] + adaptation_window)))  # fmt: skip
+            if count >= blocks:
+                continue
+            if horizon_s is not None:
+                lead = f"--horizon-s {horizon_s:g}"
+                fix = "a shorter horizon" + (", fewer blocks" if blocks > 1 else "")
+            elif blocks > 1:
+                lead, fix = f"--blocks {blocks}", f"at most {count} blocks"
+            else:
+                lead, fix = "--from-s/--to-s", "a span longer than the adaptation window"
+            raise ConfigError(
+                f"{lead}: {scored.name} has {count} sample(s) to score (measured, "
+                f"{adaptation_window:g} s or more after its start)"
+                + (f", fewer than the {blocks} blocks (one each)" if blocks > 1 else "")
+                + f": every trial would fail; expected {fix} or a longer span"
+            )

@@ -78,7 +78,7 @@ from truthsim.tuning.data import (
     require_sideslip_truth,
     suite_cases,
 )
-from truthsim.tuning.horizon import check_horizon, horizon_cases
+from truthsim.tuning.horizon import check_horizon, check_scored_samples, horizon_cases
 from truthsim.tuning.objectives import (
     BLOCK_SCORES,
     Objective,
@@ -394,6 +394,7 @@ def tune(
         observer_class.from_settings(case.vehicle, held)
     if goal.needs_truth:
         require_sideslip_truth(cases, source)
+    check_scored_samples(cases, blocks, horizon_s, window)
     job = _Job(observer, space, held, objective, tuple(cases), window, seed, trials, str(folder),
                blocks, horizon_s=None if horizon_s is None else float(horizon_s))  # fmt: skip
     if blocks != 1 and block_score == "worst-regret":
