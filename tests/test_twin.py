@@ -706,3 +706,25 @@ def test_a_gap_inside_the_span_is_refused_and_a_span_beside_it_is_not(tmp_path, 
     inputs = read_replay_inputs(gapped)  # the grid keeps t <= 2.99 s and t >= 3.5 s
     assert inputs.span(0.5, 3.0).time[-1] == pytest.approx(2.99)
     assert inputs.span(3.5, 6.0).time[0] == pytest.approx(3.5)
+
+
+@pytest.mark.parametrize(
+    "call, message",
+    [
+        (lambda log, out: truthsim.replay(log, "paper-sedan", out=out, force="no"),
+         r"^replay: force = 'no': expected True or False$"),
+        (lambda log, out: truthsim.calibrate(log, "paper-sedan", "cg_height", out / "car.yaml",
+                                             steer_disturbance="no"),
+         r"^calibrate: steer_disturbance = 'no': expected True or False$"),
+        (lambda log, out: truthsim.transfer(log, "paper-sedan", out=out, force=1),
+         r"^transfer: force = 1: expected True or False$"),
+        (lambda log, out: truthsim.tune("fixed-ekf", log, out=out, measured_noise="no"),
+         r"^tune: measured_noise = 'no': expected True or False$"),
+    ],
+)  # fmt: skip
+def test_api_flags_of_the_log_commands_are_true_or_false(tmp_path, call, message):
+    """A flag given as "no" would have been truthy: TypeError before the log is read (it does
+    not exist here) and nothing written."""
+    with pytest.raises(TypeError, match=message):
+        call(tmp_path / "absent.csv", tmp_path / "out")
+    assert list(tmp_path.iterdir()) == []

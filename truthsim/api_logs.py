@@ -150,6 +150,7 @@ def replay(
     from truthsim.twin.commands import replay_to_folder
     from truthsim.twin.replay import run_replay
 
+    check_flag("replay", "force", force)
     channel_map = _channel_map(channels)
     if out is not None:
         return replay_to_folder(log, vehicle, out, channels=channel_map, from_s=from_s,
@@ -185,6 +186,12 @@ def calibrate(
     the yaw-rate residual (``--steer-disturbance``)."""
     from truthsim.twin.commands import calibrate_to_file
 
+    for argument, value in (
+        ("stiffness_from_vehicle", stiffness_from_vehicle),
+        ("coloured_sensor_error", coloured_sensor_error),
+        ("steer_disturbance", steer_disturbance),
+    ):
+        check_flag("calibrate", argument, value)
     return calibrate_to_file(
         log, vehicle, fit if isinstance(fit, str) else list(fit), out,
         channels=_channel_map(channels), from_s=from_s, to_s=to_s,
@@ -214,6 +221,7 @@ def transfer(
     from truthsim.twin.transfer import run_transfer
 
     seed = seed_of("transfer", seed)
+    check_flag("transfer", "force", force)
     if isinstance(observers, str):
         observers = [observers]
     return run_transfer(log, vehicle_of(vehicle), _channel_map(channels),
@@ -265,4 +273,7 @@ def tune(observer: str, on: str | Path, *, out: str | Path, **options: Any):
     (.best, .best_settings, .frame())."""
     from truthsim.tuning.study import tune as run_tuning
 
+    for argument in ("measured_noise", "force"):
+        if argument in options:
+            check_flag("tune", argument, options[argument])
     return run_tuning(observer, on, out=out, **options)
