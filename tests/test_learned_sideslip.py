@@ -171,6 +171,10 @@ def one_line_error(settings: dict) -> str:
 def test_model_file_errors_are_one_line(model_file, tmp_path):
     assert "set model=FILE" in one_line_error({})
     assert "no such file" in one_line_error({"model": str(tmp_path / "missing.joblib")})
+    assert one_line_error({"model": str(tmp_path)}) == (
+        f"learned-sideslip: model = {str(tmp_path)!r}: a folder; expected a model file "
+        "(.joblib) written by truthsim train"
+    )
     text = tmp_path / "notes.joblib"
     text.write_text("not a model\n")
     assert "not a model file" in one_line_error({"model": str(text)})

@@ -219,6 +219,11 @@ def load_model(path: str | Path) -> LearnedModel:
     signals or features than this observer reads."""
     joblib = require_learn_extra()
     path = Path(path)
+    if path.is_dir():
+        raise ModelFileError(
+            f"{NAME}: model = {str(path)!r}: a folder; expected a model file (.joblib) written "
+            "by truthsim train"
+        )
     if not path.is_file():
         raise ModelFileError(f"{NAME}: model = {str(path)!r}: no such file")
     try:
