@@ -728,3 +728,33 @@ def test_api_flags_of_the_log_commands_are_true_or_false(tmp_path, call, message
     with pytest.raises(TypeError, match=message):
         call(tmp_path / "absent.csv", tmp_path / "out")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_transfer_without_a_sideslip_channel_is_refused_before_the_replay(
+    tmp_path, capsys, sedan_log
+):
+    """The real side of a transfer is scored against the log's sideslip: a log (or a map)
+    without one gave a table of NaN; now one line before any work, nothing written."""
+    path, _ = sedan_log
+    frame = pd.read_csv(path)
+    plain = tmp_path / "no-truth.csv"
+    frame[list(signal_names.LOG_COLUMNS)].to_csv(plain, index=False)
+    with pytest.raises(ConfigError, match=r"no-truth\.csv: transfer scores the observers on "
+                       r"the real log against its sideslip channel, and it has no "
+                       r"'true_sideslip \[rad\]' column"):  # fmt: skip
+        truthsim.transfer(plain, "paper-sedan", observers=["fixed-ekf"], out=tmp_path / "out")
+    no_truth_map = tmp_path / "map.yaml"
+    no_truth_map.write_text(
+        "time: {channel: 't [s]', unit: s}\nsignals:\n"
+        "  steer_angle: {channel: 'steer_angle [rad]', unit: rad}\n"
+        "  speed: {channel: 'speed [m/s]', unit: m/s}\n"
+        "  yaw_rate: {channel: 'yaw_rate [rad/s]', unit: rad/s}\n"
+        "  lateral_acceleration: {channel: 'lateral_acceleration [m/s^2]', unit: m/s^2}\n"
+    )
+    command = ["transfer", "--log", str(path), "--channels", str(no_truth_map), "--vehicle",
+               "paper-sedan", "--observer", "fixed-ekf", "--out", str(tmp_path / "o")]  # fmt: skip
+    assert main(command) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.endswith("map.yaml maps none (expected an entry truth: sideslip)"), err
+    assert len(err.splitlines()) == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["map.yaml", "no-truth.csv"]

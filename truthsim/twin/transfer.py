@@ -23,6 +23,7 @@ import pandas as pd
 
 from observers.installed import get_observer, observer_names
 from observers.logs.channels import ChannelMap, load_channel_map
+from truthsim.core import signal_names
 from truthsim.errors import ConfigError
 from truthsim.output.files import output_folder, write_frame, write_text
 from truthsim.output.plotting import save_figure
@@ -63,6 +64,22 @@ def _span_copy(log: Path, channel_map: ChannelMap | None, from_s, to_s, folder: 
     return path
 
 
+def _require_sideslip_truth(log: Path, channel_map: ChannelMap | None) -> None:
+    """ConfigError unless the log names a sideslip truth: the observers' β RMSE on the real
+    log is scored against it (a log that is not there is left to the replay to report)."""
+    if channel_map is not None:
+        if any(spec.column == signal_names.SIDESLIP for spec in channel_map.truth):
+            return
+        missing = f"{channel_map.source} maps none (expected an entry truth: sideslip)"
+    else:
+        column = signal_names.TRUE_PREFIX + signal_names.SIDESLIP
+        if not log.is_file() or column in pd.read_csv(log, nrows=0).columns:
+            return
+        missing = f"it has no {column!r} column (or a channel map's truth: sideslip)"
+    raise ConfigError(f"--log {log}: transfer scores the observers on the real log against its "
+                      f"sideslip channel, and {missing}")  # fmt: skip
+
+
 def run_transfer(
     log: str | Path,
     vehicle: VehicleParameters,
@@ -86,6 +103,7 @@ def run_transfer(
         get_observer(name)  # an unknown name fails before any work
     channel_map = channels if isinstance(channels, ChannelMap) or channels is None else (
         load_channel_map(channels))  # fmt: skip
+    _require_sideslip_truth(log, channel_map)
     replay = run_replay(log, vehicle, channel_map, from_s=from_s, to_s=to_s, seed=seed)
     rows = []
     with tempfile.TemporaryDirectory() as scratch:
