@@ -758,3 +758,20 @@ def test_transfer_without_a_sideslip_channel_is_refused_before_the_replay(
     assert err.endswith("map.yaml maps none (expected an entry truth: sideslip)"), err
     assert len(err.splitlines()) == 1
     assert sorted(p.name for p in tmp_path.iterdir()) == ["map.yaml", "no-truth.csv"]
+
+
+@pytest.mark.parametrize(
+    "validation, message",
+    [
+        ({"validate_from_s": 50.0}, r"^--validate-from-s 50: outside the log's span 0-6 s "),
+        ({"validate_from_s": 4.0, "validate_to_s": 3.5},
+         r"^--validate-from-s 4 --validate-to-s 3\.5: the span must be at least 1 s long"),
+        ({"validate_to_s": "5"}, r"^--validate-to-s = '5': expected a number \[s\]$"),
+    ],
+)  # fmt: skip
+def test_a_bad_validation_span_names_the_validation_options(tmp_path, sedan_log, validation,
+                                                            message):  # fmt: skip
+    path, _ = sedan_log
+    with pytest.raises(ConfigError, match=message):
+        truthsim.calibrate(path, "paper-sedan", "cg_height", tmp_path / "car.yaml", **validation)
+    assert list(tmp_path.iterdir()) == []

@@ -119,7 +119,8 @@ def calibrate_to_file(
     span = inputs.span(from_s, to_s)
     validation = None
     if validate_from_s is not None or validate_to_s is not None:
-        validation = inputs.span(validate_from_s, validate_to_s)
+        validation = inputs.span(validate_from_s, validate_to_s,
+                                 ("--validate-from-s", "--validate-to-s"))  # fmt: skip
     result = calibrate(vehicle, span, names, validation=validation, loss=loss, start=start,
                        stiffness_from_vehicle=stiffness_from_vehicle,
                        coloured_sensor_error=coloured_sensor_error,

@@ -90,6 +90,8 @@ BANDS = (("all", 0.0, math.inf), ("0-4", 0.0, 4.0), ("4-8", 4.0, 8.0), ("8+", 8.
 REPLAY_SPEED_HOLD = SpeedHoldGains(proportional=4.0, integral=4.0, max_acceleration=15.0)
 #: the truth's name (the only one a replay drives: it needs two front wheels and a speed hold)
 TRUTH = "two-track-7dof"
+#: the options a span's start and end come from (the validation span has its own)
+SPAN_FLAGS = ("--from-s", "--to-s")
 
 
 @dataclass(frozen=True)
@@ -120,10 +122,12 @@ class ReplayInputs:
     def sample_interval(self) -> float:
         return float(np.median(np.diff(self.time)))
 
-    def span(self, from_s: float | None, to_s: float | None) -> ReplayInputs:
-        """The samples with from_s ≤ t ≤ to_s (ConfigError when outside the log's span, or
-        when a gap of the log's is inside it)."""
-        keep = span_mask(self.time, from_s, to_s, self.source)
+    def span(
+        self, from_s: float | None, to_s: float | None, flags: tuple[str, str] = SPAN_FLAGS
+    ) -> ReplayInputs:
+        """The samples with from_s ≤ t ≤ to_s (ConfigError, naming the ``flags``, when outside
+        the log's span, or when a gap of the log's is inside it)."""
+        keep = span_mask(self.time, from_s, to_s, self.source, flags)
         low, high = float(self.time[keep][0]), float(self.time[keep][-1])
         for gap in self.gaps:
             if gap.start < high and gap.end > low:
@@ -147,22 +151,28 @@ class ReplayInputs:
 
 
 def span_mask(
-    time: np.ndarray, from_s: float | None, to_s: float | None, source: str
+    time: np.ndarray,
+    from_s: float | None,
+    to_s: float | None,
+    source: str,
+    flags: tuple[str, str] = SPAN_FLAGS,
 ) -> np.ndarray:
-    """Samples with from_s ≤ t ≤ to_s [s, log time]; ConfigError for a bound that is not a
-    number, a span outside the log or one shorter than 1 s."""
+    """Samples with from_s ≤ t ≤ to_s [s, log time]; ConfigError, naming the ``flags`` of
+    from_s and to_s, for a bound that is not a number, a span outside the log or one shorter
+    than 1 s."""
     start, end = float(time[0]), float(time[-1])
-    low = start if from_s is None else number("--from-s", from_s, "s", error=ConfigError)
-    high = end if to_s is None else number("--to-s", to_s, "s", error=ConfigError)
+    low = start if from_s is None else number(flags[0], from_s, "s", error=ConfigError)
+    high = end if to_s is None else number(flags[1], to_s, "s", error=ConfigError)
     slack = float(np.median(np.diff(time))) + 1e-9  # a bound within one sample of the ends
-    for flag, value in (("--from-s", low), ("--to-s", high)):
+    for flag, value in zip(flags, (low, high), strict=True):
         if not start - slack <= value <= end + slack:
             raise ConfigError(
                 f"{flag} {value:g}: outside the log's span {start:g}-{end:g} s ({source})"
             )
     if high - low < 1.0:
         raise ConfigError(
-            f"--from-s {low:g} --to-s {high:g}: the span must be at least 1 s long ({source})"
+            f"{flags[0]} {low:g} {flags[1]} {high:g}: the span must be at least 1 s long "
+            f"({source})"
         )
     return (time >= low - 1e-9) & (time <= high + 1e-9)
 
