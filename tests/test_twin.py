@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -775,3 +776,20 @@ def test_a_bad_validation_span_names_the_validation_options(tmp_path, sedan_log,
     with pytest.raises(ConfigError, match=message):
         truthsim.calibrate(path, "paper-sedan", "cg_height", tmp_path / "car.yaml", **validation)
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("folder", ["car.yaml", "car_rear.tir", "car.calibration.md"])
+def test_calibrate_refuses_a_folder_among_its_outputs_before_writing_any(tmp_path, sedan_log,
+                                                                         folder):  # fmt: skip
+    """The vehicle file, its report and two tyre files are written beside each other: a folder
+    at any of those names was found only when its file was written, after the others."""
+    path, _ = sedan_log
+    (tmp_path / folder).mkdir()
+    out = tmp_path / "car.yaml"
+    with pytest.raises(ConfigError, match=rf"^--out {re.escape(str(out))}: "
+                       rf"{re.escape(str(tmp_path / folder))} is a folder; "
+                       r"expected a file name \(calibrate writes car\.yaml, "
+                       r"car\.calibration\.md and car_front\.tir, car_rear\.tir\)$"):  # fmt: skip
+        truthsim.calibrate(path, "paper-sedan", "cg_height", out)
+    assert [p.name for p in tmp_path.iterdir()] == [folder]
+    assert list((tmp_path / folder).iterdir()) == []

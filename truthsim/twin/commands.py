@@ -113,6 +113,15 @@ def calibrate_to_file(
         raise ConfigError(f"--out {out}: expected a vehicle file name ending in .yaml")
     if loss not in LOSSES:
         raise ConfigError(f"--loss {loss}: expected one of {', '.join(LOSSES)}")
+    stem = out.stem
+    tyre_names = (f"{stem}_front.tir", f"{stem}_rear.tir")
+    report_path = out.parent / f"{stem}.calibration.md"
+    for target in (out, report_path, *(out.parent / tyre_name for tyre_name in tyre_names)):
+        if target.is_dir():
+            raise ConfigError(
+                f"--out {out}: {target} is a folder; expected a file name (calibrate writes "
+                f"{out.name}, {report_path.name} and {', '.join(tyre_names)})"
+            )
     names = parse_fit_names(fit)
     vehicle = _vehicle(vehicle)
     inputs = read_replay_inputs(log, channels)
@@ -125,8 +134,6 @@ def calibrate_to_file(
                        stiffness_from_vehicle=stiffness_from_vehicle,
                        coloured_sensor_error=coloured_sensor_error,
                        steer_disturbance=steer_disturbance)  # fmt: skip
-    stem = out.stem
-    tyre_names = (f"{stem}_front.tir", f"{stem}_rear.tir")
     tyres = []
     for axle, tyre in (("front", result.twin.tyre_front), ("rear", result.twin.tyre_rear)):
         source = vehicle.two_track.tyre_front if axle == "front" else vehicle.two_track.tyre_rear
@@ -152,7 +159,7 @@ def calibrate_to_file(
     out.parent.mkdir(parents=True, exist_ok=True)
     for tyre_name, tyre_text in zip(tyre_names, tyres, strict=True):
         write_text(tyre_text, out.parent / tyre_name)
-    write_text(report, out.parent / f"{stem}.calibration.md")
+    write_text(report, report_path)
     atomic_write(out, lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
     return result
 
