@@ -302,3 +302,10 @@ def test_train_cli_errors_are_one_line_and_write_nothing(tmp_path, capsys):
     status = main(["train", "--data", "paper-linear", "--out", str(tmp_path / "model.pkl")])
     assert status == 2 and "expected a .joblib file name" in capsys.readouterr().err
     assert not list(tmp_path.glob("model*"))
+    folder = tmp_path / "model.joblib"  # found before the suite is simulated, not after
+    folder.mkdir()
+    status = main(["train", "--data", "paper-linear", "--out", str(folder)])
+    error = capsys.readouterr().err.strip()
+    assert status == 2 and error.endswith(f"--out {folder}: is a folder; expected a .joblib "
+                                          "file name"), error  # fmt: skip
+    assert list(folder.iterdir()) == []

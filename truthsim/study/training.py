@@ -393,6 +393,8 @@ def train(
     out = Path(out)
     if out.suffix != ".joblib":  # before minutes of simulation
         raise ConfigError(f"--out {out}: expected a .joblib file name")
+    if out.is_dir():
+        raise ConfigError(f"--out {out}: is a folder; expected a .joblib file name")
     require_learn_extra()
     found = training_data(
         data, channels=channels, vehicle=vehicle, from_s=from_s, to_s=to_s, progress=progress
