@@ -232,10 +232,15 @@ def test_measured_noise_is_each_channel_minus_its_moving_average():
     "options, message",
     [
         ({"blocks": 0}, r"--blocks 0: expected an integer in \[1, 100\]"),
+        ({"trials": True}, r"^--trials True: expected an integer$"),
+        ({"blocks": True}, r"^--blocks True: expected an integer$"),
+        ({"seed": False}, r"^--seed False: expected an integer$"),
         ({"blocks": 3, "block_score": "worst"}, "--block-score 'worst': expected one of"),
     ],
 )
-def test_bad_block_options_are_one_line_before_anything_is_read(options, message, tmp_path):
+def test_bad_counts_and_block_options_are_one_line_before_anything_is_read(
+    options, message, tmp_path
+):
     with pytest.raises(ConfigError, match=message):
         tune("fixed-ekf", tmp_path / "no-log.csv", out=tmp_path / "out", **options)
     assert not (tmp_path / "out").exists()

@@ -326,6 +326,10 @@ def tune(
     from truthsim.vehicle import load_vehicle
 
     optuna = require_optuna()
+    counts = {"--trials": trials, "--workers": workers, "--seed": seed, "--blocks": blocks}
+    for flag, value in counts.items():  # a bool is not a count
+        if isinstance(value, bool):
+            raise ConfigError(f"{flag} {value!r}: expected an integer")
     if not (isinstance(trials, int) and trials >= 1):
         raise ConfigError(f"--trials {trials!r}: expected an integer >= 1")
     if not (isinstance(workers, int) and workers >= 1):
