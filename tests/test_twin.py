@@ -793,3 +793,31 @@ def test_calibrate_refuses_a_folder_among_its_outputs_before_writing_any(tmp_pat
         truthsim.calibrate(path, "paper-sedan", "cg_height", out)
     assert [p.name for p in tmp_path.iterdir()] == [folder]
     assert list((tmp_path / folder).iterdir()) == []
+
+
+@pytest.mark.parametrize("command", ["replay", "transfer"])
+def test_a_foreign_out_folder_is_refused_before_the_replay_runs(tmp_path, capsys, monkeypatch,
+                                                                sedan_log, command):  # fmt: skip
+    """--out a non-empty folder truthsim did not write (no --force): one line before the
+    replay and the observers run (a transfer of a long span took minutes to say so)."""
+    import truthsim.twin.commands as commands_module
+    import truthsim.twin.transfer as transfer_module
+
+    def no_replay(*args, **kwargs):
+        raise AssertionError("the replay ran before --out was checked")
+
+    monkeypatch.setattr(commands_module, "run_replay", no_replay)
+    monkeypatch.setattr(transfer_module, "run_replay", no_replay)
+    path, _ = sedan_log
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine\n")
+    argv = [command, "--log", str(path), "--vehicle", "paper-sedan", "--out", str(out)]
+    if command == "transfer":
+        argv += ["--observer", "fixed-ekf"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == (f"truthsim {command}: error: --out {out}: a non-empty folder that truthsim "
+                   "did not write; choose another folder, or pass --force to write into it "
+                   "(truthsim deletes no file it did not write)")  # fmt: skip
+    assert [p.name for p in out.iterdir()] == ["notes.txt"]

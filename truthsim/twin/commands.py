@@ -21,7 +21,13 @@ from pathlib import Path
 
 from observers.logs.channels import ChannelMap
 from truthsim.errors import ConfigError
-from truthsim.output.files import atomic_write, output_folder, write_frame, write_text
+from truthsim.output.files import (
+    atomic_write,
+    check_output_folder,
+    output_folder,
+    write_frame,
+    write_text,
+)
 from truthsim.output.plotting import save_figure
 from truthsim.pipeline.inputs import estimate_inputs
 from truthsim.twin.calibrate import CalibrationResult, calibrate, parse_fit_names
@@ -61,6 +67,7 @@ def replay_to_folder(
         raise ConfigError(f"--truth {truth}: a replay drives {TRUTH} only (two front wheels, a "
                           "speed hold)")  # fmt: skip
     inputs = estimate_inputs(log, channels, vehicle)
+    check_output_folder(Path(out), kind="replay", force=force, inputs=inputs)  # before the run
     vehicle = _vehicle(vehicle)
     if vehicle.two_track is None:
         raise ConfigError(

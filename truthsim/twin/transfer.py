@@ -25,7 +25,7 @@ from observers.installed import get_observer, observer_names
 from observers.logs.channels import ChannelMap, load_channel_map
 from truthsim.core import signal_names
 from truthsim.errors import ConfigError
-from truthsim.output.files import output_folder, write_frame, write_text
+from truthsim.output.files import check_output_folder, output_folder, write_frame, write_text
 from truthsim.output.plotting import save_figure
 from truthsim.pipeline.estimate import estimate_log
 from truthsim.pipeline.inputs import estimate_inputs
@@ -104,6 +104,9 @@ def run_transfer(
     channel_map = channels if isinstance(channels, ChannelMap) or channels is None else (
         load_channel_map(channels))  # fmt: skip
     _require_sideslip_truth(log, channel_map)
+    if out is not None:  # before the replay and the observers' runs, not after them
+        check_output_folder(Path(out), kind="transfer", force=force,
+                            inputs=estimate_inputs(log, channels, None))  # fmt: skip
     replay = run_replay(log, vehicle, channel_map, from_s=from_s, to_s=to_s, seed=seed)
     rows = []
     with tempfile.TemporaryDirectory() as scratch:
