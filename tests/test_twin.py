@@ -438,8 +438,10 @@ def test_vehicle_without_two_track_is_refused(tmp_path, sedan_log):
     plain = dataclasses.replace(vehicle, two_track=None)
     with pytest.raises(ConfigError, match="no 'two_track' section"):
         calibrate(plain, read_replay_inputs(path), ("cg_height",))
-    with pytest.raises(ConfigError, match="no 'two_track' section"):
+    with pytest.raises(ConfigError, match="no 'two_track' section: the 7-DOF truth needs "
+                       "cg_height, track widths") as refused:  # fmt: skip
         replay_to_folder(path, plain, tmp_path / "out")
+    assert "calibrate" not in str(refused.value)  # calibrate needs the section too
     assert not (tmp_path / "out").exists()
 
 

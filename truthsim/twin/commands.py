@@ -69,11 +69,6 @@ def replay_to_folder(
     inputs = estimate_inputs(log, channels, vehicle)
     check_output_folder(Path(out), kind="replay", force=force, inputs=inputs)  # before the run
     vehicle = _vehicle(vehicle)
-    if vehicle.two_track is None:
-        raise ConfigError(
-            f"vehicle {vehicle.name!r} has no 'two_track' section: a replay needs the 7-DOF "
-            "truth's data (calibrate one with truthsim calibrate)"
-        )
     result = run_replay(log, vehicle, channels, from_s=from_s, to_s=to_s)
     lines = (f"Log: {Path(str(log)).name}, t = {result.inputs.time[0]:g}-"
              f"{result.inputs.time[-1]:g} s; vehicle {vehicle.name}; truth {TRUTH} (open loop).",
