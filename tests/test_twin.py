@@ -823,3 +823,29 @@ def test_a_foreign_out_folder_is_refused_before_the_replay_runs(tmp_path, capsys
                    "did not write; choose another folder, or pass --force to write into it "
                    "(truthsim deletes no file it did not write)")  # fmt: skip
     assert [p.name for p in out.iterdir()] == ["notes.txt"]
+
+
+@pytest.mark.parametrize(
+    "observers, message",
+    [
+        (["fixed-ekf", "ukf", "fixed-ekf"], r"^--observer fixed-ekf: named twice \(one row of "),
+        (["learned-sideslip"], r"^--observer learned-sideslip: transfer runs each observer on "
+                               r"its default settings, which this one cannot run on; leave it"),
+    ],
+)  # fmt: skip
+def test_transfer_refuses_an_observer_twice_or_one_without_defaults(
+    tmp_path, monkeypatch, observers, message
+):
+    """A name twice made two rows and tied ranks in ρ; learned-sideslip (a model file needed,
+    which transfer cannot give) failed after the replay. Both before any work now."""
+    import truthsim.twin.transfer as transfer_module
+
+    def no_replay(*args, **kwargs):
+        raise AssertionError("the replay ran before the observers were checked")
+
+    monkeypatch.setattr(transfer_module, "run_replay", no_replay)
+    log = tmp_path / "log.csv"
+    log.write_text("t [s],true_sideslip [rad]\n0,0\n")
+    with pytest.raises(ConfigError, match=message):
+        truthsim.transfer(log, "paper-sedan", observers=observers, out=tmp_path / "out")
+    assert [p.name for p in tmp_path.iterdir()] == ["log.csv"]

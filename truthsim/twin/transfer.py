@@ -99,8 +99,12 @@ def run_transfer(
     if log.suffix.lower() != ".csv":
         raise ConfigError(f"--log {log}: transfer reads a CSV log")
     names = observers or [n for n in observer_names() if get_observer(n).runs_with_defaults]
-    for name in names:
-        get_observer(name)  # an unknown name fails before any work
+    for number, name in enumerate(names):  # an unknown name fails before any work
+        if name in names[:number]:
+            raise ConfigError(f"--observer {name}: named twice (one row of the ranking each)")
+        if not get_observer(name).runs_with_defaults:
+            raise ConfigError(f"--observer {name}: transfer runs each observer on its default "
+                              "settings, which this one cannot run on; leave it out")  # fmt: skip
     channel_map = channels if isinstance(channels, ChannelMap) or channels is None else (
         load_channel_map(channels))  # fmt: skip
     _require_sideslip_truth(log, channel_map)
