@@ -849,3 +849,16 @@ def test_transfer_refuses_an_observer_twice_or_one_without_defaults(
     with pytest.raises(ConfigError, match=message):
         truthsim.transfer(log, "paper-sedan", observers=observers, out=tmp_path / "out")
     assert [p.name for p in tmp_path.iterdir()] == ["log.csv"]
+
+
+def test_cli_calibrate_start_named_twice_is_one_line(tmp_path, capsys):
+    """The second value silently won; refused as --fit refuses a name twice (before the log,
+    absent here, is read)."""
+    command = ["calibrate", "--log", str(tmp_path / "absent.csv"), "--vehicle", "paper-sedan",
+               "--fit", "cg_height", "--start", "cg_height=0.5,cg_height=0.6",
+               "--out", str(tmp_path / "car.yaml")]  # fmt: skip
+    assert main(command) == 2
+    assert capsys.readouterr().err.strip() == (
+        "truthsim calibrate: error: --start: cg_height named twice"
+    )
+    assert list(tmp_path.iterdir()) == []

@@ -176,6 +176,8 @@ def _start_values(text: str | None) -> dict[str, float] | None:
     for item in text.split(","):
         key, sep, value = item.partition("=")
         key = key.strip()
+        if key in values:
+            raise ConfigError(f"--start: {key} named twice")
         try:
             values[key] = float(value)
         except ValueError:
