@@ -862,3 +862,39 @@ def test_cli_calibrate_start_named_twice_is_one_line(tmp_path, capsys):
         "truthsim calibrate: error: --start: cg_height named twice"
     )
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    "call, message",
+    [
+        (lambda tmp: truthsim.replay(3, "paper-sedan"),
+         r"^replay: log = 3: expected the path of a measurement file"),
+        (lambda tmp: truthsim.replay(tmp / "log.csv", "paper-sedan", channels=3),
+         r"^replay: channels = 3: expected a channel-map file"),
+        (lambda tmp: truthsim.calibrate(tmp / "log.csv", "paper-sedan", 3, tmp / "car.yaml"),
+         r"^calibrate: fit = 3: expected a name \(str\) or a list of names$"),
+        (lambda tmp: truthsim.calibrate(tmp / "log.csv", "paper-sedan", "cg_height", 3),
+         r"^calibrate: out = 3: expected a vehicle file path \(\.yaml\)$"),
+        (lambda tmp: truthsim.calibrate(tmp / "log.csv", "paper-sedan", "cg_height",
+                                        tmp / "car.yaml", start=[("cg_height", 0.5)]),
+         r"^calibrate: start = \[\('cg_height', 0\.5\)\]: expected a mapping of fitted names"),
+        (lambda tmp: truthsim.transfer(tmp / "log.csv", 3),
+         r"^transfer: vehicle = 3: expected a built-in vehicle name, a vehicle file or a "),
+        (lambda tmp: truthsim.transfer(tmp / "log.csv", "paper-sedan", observers=[3]),
+         r"^transfer: observers = \[3\]: expected a name \(str\) or a list of names$"),
+        (lambda tmp: truthsim.tune("fixed-ekf", 3, out=tmp / "out"),
+         r"^tune: on = 3: expected a log file or a suite"),
+        (lambda tmp: truthsim.tune("fixed-ekf", tmp / "log.csv", out=tmp / "out",
+                                   settings="best-settings.yaml"),
+         r"^tune: settings = 'best-settings\.yaml': expected a mapping of setting names"),
+        (lambda tmp: truthsim.train(tmp / "log.csv", tmp / "m.joblib", vehicle=3),
+         r"^train: vehicle = 3: expected a built-in vehicle name"),
+    ],
+)  # fmt: skip
+def test_api_log_commands_check_their_argument_types(tmp_path, call, message):
+    """A wrong type is a TypeError naming the function and the argument, as estimate's
+    (truthsim/api_arguments.py), not Python's own ('int' object is not iterable, expected
+    str, bytes or os.PathLike object, dictionary update sequence ...); nothing written."""
+    with pytest.raises(TypeError, match=message):
+        call(tmp_path)
+    assert list(tmp_path.iterdir()) == []

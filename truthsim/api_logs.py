@@ -23,12 +23,14 @@ from observers.logs.plausibility import Finding
 from observers.model import SingleTrackParameters
 from truthsim.api_arguments import (
     PATH_TYPES,
+    PATH_WORDS,
     check_channels,
     check_flag,
     check_log_file,
     check_number,
     check_path_or_none,
     check_vehicle,
+    name_list,
     require,
     seed_of,
     vehicle_of,
@@ -134,6 +136,13 @@ def _channel_map(
     return load_channel_map(channels)
 
 
+def _check_log_command(function: str, log: object, vehicle: object, channels: object) -> None:
+    """The types of the log, vehicle and channel map of a twin or tuning function."""
+    check_log_file(function, log)
+    check_vehicle(function, vehicle)
+    check_channels(function, channels)
+
+
 def replay(
     log: str | Path,
     vehicle: VehicleParameters | str | Path,
@@ -150,6 +159,8 @@ def replay(
     from truthsim.twin.commands import replay_to_folder
     from truthsim.twin.replay import run_replay
 
+    _check_log_command("replay", log, vehicle, channels)
+    check_path_or_none("replay", "out", out)
     check_flag("replay", "force", force)
     channel_map = _channel_map(channels)
     if out is not None:
@@ -186,6 +197,12 @@ def calibrate(
     the yaw-rate residual (``--steer-disturbance``)."""
     from truthsim.twin.commands import calibrate_to_file
 
+    _check_log_command("calibrate", log, vehicle, channels)
+    if not isinstance(fit, str):
+        fit = name_list("calibrate", "fit", fit)
+    require("calibrate", "out", out, PATH_TYPES, "a vehicle file path (.yaml)")
+    if start is not None:
+        require("calibrate", "start", start, (Mapping,), "a mapping of fitted names to values")
     for argument, value in (
         ("stiffness_from_vehicle", stiffness_from_vehicle),
         ("coloured_sensor_error", coloured_sensor_error),
@@ -193,7 +210,7 @@ def calibrate(
     ):
         check_flag("calibrate", argument, value)
     return calibrate_to_file(
-        log, vehicle, fit if isinstance(fit, str) else list(fit), out,
+        log, vehicle, fit, out,
         channels=_channel_map(channels), from_s=from_s, to_s=to_s,
         validate_from_s=validate_from_s, validate_to_s=validate_to_s,
         start=dict(start) if start else None, loss=loss, command="truthsim.calibrate(...)",
@@ -220,12 +237,13 @@ def transfer(
     the twin log's noise and disturbance draws."""
     from truthsim.twin.transfer import run_transfer
 
+    _check_log_command("transfer", log, vehicle, channels)
+    observers = name_list("transfer", "observers", observers or None)
+    check_path_or_none("transfer", "out", out)
     seed = seed_of("transfer", seed)
     check_flag("transfer", "force", force)
-    if isinstance(observers, str):
-        observers = [observers]
     return run_transfer(log, vehicle_of(vehicle), _channel_map(channels),
-                        observers=list(observers) if observers else None, from_s=from_s,
+                        observers=observers, from_s=from_s,
                         to_s=to_s, out=out, force=force, seed=seed)  # fmt: skip
 
 
@@ -253,6 +271,8 @@ def train(
     require("train", "data", data, PATH_TYPES, "a suite or study name, or a file path")
     require("train", "out", out, PATH_TYPES, "a .joblib file path")
     check_channels("train", channels)
+    if vehicle is not None:
+        check_vehicle("train", vehicle)
     for argument, value in (("from_s", from_s), ("to_s", to_s)):
         if value is not None:
             check_number("train", argument, value)
@@ -273,6 +293,15 @@ def tune(observer: str, on: str | Path, *, out: str | Path, **options: Any):
     (.best, .best_settings, .frame())."""
     from truthsim.tuning.study import tune as run_tuning
 
+    require("tune", "observer", observer, (str,), "a registered observer name (str)")
+    require("tune", "on", on, PATH_TYPES, f"a log file or a suite (name or file; {PATH_WORDS})")
+    require("tune", "out", out, PATH_TYPES, f"a folder ({PATH_WORDS})")
+    check_channels("tune", options.get("channels"))
+    if options.get("vehicle") is not None:
+        check_vehicle("tune", options["vehicle"])
+    if options.get("settings") is not None:
+        require("tune", "settings", options["settings"], (Mapping,),
+                "a mapping of setting names to values (held)")  # fmt: skip
     for argument in ("measured_noise", "force"):
         if argument in options:
             check_flag("tune", argument, options[argument])
