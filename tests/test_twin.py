@@ -898,3 +898,23 @@ def test_api_log_commands_check_their_argument_types(tmp_path, call, message):
     with pytest.raises(TypeError, match=message):
         call(tmp_path)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_one_front_wheel_steer_input_alone_is_refused(tmp_path, sedan_log):
+    """A map naming steer_angle_front_left but not _right was replayed on steer_angle with
+    the left channel silently unused; refused now, nothing written."""
+    path, _ = sedan_log
+    half = tmp_path / "half.channels.yaml"
+    half.write_text(
+        "time: {channel: 't [s]', unit: s}\nsignals:\n"
+        "  steer_angle: {channel: 'steer_angle [rad]', unit: rad}\n"
+        "  speed: {channel: 'speed [m/s]', unit: m/s}\n"
+        "  yaw_rate: {channel: 'yaw_rate [rad/s]', unit: rad/s}\n"
+        "  lateral_acceleration: {channel: 'lateral_acceleration [m/s^2]', unit: m/s^2}\n"
+        "inputs:\n  steer_angle_front_right: {channel: 'steer_angle [rad]', unit: rad}\n"
+    )
+    with pytest.raises(ConfigError, match=rf"^{re.escape(str(half))}: inputs: "
+                       r"steer_angle_front_right without steer_angle_front_left; map both "
+                       r"front wheels' steer angles, or neither"):  # fmt: skip
+        truthsim.replay(path, "paper-sedan", channels=half, out=tmp_path / "out")
+    assert [p.name for p in tmp_path.iterdir()] == ["half.channels.yaml"]

@@ -209,6 +209,12 @@ def read_replay_inputs(
     left, right = "steer_angle_front_left [rad]", "steer_angle_front_right [rad]"
     used_map = source.channel_map
     spec_of = {spec.column: spec for spec in (*used_map.signals, *used_map.inputs)}
+    if (left in inputs) != (right in inputs):
+        given, other = (left, right) if left in inputs else (right, left)
+        raise ConfigError(
+            f"{used_map.source}: inputs: {spec_of[given].name} without {other.split()[0]}; "
+            "map both front wheels' steer angles, or neither (steer_angle then steers both)"
+        )
     if left in inputs and right in inputs:
         steer = 0.5 * (inputs[left] + inputs[right])
         difference = inputs[left] - inputs[right]
