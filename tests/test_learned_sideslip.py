@@ -171,6 +171,10 @@ def one_line_error(settings: dict) -> str:
 def test_model_file_errors_are_one_line(model_file, tmp_path):
     assert "set model=FILE" in one_line_error({})
     assert "no such file" in one_line_error({"model": str(tmp_path / "missing.joblib")})
+    assert one_line_error({"model": str(tmp_path)}) == (
+        f"learned-sideslip: model = {str(tmp_path)!r}: a folder; expected a model file "
+        "(.joblib) written by truthsim train"
+    )
     text = tmp_path / "notes.joblib"
     text.write_text("not a model\n")
     assert "not a model file" in one_line_error({"model": str(text)})
@@ -298,3 +302,10 @@ def test_train_cli_errors_are_one_line_and_write_nothing(tmp_path, capsys):
     status = main(["train", "--data", "paper-linear", "--out", str(tmp_path / "model.pkl")])
     assert status == 2 and "expected a .joblib file name" in capsys.readouterr().err
     assert not list(tmp_path.glob("model*"))
+    folder = tmp_path / "model.joblib"  # found before the suite is simulated, not after
+    folder.mkdir()
+    status = main(["train", "--data", "paper-linear", "--out", str(folder)])
+    error = capsys.readouterr().err.strip()
+    assert status == 2 and error.endswith(f"--out {folder}: is a folder; expected a .joblib "
+                                          "file name"), error  # fmt: skip
+    assert list(folder.iterdir()) == []

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -437,8 +438,10 @@ def test_vehicle_without_two_track_is_refused(tmp_path, sedan_log):
     plain = dataclasses.replace(vehicle, two_track=None)
     with pytest.raises(ConfigError, match="no 'two_track' section"):
         calibrate(plain, read_replay_inputs(path), ("cg_height",))
-    with pytest.raises(ConfigError, match="no 'two_track' section"):
+    with pytest.raises(ConfigError, match="no 'two_track' section: the 7-DOF truth needs "
+                       "cg_height, track widths") as refused:  # fmt: skip
         replay_to_folder(path, plain, tmp_path / "out")
+    assert "calibrate" not in str(refused.value)  # calibrate needs the section too
     assert not (tmp_path / "out").exists()
 
 
@@ -687,3 +690,309 @@ def test_transfer_records_a_diverged_run_and_ranks_the_others(tmp_path):
     assert "(the 2 observers that finished on both logs)" in report
     assert "adaptive-ekf-zoh on the real log: diverged at sample 56" in report
     assert (out / "transfer.png").stat().st_size > 0
+
+
+@pytest.mark.parametrize("seed", ["-1", "1.5", "one"])
+def test_transfer_refuses_a_seed_that_is_not_an_integer_from_0(tmp_path, capsys, seed):
+    """``--seed`` is an integer >= 0 as every other command's: one line, status 2, before the
+    log is read (the log named here does not exist) and nothing written."""
+    command = ["transfer", "--log", str(tmp_path / "absent.csv"), "--vehicle", "paper-sedan",
+               "--out", str(tmp_path / "out"), "--seed", seed]  # fmt: skip
+    with pytest.raises(SystemExit) as stopped:
+        main(command)
+    assert stopped.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert f"argument --seed: {seed!r}: expected an integer >= 0" in err, err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_api_transfer_refuses_a_negative_or_fractional_seed(tmp_path):
+    absent = tmp_path / "absent.csv"
+    with pytest.raises(ConfigError, match=r"^transfer: seed = -1: expected an integer >= 0$"):
+        truthsim.transfer(absent, "paper-sedan", seed=-1, out=tmp_path / "out")
+    with pytest.raises(TypeError, match=r"^transfer: seed = 1\.5: expected an integer >= 0"):
+        truthsim.transfer(absent, "paper-sedan", seed=1.5, out=tmp_path / "out")
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    "value, message",
+    [
+        (5.0, r"^--start cg_height=5: outside the fit's bounds 0\.15\.\.0\.8 m; expected a start"),
+        (math.nan, r"^--start cg_height = nan: expected a finite number \[m\]$"),
+        ("abc", r"^--start cg_height = 'abc': expected a number \[m\]$"),
+    ],
+)
+def test_api_calibrate_names_a_bad_start_value_as_the_start(tmp_path, sedan_log, value, message):
+    """A start value outside the fit's bounds, or not a number, is the --start's fault (not
+    "the vehicle's value"): ConfigError before any truth run, nothing written."""
+    path, _ = sedan_log
+    out = tmp_path / "car" / "twin.yaml"
+    with pytest.raises(ConfigError, match=message):
+        truthsim.calibrate(path, "paper-sedan", "cg_height", out, start={"cg_height": value})
+    assert not out.parent.exists()
+
+
+def test_cli_calibrate_start_outside_its_bounds_is_one_line(tmp_path, capsys, sedan_log):
+    path, _ = sedan_log
+    out = tmp_path / "car.yaml"
+    command = ["calibrate", "--log", str(path), "--vehicle", "paper-sedan", "--fit",
+               "cg_height", "--start", "cg_height=5", "--out", str(out)]  # fmt: skip
+    assert main(command) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == ("truthsim calibrate: error: --start cg_height=5: outside the fit's bounds "
+                   "0.15..0.8 m; expected a start value inside them")  # fmt: skip
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    "span, message",
+    [
+        ({"from_s": "1"}, r"^--from-s = '1': expected a number \[s\]$"),
+        ({"to_s": math.inf}, r"^--to-s = inf: expected a finite number \[s\]$"),
+        ({"from_s": True}, r"^--from-s = True: expected a number \[s\]$"),
+    ],
+)
+def test_api_span_bounds_that_are_not_numbers_are_config_errors(tmp_path, sedan_log, span, message):
+    """truthsim.replay / calibrate: a span bound that is not a finite number is the project's
+    ConfigError naming the bound (not float()'s ValueError), and nothing is written."""
+    path, _ = sedan_log
+    with pytest.raises(ConfigError, match=message):
+        truthsim.replay(path, "paper-sedan", **span)
+    with pytest.raises(ConfigError, match=message):
+        truthsim.replay(path, "paper-sedan", out=tmp_path / "replay", **span)
+    with pytest.raises(ConfigError, match=message):
+        truthsim.calibrate(path, "paper-sedan", "cg_height", tmp_path / "car.yaml", **span)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_gap_inside_the_span_is_refused_and_a_span_beside_it_is_not(tmp_path, sedan_log):
+    """Speed missing for 0.5 s (NaN cells): the grid leaves those samples out, so a replay
+    across them would integrate over the hole; refused (replay, calibrate) with the gap's
+    times, nothing written. A span on one side of the gap is read as before."""
+    path, _ = sedan_log
+    log = pd.read_csv(path)
+    time = log[signal_names.TIME]
+    log.loc[(time > 3.0) & (time < 3.5), signal_names.SPEED] = np.nan
+    gapped = tmp_path / "gapped.csv"
+    log.to_csv(gapped, index=False)
+    message = (r"gapped\.csv: no speed \[m/s\] data from t = 3 to 3\.5 s \(0\.50 s\) inside the "
+               r"span 0-6 s; a replay needs every sample")  # fmt: skip
+    with pytest.raises(ConfigError, match=message):
+        truthsim.replay(gapped, "paper-sedan", out=tmp_path / "replay")
+    with pytest.raises(ConfigError, match=message.replace("0-6 s", "1-5 s")):
+        truthsim.calibrate(gapped, "paper-sedan", "cg_height", tmp_path / "car.yaml",
+                           from_s=1.0, to_s=5.0)  # fmt: skip
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["gapped.csv"]
+    inputs = read_replay_inputs(gapped)  # the grid keeps t <= 2.99 s and t >= 3.5 s
+    assert inputs.span(0.5, 3.0).time[-1] == pytest.approx(2.99)
+    assert inputs.span(3.5, 6.0).time[0] == pytest.approx(3.5)
+
+
+@pytest.mark.parametrize(
+    "call, message",
+    [
+        (lambda log, out: truthsim.replay(log, "paper-sedan", out=out, force="no"),
+         r"^replay: force = 'no': expected True or False$"),
+        (lambda log, out: truthsim.calibrate(log, "paper-sedan", "cg_height", out / "car.yaml",
+                                             steer_disturbance="no"),
+         r"^calibrate: steer_disturbance = 'no': expected True or False$"),
+        (lambda log, out: truthsim.transfer(log, "paper-sedan", out=out, force=1),
+         r"^transfer: force = 1: expected True or False$"),
+        (lambda log, out: truthsim.tune("fixed-ekf", log, out=out, measured_noise="no"),
+         r"^tune: measured_noise = 'no': expected True or False$"),
+    ],
+)  # fmt: skip
+def test_api_flags_of_the_log_commands_are_true_or_false(tmp_path, call, message):
+    """A flag given as "no" would have been truthy: TypeError before the log is read (it does
+    not exist here) and nothing written."""
+    with pytest.raises(TypeError, match=message):
+        call(tmp_path / "absent.csv", tmp_path / "out")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_transfer_without_a_sideslip_channel_is_refused_before_the_replay(
+    tmp_path, capsys, sedan_log
+):
+    """The real side of a transfer is scored against the log's sideslip: a log (or a map)
+    without one gave a table of NaN; now one line before any work, nothing written."""
+    path, _ = sedan_log
+    frame = pd.read_csv(path)
+    plain = tmp_path / "no-truth.csv"
+    frame[list(signal_names.LOG_COLUMNS)].to_csv(plain, index=False)
+    with pytest.raises(ConfigError, match=r"no-truth\.csv: transfer scores the observers on "
+                       r"the real log against its sideslip channel, and it has no "
+                       r"'true_sideslip \[rad\]' column"):  # fmt: skip
+        truthsim.transfer(plain, "paper-sedan", observers=["fixed-ekf"], out=tmp_path / "out")
+    no_truth_map = tmp_path / "map.yaml"
+    no_truth_map.write_text(
+        "time: {channel: 't [s]', unit: s}\nsignals:\n"
+        "  steer_angle: {channel: 'steer_angle [rad]', unit: rad}\n"
+        "  speed: {channel: 'speed [m/s]', unit: m/s}\n"
+        "  yaw_rate: {channel: 'yaw_rate [rad/s]', unit: rad/s}\n"
+        "  lateral_acceleration: {channel: 'lateral_acceleration [m/s^2]', unit: m/s^2}\n"
+    )
+    command = ["transfer", "--log", str(path), "--channels", str(no_truth_map), "--vehicle",
+               "paper-sedan", "--observer", "fixed-ekf", "--out", str(tmp_path / "o")]  # fmt: skip
+    assert main(command) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.endswith("map.yaml maps none (expected an entry truth: sideslip)"), err
+    assert len(err.splitlines()) == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["map.yaml", "no-truth.csv"]
+
+
+@pytest.mark.parametrize(
+    "validation, message",
+    [
+        ({"validate_from_s": 50.0}, r"^--validate-from-s 50: outside the log's span 0-6 s "),
+        ({"validate_from_s": 4.0, "validate_to_s": 3.5},
+         r"^--validate-from-s 4 --validate-to-s 3\.5: the span must be at least 1 s long"),
+        ({"validate_to_s": "5"}, r"^--validate-to-s = '5': expected a number \[s\]$"),
+    ],
+)  # fmt: skip
+def test_a_bad_validation_span_names_the_validation_options(tmp_path, sedan_log, validation,
+                                                            message):  # fmt: skip
+    path, _ = sedan_log
+    with pytest.raises(ConfigError, match=message):
+        truthsim.calibrate(path, "paper-sedan", "cg_height", tmp_path / "car.yaml", **validation)
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("folder", ["car.yaml", "car_rear.tir", "car.calibration.md"])
+def test_calibrate_refuses_a_folder_among_its_outputs_before_writing_any(tmp_path, sedan_log,
+                                                                         folder):  # fmt: skip
+    """The vehicle file, its report and two tyre files are written beside each other: a folder
+    at any of those names was found only when its file was written, after the others."""
+    path, _ = sedan_log
+    (tmp_path / folder).mkdir()
+    out = tmp_path / "car.yaml"
+    with pytest.raises(ConfigError, match=rf"^--out {re.escape(str(out))}: "
+                       rf"{re.escape(str(tmp_path / folder))} is a folder; "
+                       r"expected a file name \(calibrate writes car\.yaml, "
+                       r"car\.calibration\.md and car_front\.tir, car_rear\.tir\)$"):  # fmt: skip
+        truthsim.calibrate(path, "paper-sedan", "cg_height", out)
+    assert [p.name for p in tmp_path.iterdir()] == [folder]
+    assert list((tmp_path / folder).iterdir()) == []
+
+
+@pytest.mark.parametrize("command", ["replay", "transfer"])
+def test_a_foreign_out_folder_is_refused_before_the_replay_runs(tmp_path, capsys, monkeypatch,
+                                                                sedan_log, command):  # fmt: skip
+    """--out a non-empty folder truthsim did not write (no --force): one line before the
+    replay and the observers run (a transfer of a long span took minutes to say so)."""
+    import truthsim.twin.commands as commands_module
+    import truthsim.twin.transfer as transfer_module
+
+    def no_replay(*args, **kwargs):
+        raise AssertionError("the replay ran before --out was checked")
+
+    monkeypatch.setattr(commands_module, "run_replay", no_replay)
+    monkeypatch.setattr(transfer_module, "run_replay", no_replay)
+    path, _ = sedan_log
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine\n")
+    argv = [command, "--log", str(path), "--vehicle", "paper-sedan", "--out", str(out)]
+    if command == "transfer":
+        argv += ["--observer", "fixed-ekf"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == (f"truthsim {command}: error: --out {out}: a non-empty folder that truthsim "
+                   "did not write; choose another folder, or pass --force to write into it "
+                   "(truthsim deletes no file it did not write)")  # fmt: skip
+    assert [p.name for p in out.iterdir()] == ["notes.txt"]
+
+
+@pytest.mark.parametrize(
+    "observers, message",
+    [
+        (["fixed-ekf", "ukf", "fixed-ekf"], r"^--observer fixed-ekf: named twice \(one row of "),
+        (["learned-sideslip"], r"^--observer learned-sideslip: transfer runs each observer on "
+                               r"its default settings, which this one cannot run on; leave it"),
+    ],
+)  # fmt: skip
+def test_transfer_refuses_an_observer_twice_or_one_without_defaults(
+    tmp_path, monkeypatch, observers, message
+):
+    """A name twice made two rows and tied ranks in ρ; learned-sideslip (a model file needed,
+    which transfer cannot give) failed after the replay. Both before any work now."""
+    import truthsim.twin.transfer as transfer_module
+
+    def no_replay(*args, **kwargs):
+        raise AssertionError("the replay ran before the observers were checked")
+
+    monkeypatch.setattr(transfer_module, "run_replay", no_replay)
+    log = tmp_path / "log.csv"
+    log.write_text("t [s],true_sideslip [rad]\n0,0\n")
+    with pytest.raises(ConfigError, match=message):
+        truthsim.transfer(log, "paper-sedan", observers=observers, out=tmp_path / "out")
+    assert [p.name for p in tmp_path.iterdir()] == ["log.csv"]
+
+
+def test_cli_calibrate_start_named_twice_is_one_line(tmp_path, capsys):
+    """The second value silently won; refused as --fit refuses a name twice (before the log,
+    absent here, is read)."""
+    command = ["calibrate", "--log", str(tmp_path / "absent.csv"), "--vehicle", "paper-sedan",
+               "--fit", "cg_height", "--start", "cg_height=0.5,cg_height=0.6",
+               "--out", str(tmp_path / "car.yaml")]  # fmt: skip
+    assert main(command) == 2
+    assert capsys.readouterr().err.strip() == (
+        "truthsim calibrate: error: --start: cg_height named twice"
+    )
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    "call, message",
+    [
+        (lambda tmp: truthsim.replay(3, "paper-sedan"),
+         r"^replay: log = 3: expected the path of a measurement file"),
+        (lambda tmp: truthsim.replay(tmp / "log.csv", "paper-sedan", channels=3),
+         r"^replay: channels = 3: expected a channel-map file"),
+        (lambda tmp: truthsim.calibrate(tmp / "log.csv", "paper-sedan", 3, tmp / "car.yaml"),
+         r"^calibrate: fit = 3: expected a name \(str\) or a list of names$"),
+        (lambda tmp: truthsim.calibrate(tmp / "log.csv", "paper-sedan", "cg_height", 3),
+         r"^calibrate: out = 3: expected a vehicle file path \(\.yaml\)$"),
+        (lambda tmp: truthsim.calibrate(tmp / "log.csv", "paper-sedan", "cg_height",
+                                        tmp / "car.yaml", start=[("cg_height", 0.5)]),
+         r"^calibrate: start = \[\('cg_height', 0\.5\)\]: expected a mapping of fitted names"),
+        (lambda tmp: truthsim.transfer(tmp / "log.csv", 3),
+         r"^transfer: vehicle = 3: expected a built-in vehicle name, a vehicle file or a "),
+        (lambda tmp: truthsim.transfer(tmp / "log.csv", "paper-sedan", observers=[3]),
+         r"^transfer: observers = \[3\]: expected a name \(str\) or a list of names$"),
+        (lambda tmp: truthsim.tune("fixed-ekf", 3, out=tmp / "out"),
+         r"^tune: on = 3: expected a log file or a suite"),
+        (lambda tmp: truthsim.tune("fixed-ekf", tmp / "log.csv", out=tmp / "out",
+                                   settings="best-settings.yaml"),
+         r"^tune: settings = 'best-settings\.yaml': expected a mapping of setting names"),
+        (lambda tmp: truthsim.train(tmp / "log.csv", tmp / "m.joblib", vehicle=3),
+         r"^train: vehicle = 3: expected a built-in vehicle name"),
+    ],
+)  # fmt: skip
+def test_api_log_commands_check_their_argument_types(tmp_path, call, message):
+    """A wrong type is a TypeError naming the function and the argument, as estimate's
+    (truthsim/api_arguments.py), not Python's own ('int' object is not iterable, expected
+    str, bytes or os.PathLike object, dictionary update sequence ...); nothing written."""
+    with pytest.raises(TypeError, match=message):
+        call(tmp_path)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_one_front_wheel_steer_input_alone_is_refused(tmp_path, sedan_log):
+    """A map naming steer_angle_front_left but not _right was replayed on steer_angle with
+    the left channel silently unused; refused now, nothing written."""
+    path, _ = sedan_log
+    half = tmp_path / "half.channels.yaml"
+    half.write_text(
+        "time: {channel: 't [s]', unit: s}\nsignals:\n"
+        "  steer_angle: {channel: 'steer_angle [rad]', unit: rad}\n"
+        "  speed: {channel: 'speed [m/s]', unit: m/s}\n"
+        "  yaw_rate: {channel: 'yaw_rate [rad/s]', unit: rad/s}\n"
+        "  lateral_acceleration: {channel: 'lateral_acceleration [m/s^2]', unit: m/s^2}\n"
+        "inputs:\n  steer_angle_front_right: {channel: 'steer_angle [rad]', unit: rad}\n"
+    )
+    with pytest.raises(ConfigError, match=rf"^{re.escape(str(half))}: inputs: "
+                       r"steer_angle_front_right without steer_angle_front_left; map both "
+                       r"front wheels' steer angles, or neither"):  # fmt: skip
+        truthsim.replay(path, "paper-sedan", channels=half, out=tmp_path / "out")
+    assert [p.name for p in tmp_path.iterdir()] == ["half.channels.yaml"]

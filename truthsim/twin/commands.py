@@ -21,7 +21,13 @@ from pathlib import Path
 
 from observers.logs.channels import ChannelMap
 from truthsim.errors import ConfigError
-from truthsim.output.files import atomic_write, output_folder, write_frame, write_text
+from truthsim.output.files import (
+    atomic_write,
+    check_output_folder,
+    output_folder,
+    write_frame,
+    write_text,
+)
 from truthsim.output.plotting import save_figure
 from truthsim.pipeline.inputs import estimate_inputs
 from truthsim.twin.calibrate import CalibrationResult, calibrate, parse_fit_names
@@ -61,12 +67,8 @@ def replay_to_folder(
         raise ConfigError(f"--truth {truth}: a replay drives {TRUTH} only (two front wheels, a "
                           "speed hold)")  # fmt: skip
     inputs = estimate_inputs(log, channels, vehicle)
+    check_output_folder(Path(out), kind="replay", force=force, inputs=inputs)  # before the run
     vehicle = _vehicle(vehicle)
-    if vehicle.two_track is None:
-        raise ConfigError(
-            f"vehicle {vehicle.name!r} has no 'two_track' section: a replay needs the 7-DOF "
-            "truth's data (calibrate one with truthsim calibrate)"
-        )
     result = run_replay(log, vehicle, channels, from_s=from_s, to_s=to_s)
     lines = (f"Log: {Path(str(log)).name}, t = {result.inputs.time[0]:g}-"
              f"{result.inputs.time[-1]:g} s; vehicle {vehicle.name}; truth {TRUTH} (open loop).",
@@ -114,20 +116,28 @@ def calibrate_to_file(
         raise ConfigError(f"--out {out}: expected a vehicle file name ending in .yaml")
     if loss not in LOSSES:
         raise ConfigError(f"--loss {loss}: expected one of {', '.join(LOSSES)}")
+    stem = out.stem
+    tyre_names = (f"{stem}_front.tir", f"{stem}_rear.tir")
+    report_path = out.parent / f"{stem}.calibration.md"
+    for target in (out, report_path, *(out.parent / tyre_name for tyre_name in tyre_names)):
+        if target.is_dir():
+            raise ConfigError(
+                f"--out {out}: {target} is a folder; expected a file name (calibrate writes "
+                f"{out.name}, {report_path.name} and {', '.join(tyre_names)})"
+            )
     names = parse_fit_names(fit)
     vehicle = _vehicle(vehicle)
     inputs = read_replay_inputs(log, channels)
     span = inputs.span(from_s, to_s)
     validation = None
     if validate_from_s is not None or validate_to_s is not None:
-        validation = inputs.span(validate_from_s, validate_to_s)
+        validation = inputs.span(validate_from_s, validate_to_s,
+                                 ("--validate-from-s", "--validate-to-s"))  # fmt: skip
     result = calibrate(vehicle, span, names, validation=validation, loss=loss, start=start,
                        stiffness_from_vehicle=stiffness_from_vehicle,
                        coloured_sensor_error=coloured_sensor_error,
                        steer_disturbance=steer_disturbance,
                        body_disturbance=body_disturbance)  # fmt: skip
-    stem = out.stem
-    tyre_names = (f"{stem}_front.tir", f"{stem}_rear.tir")
     tyres = []
     for axle, tyre in (("front", result.twin.tyre_front), ("rear", result.twin.tyre_rear)):
         source = vehicle.two_track.tyre_front if axle == "front" else vehicle.two_track.tyre_rear
@@ -153,7 +163,7 @@ def calibrate_to_file(
     out.parent.mkdir(parents=True, exist_ok=True)
     for tyre_name, tyre_text in zip(tyre_names, tyres, strict=True):
         write_text(tyre_text, out.parent / tyre_name)
-    write_text(report, out.parent / f"{stem}.calibration.md")
+    write_text(report, report_path)
     atomic_write(out, lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
     return result
 
@@ -168,6 +178,8 @@ def _start_values(text: str | None) -> dict[str, float] | None:
     for item in text.split(","):
         key, sep, value = item.partition("=")
         key = key.strip()
+        if key in values:
+            raise ConfigError(f"--start: {key} named twice")
         try:
             values[key] = float(value)
         except ValueError:

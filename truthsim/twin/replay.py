@@ -19,7 +19,10 @@ own time grid (:func:`observers.logs.resample.prepare_log`):
   the loads' accelerations = measured a_y and u̇_m, v_y from the steady-state single-track
   relation β = r (b − M a u² / (C_r L)) / u (Gillespie, *Fundamentals of Vehicle Dynamics*,
   eq. 6-11, with the vehicle file's nominal rear stiffness), wheel spins at their equilibrium.
-  The sideslip channel is not used: it stays the validation truth.
+  The sideslip channel is not used: it stays the validation truth;
+* a span holds no gap longer than a short one (0.1 s): the grid leaves the samples of such a
+  gap out (:func:`observers.logs.resample.prepare_log`), and :meth:`ReplayInputs.span` refuses
+  a span across one.
 
 The twin's sensors (:class:`truthsim.twin.sensor_errors.SensorErrors`, deterministic part):
 the gyro reads r(t − τ) + b_r, the accelerometer at (x_s, 0) from the CG reads
@@ -51,9 +54,10 @@ import numpy as np
 import pandas as pd
 
 from observers.logs.channels import ChannelMap, load_channel_map
-from observers.logs.resample import median_interval, prepare_log
+from observers.logs.resample import Gap, median_interval, prepare_log
 from observers.logs.sources import read_source
 from truthsim.core import signal_names
+from truthsim.core.checks import number
 from truthsim.errors import ConfigError, SimulationError
 from truthsim.models.base import (
     STEER_ANGLE_COMMAND,
@@ -89,6 +93,8 @@ BANDS = (("all", 0.0, math.inf), ("0-4", 0.0, 4.0), ("4-8", 4.0, 8.0), ("8+", 8.
 REPLAY_SPEED_HOLD = SpeedHoldGains(proportional=4.0, integral=4.0, max_acceleration=15.0)
 #: the truth's name (the only one a replay drives: it needs two front wheels and a speed hold)
 TRUTH = "two-track-7dof"
+#: the options a span's start and end come from (the validation span has its own)
+SPAN_FLAGS = ("--from-s", "--to-s")
 
 
 @dataclass(frozen=True)
@@ -98,7 +104,9 @@ class ReplayInputs:
     time [s]; steer_angle (mean road-wheel angle as measured) [rad]; steer_angle_difference
     δ_FL − δ_FR [rad] (zeros without per-wheel channels); speed [m/s]; speed_rate u̇_m
     [m/s^2]; yaw_rate, lateral_acceleration: measured [rad/s], [m/s^2]; sideslip: the
-    sideslip channel [rad] or None; source: the file; described: what was taken from where.
+    sideslip channel [rad] or None; source: the file; described: what was taken from where;
+    gaps: the log's gaps longer than a short one (:mod:`observers.logs.resample`), whose
+    samples the grid leaves out: a span must not hold one.
     """
 
     time: np.ndarray
@@ -111,14 +119,27 @@ class ReplayInputs:
     sideslip: np.ndarray | None
     source: str
     described: tuple[str, ...] = field(default=())
+    gaps: tuple[Gap, ...] = field(default=())
 
     @property
     def sample_interval(self) -> float:
         return float(np.median(np.diff(self.time)))
 
-    def span(self, from_s: float | None, to_s: float | None) -> ReplayInputs:
-        """The samples with from_s ≤ t ≤ to_s (ConfigError when outside the log's span)."""
-        keep = span_mask(self.time, from_s, to_s, self.source)
+    def span(
+        self, from_s: float | None, to_s: float | None, flags: tuple[str, str] = SPAN_FLAGS
+    ) -> ReplayInputs:
+        """The samples with from_s ≤ t ≤ to_s (ConfigError, naming the ``flags``, when outside
+        the log's span, or when a gap of the log's is inside it)."""
+        keep = span_mask(self.time, from_s, to_s, self.source, flags)
+        low, high = float(self.time[keep][0]), float(self.time[keep][-1])
+        for gap in self.gaps:
+            if gap.start < high and gap.end > low:
+                raise ConfigError(
+                    f"{self.source}: no {', '.join(gap.channels)} data from t = {gap.start:g} "
+                    f"to {gap.end:g} s ({gap.duration:.2f} s) inside the span {low:g}-{high:g} "
+                    "s; a replay needs every sample of steer, speed, yaw rate and lateral "
+                    "acceleration: choose --from-s and --to-s on one side of the gap"
+                )
         return replace(
             self,
             time=self.time[keep],
@@ -133,21 +154,28 @@ class ReplayInputs:
 
 
 def span_mask(
-    time: np.ndarray, from_s: float | None, to_s: float | None, source: str
+    time: np.ndarray,
+    from_s: float | None,
+    to_s: float | None,
+    source: str,
+    flags: tuple[str, str] = SPAN_FLAGS,
 ) -> np.ndarray:
-    """Samples with from_s ≤ t ≤ to_s; ConfigError for a span outside the log or too short."""
+    """Samples with from_s ≤ t ≤ to_s [s, log time]; ConfigError, naming the ``flags`` of
+    from_s and to_s, for a bound that is not a number, a span outside the log or one shorter
+    than 1 s."""
     start, end = float(time[0]), float(time[-1])
-    low = start if from_s is None else float(from_s)
-    high = end if to_s is None else float(to_s)
+    low = start if from_s is None else number(flags[0], from_s, "s", error=ConfigError)
+    high = end if to_s is None else number(flags[1], to_s, "s", error=ConfigError)
     slack = float(np.median(np.diff(time))) + 1e-9  # a bound within one sample of the ends
-    for flag, value in (("--from-s", low), ("--to-s", high)):
-        if not math.isfinite(value) or not start - slack <= value <= end + slack:
+    for flag, value in zip(flags, (low, high), strict=True):
+        if not start - slack <= value <= end + slack:
             raise ConfigError(
                 f"{flag} {value:g}: outside the log's span {start:g}-{end:g} s ({source})"
             )
     if high - low < 1.0:
         raise ConfigError(
-            f"--from-s {low:g} --to-s {high:g}: the span must be at least 1 s long ({source})"
+            f"{flags[0]} {low:g} {flags[1]} {high:g}: the span must be at least 1 s long "
+            f"({source})"
         )
     return (time >= low - 1e-9) & (time <= high + 1e-9)
 
@@ -184,6 +212,12 @@ def read_replay_inputs(
     left, right = "steer_angle_front_left [rad]", "steer_angle_front_right [rad]"
     used_map = source.channel_map
     spec_of = {spec.column: spec for spec in (*used_map.signals, *used_map.inputs)}
+    if (left in inputs) != (right in inputs):
+        given, other = (left, right) if left in inputs else (right, left)
+        raise ConfigError(
+            f"{used_map.source}: inputs: {spec_of[given].name} without {other.split()[0]}; "
+            "map both front wheels' steer angles, or neither (steer_angle then steers both)"
+        )
     if left in inputs and right in inputs:
         steer = 0.5 * (inputs[left] + inputs[right])
         difference = inputs[left] - inputs[right]
@@ -218,6 +252,7 @@ def read_replay_inputs(
         sideslip=sideslip,
         source=str(log),
         described=tuple(described),
+        gaps=tuple(gap for gap in prepared.gaps if gap.kind != "predicted"),
     )
 
 

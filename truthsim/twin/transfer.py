@@ -29,8 +29,9 @@ import pandas as pd
 from observers.installed import get_observer, observer_names
 from observers.logs.channels import ChannelMap, load_channel_map
 from observers.truth_free.divergence import DivergenceError
+from truthsim.core import signal_names
 from truthsim.errors import ConfigError
-from truthsim.output.files import output_folder, write_frame, write_text
+from truthsim.output.files import check_output_folder, output_folder, write_frame, write_text
 from truthsim.output.plotting import save_figure
 from truthsim.pipeline.estimate import estimate_log
 from truthsim.pipeline.inputs import estimate_inputs
@@ -88,6 +89,22 @@ def _span_copy(log: Path, channel_map: ChannelMap | None, from_s, to_s, folder: 
     return path
 
 
+def _require_sideslip_truth(log: Path, channel_map: ChannelMap | None) -> None:
+    """ConfigError unless the log names a sideslip truth: the observers' β RMSE on the real
+    log is scored against it (a log that is not there is left to the replay to report)."""
+    if channel_map is not None:
+        if any(spec.column == signal_names.SIDESLIP for spec in channel_map.truth):
+            return
+        missing = f"{channel_map.source} maps none (expected an entry truth: sideslip)"
+    else:
+        column = signal_names.TRUE_PREFIX + signal_names.SIDESLIP
+        if not log.is_file() or column in pd.read_csv(log, nrows=0).columns:
+            return
+        missing = f"it has no {column!r} column (or a channel map's truth: sideslip)"
+    raise ConfigError(f"--log {log}: transfer scores the observers on the real log against its "
+                      f"sideslip channel, and {missing}")  # fmt: skip
+
+
 def run_transfer(
     log: str | Path,
     vehicle: VehicleParameters,
@@ -107,10 +124,18 @@ def run_transfer(
     if log.suffix.lower() != ".csv":
         raise ConfigError(f"--log {log}: transfer reads a CSV log")
     names = observers or [n for n in observer_names() if get_observer(n).runs_with_defaults]
-    for name in names:
-        get_observer(name)  # an unknown name fails before any work
+    for number, name in enumerate(names):  # an unknown name fails before any work
+        if name in names[:number]:
+            raise ConfigError(f"--observer {name}: named twice (one row of the ranking each)")
+        if not get_observer(name).runs_with_defaults:
+            raise ConfigError(f"--observer {name}: transfer runs each observer on its default "
+                              "settings, which this one cannot run on; leave it out")  # fmt: skip
     channel_map = channels if isinstance(channels, ChannelMap) or channels is None else (
         load_channel_map(channels))  # fmt: skip
+    _require_sideslip_truth(log, channel_map)
+    if out is not None:  # before the replay and the observers' runs, not after them
+        check_output_folder(Path(out), kind="transfer", force=force,
+                            inputs=estimate_inputs(log, channels, None))  # fmt: skip
     replay = run_replay(log, vehicle, channel_map, from_s=from_s, to_s=to_s, seed=seed)
     rows = []
     with tempfile.TemporaryDirectory() as scratch:
