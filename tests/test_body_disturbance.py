@@ -16,6 +16,7 @@ from truthsim.core import signal_names
 from truthsim.errors import ConfigError
 from truthsim.models.base import ControlInput
 from truthsim.models.two_track import TwoTrackModel
+from truthsim.pipeline.body_disturbance import BODY_DISTURBANCE_STREAM
 from truthsim.pipeline.held_control import HeldControlIntegrator
 from truthsim.pipeline.sensors import gauss_markov
 from truthsim.twin.calibrate import (
@@ -25,7 +26,6 @@ from truthsim.twin.calibrate import (
     body_disturbance_series,
 )
 from truthsim.twin.replay import (
-    BODY_DISTURBANCE_STREAM,
     ReplayInputs,
     body_disturbance_of,
     sensor_errors_of,

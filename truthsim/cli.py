@@ -282,6 +282,12 @@ def build_parser() -> argparse.ArgumentParser:
         "sensors, e.g. gyro_latency_s=0.02); the log's true_sideslip carries the "
         "sideslip_reference_* error",
     )  # fmt: skip
+    simulate.add_argument(
+        "--body-disturbance", action="append", metavar="KEY=VALUE",
+        help="the truth's body disturbance, a lateral force and a yaw moment as Gauss-Markov "
+        "processes (two-track-7dof; keys lateral_force_std_n, lateral_force_time_s, "
+        "yaw_moment_std_n_m, yaw_moment_time_s as a suite's body_disturbance; default none)",
+    )  # fmt: skip
     simulate.add_argument("--out", required=True, help="output file, .csv, .csv.gz or .parquet")
     simulate.add_argument("--quiet", action="store_true", help="no progress on stderr")
     simulate.set_defaults(func=cmd_simulate)

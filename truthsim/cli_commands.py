@@ -159,11 +159,16 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         sensor_settings_for,
     )
     from truthsim.pipeline.simulate import SimulationSettings, simulate_with_outcome
-    from truthsim.pipeline.suite import road_bank_from
+    from truthsim.pipeline.suite import checked_body_disturbance, road_bank_from
     from truthsim.pipeline.truth_checks import truth_warnings
     from truthsim.vehicle import load_vehicle
 
     vehicle = load_vehicle(args.vehicle)
+    body_disturbance = None
+    if args.body_disturbance:
+        body_disturbance = checked_body_disturbance(
+            _parse_assignments(args.body_disturbance, "--body-disturbance"), "--body-disturbance"
+        )
     spec_path = Path(args.maneuver)
     if spec_path.suffix in (".yaml", ".yml"):
         if not spec_path.is_file():
@@ -182,8 +187,10 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     maneuver = build_maneuver(spec, vehicle, base_dir)
     road_bank = road_bank_from(args.road_bank_angle_deg, args.road_bank_trace, "--road-bank")
     truth_model = make_truth_model(args.truth, vehicle, args.road_friction, road_bank)
+    if body_disturbance is not None:
+        truth_model.check_body_disturbance()
     sensors = sensor_settings_for(vehicle, _parse_assignments(args.sensor, "--sensor"))
-    settings = SimulationSettings(seed=args.seed)
+    settings = SimulationSettings(seed=args.seed, body_disturbance=body_disturbance)
     bars: list[Progress] = []  # made at the first report, when the sample count is known
 
     def report(done: int, total: int) -> None:

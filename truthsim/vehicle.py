@@ -26,7 +26,7 @@ from typing import Any
 import tyres
 from observers.model import SingleTrackParameters
 from truthsim.config import read_yaml
-from truthsim.core.checks import near_miss, non_negative, number, positive
+from truthsim.core.checks import gauss_markov_parameters, near_miss, non_negative, number, positive
 from truthsim.errors import ConfigError
 from truthsim.sensor_settings import checked_sensor_mapping
 
@@ -117,14 +117,12 @@ class TwoTrackData:
         # the replay disturbances (off by default): a standard deviation and, with it, a
         # correlation time > 0 each
         for std_name, time_name in REPLAY_DISTURBANCE_FIELDS:
-            for name in (std_name, time_name):
-                value = non_negative(f"two_track.{name}", getattr(self, name), error=ConfigError)
-                object.__setattr__(self, name, value)
-            if getattr(self, std_name) > 0.0 and not getattr(self, time_name) > 0.0:
-                raise ConfigError(
-                    f"two_track.{time_name} = {getattr(self, time_name)!r}: expected a "
-                    f"correlation time > 0 s with {std_name} > 0"
-                )
+            std, time = gauss_markov_parameters(
+                std_name, getattr(self, std_name), time_name, getattr(self, time_name),
+                prefix="two_track.", error=ConfigError,
+            )  # fmt: skip
+            object.__setattr__(self, std_name, std)
+            object.__setattr__(self, time_name, time)
         # aerodynamic downforce (off by default)
         area = non_negative("two_track.downforce_area", self.downforce_area, "m^2",
                             error=ConfigError)  # fmt: skip

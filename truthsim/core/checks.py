@@ -16,7 +16,7 @@ import math
 import numbers
 from collections.abc import Iterable
 
-__all__ = ["near_miss", "non_negative", "number", "positive"]
+__all__ = ["gauss_markov_parameters", "near_miss", "non_negative", "number", "positive"]
 
 
 def _expected(what: str, unit: str) -> str:
@@ -51,6 +51,30 @@ def non_negative(
     if isinstance(value, bool) or not isinstance(value, numbers.Real) or not value >= 0:
         raise error(f"{name} = {value!r}: expected {_expected('a number >= 0', unit)}")
     return number(name, value, unit, error=error)
+
+
+def gauss_markov_parameters(
+    std_name: str,
+    std: object,
+    time_name: str,
+    time: object,
+    *,
+    prefix: str = "",
+    unit: str = "",
+    error: type[Exception] = ValueError,
+) -> tuple[float, float]:
+    """(σ, τ) of a first-order Gauss-Markov process, else ``error`` naming the field: the
+    standard deviation σ ``std`` [``unit``] and the correlation time τ ``time`` [s] each a
+    finite number >= 0, and τ > 0 whenever σ > 0 (σ = 0: the process is off, τ unused).
+    ``prefix`` goes before both names in the message (``two_track.``)."""
+    std = non_negative(f"{prefix}{std_name}", std, unit, error=error)
+    time = non_negative(f"{prefix}{time_name}", time, "s", error=error)
+    if std > 0.0 and not time > 0.0:
+        raise error(
+            f"{prefix}{time_name} = {time!r}: expected a correlation time > 0 s with "
+            f"{std_name} > 0"
+        )
+    return std, time
 
 
 def near_miss(name: object, known: Iterable[str]) -> str:

@@ -319,6 +319,11 @@ class TruthModel(ABC):
     #: :func:`truthsim.models.registry.make_truth_model`, and its truth frame carries
     #: :data:`ROAD_BANK_ANGLE`. False (the default): the model refuses a bank
     has_road_bank: ClassVar[bool] = False
+    #: True for a model whose body equations take the body disturbance, a lateral force
+    #: F_d [N] and a yaw moment M_d [N m] held over each sample (:class:`ControlInput`;
+    #: :mod:`truthsim.pipeline.body_disturbance`), and whose :meth:`truth` takes them as
+    #: ``body_disturbance``. False (the default): :meth:`check_body_disturbance` refuses one
+    has_body_disturbance: ClassVar[bool] = False
     solver: SolverSettings = SolverSettings()
 
     @classmethod
@@ -343,6 +348,15 @@ class TruthModel(ABC):
                 f"road_friction = {road_friction:g}: truth model {cls.name!r} has no tyre "
                 "friction limit to scale; use a truth with friction-limited tyres "
                 "(two-track-7dof) or road_friction 1"
+            )
+
+    @classmethod
+    def check_body_disturbance(cls) -> None:
+        """ConfigError naming the model unless it declares :attr:`has_body_disturbance`."""
+        if not cls.has_body_disturbance:
+            raise ConfigError(
+                f"body_disturbance: truth model {cls.name!r} has no body equations to take a "
+                "lateral force and yaw moment; use two-track-7dof or leave body_disturbance out"
             )
 
     @abstractmethod

@@ -216,6 +216,7 @@ class TwoTrackModel(TruthModel):
     signals = TRUTH_SIGNALS
     has_road_friction = True
     has_road_bank = True
+    has_body_disturbance = True
     #: DOP853, rtol 1e-3, atol 1e-5: see the benchmark numbers at DEFAULT_SOLVER
     solver = DEFAULT_SOLVER
     #: the compiled right-hand side this model declares: built with ``compiled_rates.of(model)``

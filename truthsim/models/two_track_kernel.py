@@ -140,13 +140,21 @@ class TwoTrackKernel:
         steer_angles: np.ndarray,
         target_speeds: np.ndarray,
         bank_lateral_gravity: float = 0.0,
+        lateral_force_disturbances: np.ndarray | None = None,
+        yaw_moment_disturbances: np.ndarray | None = None,
     ) -> np.ndarray:
         """dx/dt (n, 13) of n states (n, 13), each with its own steer angle [rad] and
-        target speed [m/s] (n,), all on a road of bank_lateral_gravity g sin θ [m/s^2]."""
+        target speed [m/s] (n,), all on a road of bank_lateral_gravity g sin θ [m/s^2];
+        lateral_force_disturbances F_d [N] and yaw_moment_disturbances M_d [N m] (n,) each
+        run's body disturbance (None: zeros)."""
+        n = np.shape(states)[0]
+        force = np.zeros(n) if lateral_force_disturbances is None else lateral_force_disturbances
+        moment = np.zeros(n) if yaw_moment_disturbances is None else yaw_moment_disturbances
         return two_track_rates_many(
             np.asarray(states, dtype=float), np.asarray(steer_angles, dtype=float),
             np.asarray(target_speeds, dtype=float), self.vehicle, self.tyre_front,
-            self.tyre_rear, float(bank_lateral_gravity),
+            self.tyre_rear, float(bank_lateral_gravity), np.asarray(force, dtype=float),
+            np.asarray(moment, dtype=float),
         )  # fmt: skip
 
 
@@ -261,10 +269,12 @@ def two_track_rates(
 
 @njit(cache=True)
 def two_track_rates_many(
-    states, steer_angles, target_speeds, vehicle, tyre_front, tyre_rear, bank_gravity
-):
+    states, steer_angles, target_speeds, vehicle, tyre_front, tyre_rear, bank_gravity,
+    lateral_forces, moments,
+):  # fmt: skip
     """dx/dt (n, 13) of n states (n, 13) with their own controls (n,) each, one road bank
-    (bank_gravity g sin θ [m/s^2])."""
+    (bank_gravity g sin θ [m/s^2]); lateral_forces F_d [N], moments M_d [N m] (n,) the runs'
+    body disturbances."""
     n = states.shape[0]
     out = np.empty((n, N_STATES))
     p = vehicle[0]
@@ -273,7 +283,7 @@ def two_track_rates_many(
     for k in range(n):
         _rates_into(
             out[k], states[k], steer_angles[k], target_speeds[k], p, front, rear, 0.0,
-            bank_gravity, 0.0, 0.0,
+            bank_gravity, lateral_forces[k], moments[k],
         )
     return out
 

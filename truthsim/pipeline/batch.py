@@ -55,6 +55,7 @@ from truthsim.pipeline.simulate import (
     SimulationOutcome,
     SimulationResult,
     SimulationSettings,
+    body_disturbance_samples,
     held_input,
     sample_grid,
     truth_frame,
@@ -80,11 +81,15 @@ class Run:
 
 @dataclass(frozen=True)
 class StackedControl:
-    """The controls held over one interval by the runs of a batch: steer_angle [rad] and
-    target_speed [m/s], one entry per run."""
+    """The controls held over one interval by the runs of a batch: steer_angle [rad],
+    target_speed [m/s] and the body disturbance's lateral_force_disturbance F_d [N] and
+    yaw_moment_disturbance M_d [N m] (:class:`~truthsim.models.base.ControlInput`), one
+    entry per run."""
 
     steer_angle: np.ndarray
     target_speed: np.ndarray
+    lateral_force_disturbance: np.ndarray
+    yaw_moment_disturbance: np.ndarray
 
 
 class _PerRunRMSNorm:
@@ -170,18 +175,25 @@ def _stacked_derivatives(truth_model: TruthModel, state_size: int):
             stacked = states.reshape(-1, state_size)
             gravity = truth_model.bank_lateral_gravity(time)  # the runs share one road
             return kernel.rates_many(
-                stacked, control.steer_angle, control.target_speed, bank_lateral_gravity=gravity
-            ).ravel()
+                stacked, control.steer_angle, control.target_speed, bank_lateral_gravity=gravity,
+                lateral_force_disturbances=control.lateral_force_disturbance,
+                yaw_moment_disturbances=control.yaw_moment_disturbance,
+            ).ravel()  # fmt: skip
 
         return compiled
 
     def run_by_run(time: float, states: np.ndarray, control: StackedControl) -> np.ndarray:
         stacked = states.reshape(-1, state_size)
         rates = [
-            truth_model.derivatives(time, state, ControlInput(float(steer), float(target)))
-            for state, steer, target in zip(
-                stacked, control.steer_angle, control.target_speed, strict=True
-            )
+            truth_model.derivatives(
+                time, state, ControlInput(float(steer), float(target),
+                                          lateral_force_disturbance=float(force),
+                                          yaw_moment_disturbance=float(moment)),
+            )  # fmt: skip
+            for state, steer, target, force, moment in zip(
+                stacked, control.steer_angle, control.target_speed,
+                control.lateral_force_disturbance, control.yaw_moment_disturbance, strict=True,
+            )  # fmt: skip
         ]
         return np.concatenate(rates)
 
@@ -250,6 +262,15 @@ def simulate_many_with_outcome(
     steering_wheel = np.full((longest, count), np.nan)
     target_speed = np.full((longest, count), np.nan)
     steer_angle = np.full((longest, count), np.nan)
+    disturbances = [
+        body_disturbance_samples(truth_model, grid_time, run.settings)
+        for run, (grid_time, _) in zip(runs, grids, strict=True)
+    ]
+    lateral_force = np.zeros((longest, count))
+    yaw_moment = np.zeros((longest, count))
+    for i, disturbance in enumerate(disturbances):
+        if disturbance is not None:
+            lateral_force[: lengths[i], i], yaw_moment[: lengths[i], i] = disturbance
     open_loop = [isinstance(run.maneuver, OPEN_LOOP_MANEUVERS) for run in runs]
     for i, run in enumerate(runs):
         if open_loop[i]:  # time only: the controls of all samples up front
@@ -257,7 +278,7 @@ def simulate_many_with_outcome(
             for k in range(lengths[i]):
                 _controls_at(
                     run.maneuver, k, time[k], None, i, noise, steering_ratio,
-                    steering_wheel, target_speed, steer_angle,
+                    steering_wheel, target_speed, steer_angle, lateral_force, yaw_moment,
                 )  # fmt: skip
     resets_state = type(truth_model).start_interval is not TruthModel.start_interval
 
@@ -270,13 +291,18 @@ def simulate_many_with_outcome(
             if not open_loop[i] or resets_state:
                 control = _controls_at(
                     runs[i].maneuver, k, t, truth_model.pose(t, state[i]), i, grids[i][1],
-                    steering_ratio, steering_wheel, target_speed, steer_angle,
+                    steering_ratio, steering_wheel, target_speed, steer_angle, lateral_force,
+                    yaw_moment,
                 )  # fmt: skip
                 state[i] = truth_model.start_interval(state[i], control)
         history[k, active] = state[active]
         if k > 0:  # as simulate: is each run still in control at this sample?
             for i in active:
-                control = ControlInput(float(steer_angle[k, i]), float(target_speed[k, i]))
+                control = ControlInput(
+                    float(steer_angle[k, i]), float(target_speed[k, i]),
+                    lateral_force_disturbance=float(lateral_force[k, i]),
+                    yaw_moment_disturbance=float(yaw_moment[k, i]),
+                )  # fmt: skip
                 reason = truth_model.loss_of_control(t, state[i], control)
                 if reason is not None:  # the run ends at this sample
                     outcomes[i] = SimulationOutcome(True, float(t), reason)
@@ -292,7 +318,10 @@ def simulate_many_with_outcome(
                 _stacked_derivatives(truth_model, state_size), truth_model.solver, truth_model.name,
                 make_solver=_per_run_solver(active.size),
             )  # fmt: skip
-        control = StackedControl(steer_angle[k, active], target_speed[k, active])
+        control = StackedControl(
+            steer_angle[k, active], target_speed[k, active], lateral_force[k, active],
+            yaw_moment[k, active],
+        )  # fmt: skip
         stacked = integrator.advance(t, state[active].ravel(), control, time[k + 1])
         state[active] = stacked.reshape(active.size, state_size)
         finite = np.all(np.isfinite(state[active]), axis=1)
@@ -315,7 +344,11 @@ def simulate_many_with_outcome(
             steering_ratio,
             grids[i][1][samples],
             np.ascontiguousarray(target_speed[samples, i]),
-        )
+            None if disturbances[i] is None else (
+                np.ascontiguousarray(lateral_force[samples, i]),
+                np.ascontiguousarray(yaw_moment[samples, i]),
+            ),
+        )  # fmt: skip
         results.append(SimulationResult(truth, outcomes[i]))
     return results
 
@@ -331,14 +364,20 @@ def _controls_at(
     steering_wheel: np.ndarray,
     target_speed: np.ndarray,
     steer_angle: np.ndarray,
+    lateral_force: np.ndarray,
+    yaw_moment: np.ndarray,
 ):
     """Ask run ``run``'s manoeuvre for sample ``k`` (as simulate does) and store the
-    steering-wheel angle, target speed and held road-wheel angle; return the control.
+    steering-wheel angle, target speed and held road-wheel angle; return the control (with
+    the run's body disturbance at ``k`` from ``lateral_force``, ``yaw_moment``).
     ``pose`` None: an open-loop manoeuvre, which reads only the time."""
     if pose is None:
         pose = VehiclePose(time=time, x=0.0, y=0.0, yaw=0.0, speed=0.0)
     target_speed[k, run] = maneuver.target_speed(time)
     steering_wheel[k, run] = maneuver.steering_wheel_angle(pose)
-    control = held_input(steering_wheel[k, run], steering_ratio, noise[k], target_speed[k, run])
+    control = held_input(
+        steering_wheel[k, run], steering_ratio, noise[k], target_speed[k, run],
+        lateral_force[k, run], yaw_moment[k, run],
+    )  # fmt: skip
     steer_angle[k, run] = control.steer_angle
     return control

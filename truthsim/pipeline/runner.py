@@ -260,6 +260,7 @@ def _simulate_jobs(
                 sample_rate=suite.sample_rate,
                 steer_noise_std=suite.steer_noise_std,
                 seed=case_seeds(seed, case.name)[0],
+                body_disturbance=suite.body_disturbance,
             )
             members.append((index, maneuver, settings))
         where = ", ".join(f"case {jobs[i][0].name} (seed {jobs[i][1]})" for i in indices)
@@ -326,8 +327,9 @@ def simulate_case(
     maneuver = build_maneuver(case.maneuver, vehicle, suite.base_dir, where=f"case {case.name}")
     truth_model = make_truth_model(case.truth, vehicle, case.road_friction, case.road_bank)
     settings = SimulationSettings(
-        sample_rate=suite.sample_rate, steer_noise_std=suite.steer_noise_std, seed=seed
-    )
+        sample_rate=suite.sample_rate, steer_noise_std=suite.steer_noise_std, seed=seed,
+        body_disturbance=suite.body_disturbance,
+    )  # fmt: skip
     try:
         result = simulate_with_outcome(truth_model, maneuver, vehicle.steering_ratio, settings)
     except SimulationError as exc:

@@ -39,6 +39,7 @@ from truthsim.models.base import (
     ControlInput,
     TruthModel,
 )
+from truthsim.pipeline.body_disturbance import BodyDisturbance
 from truthsim.pipeline.held_control import HeldControlIntegrator
 
 #: how often [samples] simulate() reports its progress
@@ -51,7 +52,10 @@ class SimulationSettings:
 
     sample_rate [Hz] of the control and output grid; steer_noise_std [rad]: standard deviation
     of the process noise added to the road-wheel angle, drawn once per sample and held over
-    it (docs/models/truth-models.md); seed of the numpy Generator (an int or a tuple of ints).
+    it (docs/models/truth-models.md); seed of the numpy Generator (an int or a tuple of ints);
+    body_disturbance: the lateral force and yaw moment of the body disturbance
+    (:mod:`truthsim.pipeline.body_disturbance`, drawn from ``seed`` extended by its own
+    stream and held over each sample), None (the default) for none.
 
     Default noise: the observers' Qd = Δt Bx Q Bxᵀ with σ_δ = 0.3 deg (docs/models/observers.md)
     describes a
@@ -63,10 +67,17 @@ class SimulationSettings:
     sample_rate: float = 100.0
     steer_noise_std: float = math.radians(0.3) * math.sqrt(0.01)
     seed: int | tuple[int, ...] = 0
+    body_disturbance: BodyDisturbance | None = None
 
     def __post_init__(self) -> None:
         positive("sample_rate", self.sample_rate, "Hz", error=ConfigError)
         non_negative("steer_noise_std", self.steer_noise_std, "rad", error=ConfigError)
+        if self.body_disturbance is not None and not isinstance(
+            self.body_disturbance, BodyDisturbance
+        ):
+            raise ConfigError(
+                f"body_disturbance = {self.body_disturbance!r}: expected a BodyDisturbance or None"
+            )
 
 
 @dataclass(frozen=True)
@@ -144,6 +155,8 @@ def simulate_with_outcome(
     step = 1.0 / settings.sample_rate
     time, steer_noise = sample_grid(maneuver, settings)
     n_samples = time.size
+    disturbance = body_disturbance_samples(truth_model, time, settings)
+    force, moment = disturbance if disturbance is not None else (np.zeros(n_samples),) * 2
 
     maneuver.reset()
     state = truth_model.initial_state(maneuver.initial_speed)
@@ -157,7 +170,9 @@ def simulate_with_outcome(
         target_speed[k] = maneuver.target_speed(t)
         _check_target_speed(truth_model, t, target_speed[k])
         steering_wheel[k] = maneuver.steering_wheel_angle(truth_model.pose(t, state))
-        control = held_input(steering_wheel[k], steering_ratio, steer_noise[k], target_speed[k])
+        control = held_input(
+            steering_wheel[k], steering_ratio, steer_noise[k], target_speed[k], force[k], moment[k]
+        )
         state = truth_model.start_interval(state, control)
         states[k] = state
         reason = truth_model.loss_of_control(t, state, control) if k > 0 else None
@@ -173,6 +188,7 @@ def simulate_with_outcome(
     truth = truth_frame(
         truth_model, time[kept], states[kept], steering_wheel[kept], steering_ratio,
         steer_noise[kept], target_speed[kept],
+        None if disturbance is None else (force[kept], moment[kept]),
     )  # fmt: skip
     return SimulationResult(truth, outcome)
 
@@ -185,14 +201,34 @@ def sample_grid(maneuver: Maneuver, settings: SimulationSettings) -> tuple[np.nd
     return time, rng.normal(0.0, settings.steer_noise_std, n_samples)
 
 
+def body_disturbance_samples(
+    truth_model: TruthModel, time: np.ndarray, settings: SimulationSettings
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """The body disturbance of one run, (F_d [N], M_d [N m]) at the samples ``time`` [s]
+    (:meth:`~truthsim.pipeline.body_disturbance.BodyDisturbance.draw` from the run's seed),
+    or None when ``settings`` has none; ConfigError when ``truth_model`` cannot take one."""
+    if settings.body_disturbance is None:
+        return None
+    truth_model.check_body_disturbance()
+    return settings.body_disturbance.draw(time, settings.seed)
+
+
 def held_input(
-    steering_wheel_angle: float, steering_ratio: float, steer_noise: float, target_speed: float
+    steering_wheel_angle: float,
+    steering_ratio: float,
+    steer_noise: float,
+    target_speed: float,
+    lateral_force_disturbance: float = 0.0,
+    yaw_moment_disturbance: float = 0.0,
 ) -> ControlInput:
     """The control held over one interval: road-wheel angle = steering-wheel angle / ratio
-    plus the process noise [rad]; target speed [m/s]."""
+    plus the process noise [rad]; target speed [m/s]; the body disturbance's lateral force
+    F_d [N] and yaw moment M_d [N m] (0: none)."""
     return ControlInput(
         steer_angle=steering_wheel_angle / steering_ratio + steer_noise,
         target_speed=target_speed,
+        lateral_force_disturbance=float(lateral_force_disturbance),
+        yaw_moment_disturbance=float(yaw_moment_disturbance),
     )
 
 
@@ -204,11 +240,18 @@ def truth_frame(
     steering_ratio: float,
     steer_noise: np.ndarray,
     target_speed: np.ndarray,
+    body_disturbance: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> pd.DataFrame:
     """The model's truth at the samples (checked against its declared columns) plus the
-    command and target-speed columns."""
+    command and target-speed columns; ``body_disturbance`` (F_d [N], M_d [N m]) per sample
+    when the run had one (its a_y and ṙ include them)."""
     command = steering_wheel / steering_ratio
-    truth = truth_model.truth(time, states, command + steer_noise, target_speed)
+    if body_disturbance is None:
+        truth = truth_model.truth(time, states, command + steer_noise, target_speed)
+    else:
+        truth = truth_model.truth(
+            time, states, command + steer_noise, target_speed, body_disturbance=body_disturbance
+        )
     if tuple(truth.columns) != truth_model.signals.columns:
         raise SimulationError(
             f"truth model {truth_model.name!r}: its truth frame has the columns "

@@ -11,6 +11,9 @@ A suite file (see ``benchmarks/suites/paper-linear.yaml`` for a complete one)::
     steer_noise_std_deg: 0.03          # optional: truth process noise on the road-wheel angle
     adaptation_window_s: 1.0           # optional, metrics window (docs/guide/suites.md)
     sensors: {gyro_noise_std_deg_s: 1.0, accelerometer_noise_std_m_s2: 0.5}   # optional
+    body_disturbance:                  # optional: the 7-DOF truth's body disturbance (below)
+      {lateral_force_std_n: 400, lateral_force_time_s: 1.2, yaw_moment_std_n_m: 300,
+       yaw_moment_time_s: 0.5}
     observers:
       - name: adaptive-ekf             # a registered observer
         label: adaptive-ekf            # optional: the name in results (to run one observer twice)
@@ -60,6 +63,14 @@ the road's right side lower), constant over the case; ``road_bank_trace``: a CSV
 bank over time (linear between the rows, the ends held). Either one, for a truth model that
 takes a road bank (``two-track-7dof``, :mod:`truthsim.models.two_track`).
 
+``body_disturbance`` (suite): an unmodelled lateral force F_d at the CG and yaw moment M_d,
+two stationary first-order Gauss-Markov processes of standard deviation ``lateral_force_std_n``
+[N] / ``yaw_moment_std_n_m`` [N m] and correlation time ``lateral_force_time_s`` /
+``yaw_moment_time_s`` [s] (each key optional, default 0; a σ > 0 needs its τ > 0), drawn
+per run from the run's truth seed on a stream of their own and added to the body equations
+of every simulated case (:mod:`truthsim.pipeline.body_disturbance`). Only a truth with body
+equations takes it (``two-track-7dof``); absent (the default): none.
+
 Observers are given the vehicle's single-track parameters with the nominal axle stiffness set
 to the truth's reference stiffness (the linear truth's own values; for the 7-DOF truth the
 sum of the tyres' Kyα at static load, docs/models/truth-models.md), so "started 30 % low" means 30 %
@@ -81,6 +92,7 @@ from truthsim.core.checks import near_miss, number
 from truthsim.errors import ConfigError
 from truthsim.models.base import RoadBank, checked_road_friction
 from truthsim.models.registry import get_truth_model, truth_model_names
+from truthsim.pipeline.body_disturbance import BODY_DISTURBANCE_KEYS, BodyDisturbance
 from truthsim.pipeline.metrics import METRICS_BY_NAME
 from truthsim.sensor_settings import checked_sensor_mapping
 
@@ -152,11 +164,13 @@ class Suite:
     adaptation_window: float = 1.0
     sensors: dict[str, Any] = field(default_factory=dict)
     base_dir: Path = Path(".")
+    body_disturbance: BodyDisturbance | None = None
 
 
 _SUITE_KEYS = {
     "name", "description", "truth", "vehicle", "seeds", "sample_rate_hz",
     "steer_noise_std_deg", "adaptation_window_s", "sensors", "observers", "cases",
+    "body_disturbance",
 }  # fmt: skip
 _CASE_KEYS = {
     "name", "truth", "maneuver", "paper", "road_friction", "sensors", "road_bank_angle_deg",
@@ -285,6 +299,28 @@ def truth_name(value: Any, where: str) -> str:
             f"known: {', '.join(known)}"
         )
     return str(value)
+
+
+def checked_body_disturbance(data: Any, where: str = "body_disturbance") -> BodyDisturbance | None:
+    """A ``body_disturbance`` mapping (suite, study, ``simulate --body-disturbance``) with
+    the keys :data:`~truthsim.pipeline.body_disturbance.BODY_DISTURBANCE_KEYS`: None when
+    it is absent (None) or both its σ are 0, else the checked
+    :class:`~truthsim.pipeline.body_disturbance.BodyDisturbance` (a one-line ConfigError
+    naming ``where``, the key and the value otherwise)."""
+    if data is None:
+        return None
+    data = check_keys(data, set(BODY_DISTURBANCE_KEYS), where, set())
+    disturbance = BodyDisturbance(**{str(k): v for k, v in data.items()}, where=where)
+    return None if disturbance.is_off else disturbance
+
+
+def check_truth_takes_body_disturbance(truth: str, where: str) -> None:
+    """ConfigError naming ``where`` unless truth model ``truth`` takes a body disturbance
+    (:meth:`~truthsim.models.base.TruthModel.check_body_disturbance`)."""
+    try:
+        get_truth_model(truth).check_body_disturbance()
+    except ConfigError as error:
+        raise ConfigError(f"{where}: {error}") from None
 
 
 def _road_friction(entry: dict, truth: str, where: str) -> float:
@@ -535,6 +571,11 @@ def suite_from_mapping(data: Any, path: Path) -> Suite:
         raise ConfigError(f"cases: names must be unique, got {names}")
 
     sensors = checked_sensor_mapping(data.get("sensors"), "sensors")
+    body_disturbance = checked_body_disturbance(data.get("body_disturbance"))
+    if body_disturbance is not None:
+        for case in cases:
+            if case.log is None:
+                check_truth_takes_body_disturbance(case.truth, f"case {case.name}")
     return Suite(
         name=path_part(data.get("name", path.stem), "name"),
         description=str(data.get("description", "")),
@@ -547,4 +588,5 @@ def suite_from_mapping(data: Any, path: Path) -> Suite:
         adaptation_window=number_field(data, "adaptation_window_s", 1.0, "the suite"),
         sensors=sensors,
         base_dir=path.parent,
+        body_disturbance=body_disturbance,
     )

@@ -10,6 +10,8 @@ A study file (``benchmarks/studies/regimes.yaml`` is a complete one)::
     steer_noise_std_deg: 0.03          # optional, as in a suite
     adaptation_window_s: 1.0           # optional, as in a suite
     sensors: {gyro_noise_std_deg_s: 1.0, accelerometer_noise_std_m_s2: 0.5}
+    body_disturbance: {lateral_force_std_n: 400, lateral_force_time_s: 1.2,   # optional,
+                       yaw_moment_std_n_m: 300, yaw_moment_time_s: 0.5}       # as in a suite
     maneuver: {type: step-steer, duration_s: 6}          # the manoeuvre every point drives, or
     maneuvers:                                           # several, named, and a factor
       step: {type: step-steer, duration_s: 6}            #   ``maneuver`` choosing among them
@@ -57,12 +59,15 @@ import numpy as np
 from truthsim.config import read_yaml
 from truthsim.core.checks import near_miss, number
 from truthsim.errors import ConfigError
+from truthsim.pipeline.body_disturbance import BodyDisturbance
 from truthsim.pipeline.budget import MAX_DESIGN_POINTS, MAX_SEEDS
 from truthsim.pipeline.metrics import METRICS_BY_NAME
 from truthsim.pipeline.suite import (
     ObserverEntry,
     builtin_names,
     check_keys,
+    check_truth_takes_body_disturbance,
+    checked_body_disturbance,
     find_builtin,
     number_field,
     parse_observers,
@@ -238,6 +243,8 @@ class Study:
     adaptation_window: float = 1.0
     sensors: dict[str, Any] = field(default_factory=dict)
     base_dir: Path = Path(".")
+    #: the truth's body disturbance (:mod:`truthsim.pipeline.body_disturbance`), None: none
+    body_disturbance: BodyDisturbance | None = None
 
     def points(self) -> list[Point]:
         """The design's points, in order (module docstring)."""
@@ -263,9 +270,9 @@ class Study:
     def fingerprint_parts(self) -> dict[str, str]:
         """What a run's numbers and rows depend on, each hashed: the study's name (it is in
         every row), its settings (truth, vehicle, manoeuvres, observers, seeds, points,
-        sensors; not its description or report settings), and the content of every file it
-        reads (``file NAME``, NAME the file's name: moving the study's files elsewhere keeps
-        its fingerprint)."""
+        sensors, the body disturbance when it has one; not its description or report
+        settings), and the content of every file it reads (``file NAME``, NAME the file's
+        name: moving the study's files elsewhere keeps its fingerprint)."""
         content = {
             "truth": self.truth,
             "vehicle": self.vehicle,
@@ -278,6 +285,8 @@ class Study:
             "adaptation_window": self.adaptation_window,
             "sensors": self.sensors,
         }
+        if self.body_disturbance is not None:  # absent: the fingerprint of earlier runs
+            content["body_disturbance"] = self.body_disturbance.as_mapping()
         text = json.dumps(content, sort_keys=True, default=str)
         parts = {
             "study name": self.name,
@@ -310,7 +319,8 @@ class Study:
 
 _STUDY_KEYS = {
     "name", "description", "truth", "vehicle", "sample_rate_hz", "steer_noise_std_deg",
-    "adaptation_window_s", "sensors", "maneuver", "maneuvers", "observers", "seeds",
+    "adaptation_window_s", "sensors", "body_disturbance", "maneuver", "maneuvers", "observers",
+    "seeds",
     "factors", "design", "report",
 }  # fmt: skip
 _DESIGN_KEYS = {"type", "points", "seed"}
@@ -357,6 +367,9 @@ def study_from_mapping(data: Any, path: Path | str = Path("study.yaml")) -> Stud
                 f"{MAX_DESIGN_POINTS:,} points: use fewer levels, or a sampled design"
             )
     sensors = checked_sensor_mapping(data.get("sensors"), "sensors")
+    body_disturbance = checked_body_disturbance(data.get("body_disturbance"))
+    if body_disturbance is not None:
+        check_truth_takes_body_disturbance(truth_name(data["truth"], "the study"), "the study")
     seeds = data.get("seeds", 1)
     if isinstance(seeds, int) and not isinstance(seeds, bool) and seeds > MAX_SEEDS:
         raise ConfigError(f"seeds = {seeds!r}: expected a count of at most {MAX_SEEDS:,}")
@@ -380,6 +393,7 @@ def study_from_mapping(data: Any, path: Path | str = Path("study.yaml")) -> Stud
         adaptation_window=number_field(data, "adaptation_window_s", 1.0, "the study"),
         sensors=sensors,
         base_dir=path.parent,
+        body_disturbance=body_disturbance,
     )
     return study
 

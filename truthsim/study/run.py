@@ -331,6 +331,7 @@ def _simulate_seeds(
             sample_rate=study.sample_rate,
             steer_noise_std=study.steer_noise_std,
             seed=point_seeds(seed, point)[0],
+            body_disturbance=study.body_disturbance,
         )
         for seed in study.seeds
     ]

@@ -73,6 +73,7 @@ from truthsim.models.two_track import (
     SpeedHoldGains,
     TwoTrackModel,
 )
+from truthsim.pipeline.body_disturbance import BodyDisturbance
 from truthsim.pipeline.held_control import HeldControlIntegrator
 from truthsim.pipeline.sensors import (
     SensorSettings,
@@ -545,32 +546,20 @@ def steer_disturbance_of(
     )  # fmt: skip
 
 
-#: the extra seed entry of the body disturbance's Generator (its own stream: it changes none
-#: of the sensor draws of :func:`twin_log` nor the steer disturbance's)
-BODY_DISTURBANCE_STREAM = 4
-
-
 def body_disturbance_of(
     vehicle: VehicleParameters, time: np.ndarray, seed: int
 ) -> tuple[np.ndarray, np.ndarray] | None:
     """The twin's unmodelled body disturbance per sample of ``time``, (F_d [N], M_d [N m]),
-    or None when the vehicle has none: two independent first-order Gauss-Markov processes
-    (:func:`truthsim.pipeline.sensors.gauss_markov`), the lateral force at the CG of σ
-    ``two_track.replay_lateral_force_disturbance_std_n`` and τ ``_time_s``, the yaw moment
-    of σ ``replay_yaw_moment_disturbance_std_n_m`` and τ ``_time_s``, drawn from
-    ``default_rng((seed, 4))`` (the force's n standard normals, then the moment's). They
-    enter the body equations, M (v̇_y + v_x r) = Σ F_y,i + F_d and I_z ṙ = Σ M_z,i + M_d
+    or None when the vehicle has none: the vehicle file's
+    ``two_track.replay_lateral_force_disturbance_std_n`` / ``_time_s`` and
+    ``replay_yaw_moment_disturbance_std_n_m`` / ``_time_s``
+    (:meth:`~truthsim.pipeline.body_disturbance.BodyDisturbance.of_vehicle`), drawn as in a
+    simulation from ``default_rng((seed, 4))`` (the force's n standard normals, then the
+    moment's; :meth:`~truthsim.pipeline.body_disturbance.BodyDisturbance.draw`). They enter
+    the body equations, M (v̇_y + v_x r) = Σ F_y,i + F_d and I_z ṙ = Σ M_z,i + M_d
     (:func:`truthsim.models.two_track_equations.body_rates`): the gyro and the
     accelerometer see them through the motion, the steer sensor does not."""
-    data = vehicle.require_two_track()
-    force_std = data.replay_lateral_force_disturbance_std_n
-    moment_std = data.replay_yaw_moment_disturbance_std_n_m
-    if force_std == 0.0 and moment_std == 0.0:
+    disturbance = BodyDisturbance.of_vehicle(vehicle)
+    if disturbance.is_off:
         return None
-    rng = np.random.default_rng((seed, BODY_DISTURBANCE_STREAM))
-    force_draws = rng.standard_normal(time.size)
-    moment_draws = rng.standard_normal(time.size)
-    return (
-        gauss_markov(time, force_std, data.replay_lateral_force_disturbance_time_s, force_draws),
-        gauss_markov(time, moment_std, data.replay_yaw_moment_disturbance_time_s, moment_draws),
-    )
+    return disturbance.draw(time, seed)
