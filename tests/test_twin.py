@@ -996,3 +996,28 @@ def test_one_front_wheel_steer_input_alone_is_refused(tmp_path, sedan_log):
                        r"front wheels' steer angles, or neither"):  # fmt: skip
         truthsim.replay(path, "paper-sedan", channels=half, out=tmp_path / "out")
     assert [p.name for p in tmp_path.iterdir()] == ["half.channels.yaml"]
+
+
+def test_calibrate_refuses_to_write_over_its_own_input(tmp_path, sedan_log):
+    """--out the starting vehicle file, or a name whose tyre file is the start's tyre file:
+    the next run of the same command would start from its own result (tyre scales
+    compounding). Refused before the log is read, the inputs untouched."""
+    import yaml
+
+    path, _ = sedan_log
+    sedan = load_vehicle("paper-sedan")
+    data = yaml.safe_load((REPO / "truthsim/vehicles/paper-sedan.yaml").read_text())
+    (tmp_path / "car_front.tir").write_text(Path(sedan.two_track.tyre_front).read_text())
+    (tmp_path / "car_rear.tir").write_text(Path(sedan.two_track.tyre_rear).read_text())
+    data["two_track"]["tyre_front"], data["two_track"]["tyre_rear"] = "car_front.tir", "car_rear.tir"
+    start = tmp_path / "start.yaml"
+    start.write_text(yaml.safe_dump(data))
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    for out, overwritten in ((start, "start.yaml"), (tmp_path / "car.yaml", "car_front.tir")):
+        with pytest.raises(ConfigError, match=rf"^--out {re.escape(str(out))}: calibrate would "
+                           rf"write {overwritten} over its own input "):  # fmt: skip
+            truthsim.calibrate(path, start, "gyro_bias_deg_s", out)
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
+    with pytest.raises(ConfigError, match="over its own input"):
+        truthsim.calibrate(path, "paper-sedan", "gyro_bias_deg_s",
+                           REPO / "truthsim/vehicles/paper-sedan.yaml")  # fmt: skip

@@ -283,14 +283,21 @@ def builtin_vehicles() -> list[str]:
     return sorted(p.stem for p in BUILTIN_DIR.glob("*.yaml"))
 
 
+def vehicle_file(name_or_path: str | Path) -> Path | None:
+    """The YAML file of a built-in vehicle's name or of a vehicle file's path; None if there
+    is none."""
+    builtin = BUILTIN_DIR / f"{name_or_path}.yaml"
+    if builtin.is_file():
+        return builtin
+    path = Path(name_or_path)
+    return path if path.is_file() else None
+
+
 def load_vehicle(name_or_path: str | Path) -> VehicleParameters:
     """Load a built-in vehicle by name, or a vehicle YAML file by path."""
     text = str(name_or_path)
-    builtin = BUILTIN_DIR / f"{text}.yaml"
-    if builtin.is_file():
-        return vehicle_from_file(builtin)
-    path = Path(text)
-    if path.is_file():
+    path = vehicle_file(text)
+    if path is not None:
         return vehicle_from_file(path)
     raise ConfigError(
         f"vehicle {text!r}: no built-in vehicle of that name and no such file; "

@@ -40,13 +40,31 @@ from truthsim.twin.replay import (
     read_replay_inputs,
     run_replay,
 )
-from truthsim.vehicle import VehicleParameters, load_vehicle
+from truthsim.vehicle import VehicleParameters, load_vehicle, vehicle_file
 
 LOSSES = ("linear", "soft_l1", "huber", "cauchy", "arctan")
 
 
 def _vehicle(vehicle: VehicleParameters | str | Path) -> VehicleParameters:
     return vehicle if isinstance(vehicle, VehicleParameters) else load_vehicle(vehicle)
+
+
+def _refuse_overwriting_the_input(
+    out: Path, targets: tuple[Path, ...], vehicle: VehicleParameters, start_file: Path | None
+) -> None:
+    """ConfigError if calibrate would write over the vehicle file it starts from or over one
+    of its tyre files: the next run of the same command would start from the result (the
+    tyre scales compounding), and the start would be lost."""
+    inputs = [start_file] if start_file is not None else []
+    if vehicle.two_track is not None:
+        inputs += [Path(vehicle.two_track.tyre_front), Path(vehicle.two_track.tyre_rear)]
+    resolved = {path.resolve(): path for path in inputs}
+    for target in targets:
+        if target.resolve() in resolved:
+            raise ConfigError(
+                f"--out {out}: calibrate would write {target.name} over its own input "
+                f"{resolved[target.resolve()]}; choose another output name"
+            )
 
 
 def replay_to_folder(
@@ -126,7 +144,10 @@ def calibrate_to_file(
                 f"{out.name}, {report_path.name} and {', '.join(tyre_names)})"
             )
     names = parse_fit_names(fit)
+    start_file = None if isinstance(vehicle, VehicleParameters) else vehicle_file(vehicle)
     vehicle = _vehicle(vehicle)
+    _refuse_overwriting_the_input(out, (out, report_path, *(out.parent / n for n in tyre_names)),
+                                  vehicle, start_file)  # fmt: skip
     inputs = read_replay_inputs(log, channels)
     span = inputs.span(from_s, to_s)
     validation = None
