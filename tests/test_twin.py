@@ -1009,7 +1009,7 @@ def test_calibrate_refuses_to_write_over_its_own_input(tmp_path, sedan_log):
     data = yaml.safe_load((REPO / "truthsim/vehicles/paper-sedan.yaml").read_text())
     (tmp_path / "car_front.tir").write_text(Path(sedan.two_track.tyre_front).read_text())
     (tmp_path / "car_rear.tir").write_text(Path(sedan.two_track.tyre_rear).read_text())
-    data["two_track"]["tyre_front"], data["two_track"]["tyre_rear"] = "car_front.tir", "car_rear.tir"
+    data["two_track"].update(tyre_front="car_front.tir", tyre_rear="car_rear.tir")
     start = tmp_path / "start.yaml"
     start.write_text(yaml.safe_dump(data))
     before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
