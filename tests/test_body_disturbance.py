@@ -2,7 +2,7 @@
 force F_d at the CG and a yaw moment M_d in the 7-DOF body equations
 (:func:`truthsim.models.two_track_equations.body_rates`), drawn as two Gauss-Markov processes
 in a replay (:func:`truthsim.twin.replay.body_disturbance_of`) and estimated from the
-calibration residuals (:func:`truthsim.twin.calibrate.body_disturbance_estimate`)."""
+calibration residuals (:func:`truthsim.twin.residual_models.body_disturbance_estimate`)."""
 
 from __future__ import annotations
 
@@ -18,17 +18,17 @@ from truthsim.models.base import ControlInput
 from truthsim.models.two_track import TwoTrackModel
 from truthsim.pipeline.held_control import HeldControlIntegrator
 from truthsim.pipeline.sensors import gauss_markov
-from truthsim.twin.calibrate import (
-    LinearAxles,
-    Twin,
-    body_disturbance_estimate,
-    body_disturbance_series,
-)
+from truthsim.twin.calibrate import Twin
 from truthsim.twin.replay import (
     BODY_DISTURBANCE_STREAM,
     ReplayInputs,
     body_disturbance_of,
     sensor_errors_of,
+)
+from truthsim.twin.residual_models import (
+    LinearAxles,
+    body_disturbance_estimate,
+    body_disturbance_series,
 )
 from truthsim.vehicle import load_vehicle, vehicle_from_mapping
 
@@ -99,7 +99,7 @@ def test_steady_state_balances_the_forces_and_matches_the_linear_gain() -> None:
     tyre_moment = float(np.sum(wheel_x * wheels.body_force_y - wheel_y * wheels.body_force_x))
     assert tyre_lateral + FORCE == pytest.approx(VEHICLE.mass * vx * r, abs=0.5)
     assert tyre_moment + MOMENT == pytest.approx(0.0, abs=0.5)
-    axles = LinearAxles.of(Twin(VEHICLE, sensor_errors_of(VEHICLE)))
+    axles = LinearAxles.of(Twin(VEHICLE, sensor_errors_of(VEHICLE)).model())
     k, length = axles.understeer_gradient, axles.wheelbase
     linear = speed * (
         FORCE * k / VEHICLE.mass
@@ -153,7 +153,7 @@ def test_the_estimate_recovers_sigma_and_tau_from_a_synthetic_residual() -> None
     (σ 400 N, τ 1.5 s) at 25 m/s on the paper sedan: the estimate recovers each σ and τ
     within 10 % (the 0.21 s moving average takes a few % off σ)."""
     twin = Twin(VEHICLE, sensor_errors_of(VEHICLE))
-    axles = LinearAxles.of(twin)
+    axles = LinearAxles.of(twin.model())
     n, speed = 60_000, 25.0
     time = np.arange(n) * 0.01
     moment = gauss_markov(time, 350.0, 1.0, np.random.default_rng(5).standard_normal(n))
@@ -169,7 +169,7 @@ def test_the_estimate_recovers_sigma_and_tau_from_a_synthetic_residual() -> None
         source="synthetic",
     )  # fmt: skip
     (force_std, force_tau), (moment_std, moment_tau) = body_disturbance_estimate(
-        twin, inputs, yaw_rate, lateral_acceleration)  # fmt: skip
+        twin.model(), inputs, yaw_rate, lateral_acceleration)  # fmt: skip
     assert force_std == pytest.approx(400.0, rel=0.1)
     assert force_tau == pytest.approx(1.5, rel=0.1)
     assert moment_std == pytest.approx(350.0, rel=0.1)

@@ -338,7 +338,7 @@ def test_markov_error_of_recovers_a_gauss_markov_residual():
     Gauss-Markov process of σ 0.02 rad/s and τ 1.2 s: the coloured-error estimate recovers
     σ and τ within 10 %."""
     from truthsim.pipeline.sensors import gauss_markov
-    from truthsim.twin.calibrate import markov_error_of
+    from truthsim.twin.residual_models import markov_error_of
 
     rng = np.random.default_rng(11)
     time = np.arange(60_000) * 0.01
@@ -374,8 +374,8 @@ def test_steer_disturbance_estimate_inverts_the_steady_state_yaw_gain():
     (Gillespie eqs. 6-15, 6-17) to a Gauss-Markov steer δ_d of σ 0.01 rad, τ 1 s at 25 m/s:
     the estimate recovers σ and τ within 10 %."""
     from truthsim.pipeline.sensors import gauss_markov
-    from truthsim.twin.calibrate import steer_disturbance_estimate
     from truthsim.twin.replay import sensor_errors_of
+    from truthsim.twin.residual_models import steer_disturbance_estimate
 
     sedan = load_vehicle("paper-sedan")
     twin = Twin(sedan, sensor_errors_of(sedan))
@@ -392,7 +392,7 @@ def test_steer_disturbance_estimate_inverts_the_steady_state_yaw_gain():
         speed_rate=zeros, yaw_rate=zeros, lateral_acceleration=zeros, sideslip=None,
         source="synthetic",
     )  # fmt: skip
-    std, tau = steer_disturbance_estimate(twin, inputs, residual)
+    std, tau = steer_disturbance_estimate(twin.model(), inputs, residual)
     assert std == pytest.approx(0.01, rel=0.1)
     assert tau == pytest.approx(1.0, rel=0.1)
 
@@ -486,7 +486,7 @@ def test_transfer_on_a_simulated_log(tmp_path, sedan_log):
 
 
 def test_noise_level_of_white_noise_and_of_a_slow_sine():
-    from truthsim.twin.calibrate import noise_level
+    from truthsim.twin.residual_models import noise_level
 
     rng = np.random.default_rng(5)
     white = rng.normal(0.0, 0.7, 200_000)

@@ -205,9 +205,9 @@ def measured_noise_settings(
     """The observer's measurement-noise settings (:data:`NOISE_CHANNELS`, those its ``Settings``
     has and ``held`` does not hold) at the noise measured on the cases' own signals: the RMS
     of each signal minus its centred 0.21-s moving average
-    (:func:`truthsim.twin.calibrate.noise_level`, the twin's calibration measures its sensors
+    (:func:`truthsim.twin.residual_models.noise_level`, the twin's calibration measures its sensors
     so), the root mean square over the cases. No truth is used."""
-    from truthsim.twin.calibrate import noise_level
+    from truthsim.twin.residual_models import noise_level
 
     fields = {f.name for f in dataclasses.fields(observer_type.Settings)}
     measured = {}
