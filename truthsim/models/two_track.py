@@ -24,18 +24,17 @@ Equations of motion (body axes; Gillespie, *Fundamentals of Vehicle Dynamics*, c
 Pacejka, *Tyre and Vehicle Dynamics*, 2nd ed., §1.3)::
 
     M (v̇_x − v_y r) = Σ F_x,i − F_drag
-    M (v̇_y + v_x r) = Σ F_y,i
-    I_z ṙ          = Σ (x_i F_y,i − y_i F_x,i)
+    M (v̇_y + v_x r) = Σ F_y,i + F_d
+    I_z ṙ          = Σ (x_i F_y,i − y_i F_x,i) + M_d
     I_w,i ω̇_i      = T_i − R_e F_x,wheel,i − M_roll,i
     Ẋ = v_x cos ψ − v_y sin ψ,   Ẏ = v_x sin ψ + v_y cos ψ,   ψ̇ = r
 
-(plus, in a calibrated twin's replay only, a lateral force F_d on the right of the second and
-a yaw moment M_d on the right of the third: :func:`~truthsim.models.two_track_equations.
-body_rates`, 0 by default)
-with F_x,i, F_y,i the tyre forces rotated from wheel to body axes by the wheel's steer angle,
-wheel centres at x_i = (a, a, −b, −b), y_i = (t_f/2, −t_f/2, t_r/2, −t_r/2) and R_e the
-effective rolling radius (``two_track.wheel_radius``). Tyre aligning moments, camber, roll
-steer and compliance steer are not modelled.
+with F_d, M_d an external body disturbance, 0 but in a calibrated twin's replay
+(:func:`~truthsim.models.two_track_equations.body_rates`), F_x,i, F_y,i the tyre forces
+rotated from wheel to body axes by the wheel's steer angle, wheel centres at
+x_i = (a, a, −b, −b), y_i = (t_f/2, −t_f/2, t_r/2, −t_r/2) and R_e the effective rolling
+radius (``two_track.wheel_radius``). Tyre aligning moments, camber, roll steer and compliance
+steer are not modelled.
 
 Quasi-static load transfer (Gillespie ch. 2 and 7; Milliken & Milliken, *Race Car Vehicle
 Dynamics*, ch. 18). With no roll-centre heights in the vehicle data, the whole lateral
@@ -106,14 +105,13 @@ camber and roll steer are not modelled, so the roll changes no force.
 Solver: DOP853, rtol 1e-3, atol 1e-5 by default, chosen with ``benchmarks/solver_choice.py``
 (numbers at :data:`DEFAULT_SOLVER`).
 
-Worth knowing when scoring against the "actual" stiffness (static Kyα, docs/models/truth-models.md):
-the
-paper tyre files carry the chrono sedan tyre's ply-steer / conicity shifts (SHy, SVy). The
-mirrored left and right offsets cancel at equal loads, but not under load transfer, which
-adds a side force proportional to a_y: at small steer the effective axle stiffness is about
-2.5 % above the static Kyα sum, the yaw rate is within 0.6 % and the sideslip about 5 %
-off the linear single-track model with the static stiffness (with SHy = SVy = 0 both agree
-within 0.02 %; tests/test_two_track.py).
+Worth knowing when scoring against the "actual" stiffness (static Kyα,
+docs/models/truth-models.md): the paper tyre files carry the chrono sedan tyre's ply-steer /
+conicity shifts (SHy, SVy). The mirrored left and right offsets cancel at equal loads, but not
+under load transfer, which adds a side force proportional to a_y: at small steer the
+effective axle stiffness is about 2.5 % above the static Kyα sum, the yaw rate is within
+0.6 % and the sideslip about 5 % off the linear single-track model with the static stiffness
+(with SHy = SVy = 0 both agree within 0.02 %; tests/test_two_track.py).
 """
 
 from __future__ import annotations
@@ -582,11 +580,8 @@ class TwoTrackModel(TruthModel):
         wheel_acceleration = equations.wheel_spin_acceleration(
             p, drive_torque, fx_wheel, rolling_moment, self._wheel_inertia
         )
-        yaw_moment = np.sum(
-            equations.yaw_moment(self._wheel_x, self._wheel_y, body_fx, body_fy),
-            axis=-1,
-            keepdims=True,
-        )
+        yaw_moment = np.sum(equations.yaw_moment(self._wheel_x, self._wheel_y, body_fx, body_fy),
+                            axis=-1, keepdims=True)  # fmt: skip
         body = equations.body_rates(
             p, np.sum(body_fx, axis=-1, keepdims=True), np.sum(body_fy, axis=-1, keepdims=True),
             yaw_moment, drag, vx, vy, yaw_rate, state[..., YAW_ANGLE_INDEX : YAW_ANGLE_INDEX + 1],
@@ -596,14 +591,8 @@ class TwoTrackModel(TruthModel):
         )  # fmt: skip
         rates = np.concatenate([*body[:3], wheel_acceleration, *body[3:9]], axis=-1)
         wheels = WheelStates(
-            vertical_load=vertical_load,
-            steer_angle=steer,
-            slip_angle=slip_angle,
-            slip_ratio=slip_ratio,
-            longitudinal_force=fx_wheel,
-            lateral_force=fy_wheel,
-            body_force_x=body_fx,
-            body_force_y=body_fy,
-            drive_torque=drive_torque,
-        )
+            vertical_load=vertical_load, steer_angle=steer, slip_angle=slip_angle,
+            slip_ratio=slip_ratio, longitudinal_force=fx_wheel, lateral_force=fy_wheel,
+            body_force_x=body_fx, body_force_y=body_fy, drive_torque=drive_torque,
+        )  # fmt: skip
         return rates, wheels
