@@ -338,7 +338,7 @@ def test_markov_error_of_recovers_a_gauss_markov_residual():
     Gauss-Markov process of σ 0.02 rad/s and τ 1.2 s: the coloured-error estimate recovers
     σ and τ within 10 %."""
     from truthsim.pipeline.sensors import gauss_markov
-    from truthsim.twin.calibrate import markov_error_of
+    from truthsim.twin.residual_models import markov_error_of
 
     rng = np.random.default_rng(11)
     time = np.arange(60_000) * 0.01
@@ -374,8 +374,8 @@ def test_steer_disturbance_estimate_inverts_the_steady_state_yaw_gain():
     (Gillespie eqs. 6-15, 6-17) to a Gauss-Markov steer δ_d of σ 0.01 rad, τ 1 s at 25 m/s:
     the estimate recovers σ and τ within 10 %."""
     from truthsim.pipeline.sensors import gauss_markov
-    from truthsim.twin.calibrate import steer_disturbance_estimate
     from truthsim.twin.replay import sensor_errors_of
+    from truthsim.twin.residual_models import steer_disturbance_estimate
 
     sedan = load_vehicle("paper-sedan")
     twin = Twin(sedan, sensor_errors_of(sedan))
@@ -392,7 +392,7 @@ def test_steer_disturbance_estimate_inverts_the_steady_state_yaw_gain():
         speed_rate=zeros, yaw_rate=zeros, lateral_acceleration=zeros, sideslip=None,
         source="synthetic",
     )  # fmt: skip
-    std, tau = steer_disturbance_estimate(twin, inputs, residual)
+    std, tau = steer_disturbance_estimate(twin.model(), inputs, residual)
     assert std == pytest.approx(0.01, rel=0.1)
     assert tau == pytest.approx(1.0, rel=0.1)
 
@@ -486,7 +486,7 @@ def test_transfer_on_a_simulated_log(tmp_path, sedan_log):
 
 
 def test_noise_level_of_white_noise_and_of_a_slow_sine():
-    from truthsim.twin.calibrate import noise_level
+    from truthsim.twin.residual_models import noise_level
 
     rng = np.random.default_rng(5)
     white = rng.normal(0.0, 0.7, 200_000)
@@ -996,3 +996,28 @@ def test_one_front_wheel_steer_input_alone_is_refused(tmp_path, sedan_log):
                        r"front wheels' steer angles, or neither"):  # fmt: skip
         truthsim.replay(path, "paper-sedan", channels=half, out=tmp_path / "out")
     assert [p.name for p in tmp_path.iterdir()] == ["half.channels.yaml"]
+
+
+def test_calibrate_refuses_to_write_over_its_own_input(tmp_path, sedan_log):
+    """--out the starting vehicle file, or a name whose tyre file is the start's tyre file:
+    the next run of the same command would start from its own result (tyre scales
+    compounding). Refused before the log is read, the inputs untouched."""
+    import yaml
+
+    path, _ = sedan_log
+    sedan = load_vehicle("paper-sedan")
+    data = yaml.safe_load((REPO / "truthsim/vehicles/paper-sedan.yaml").read_text())
+    (tmp_path / "car_front.tir").write_text(Path(sedan.two_track.tyre_front).read_text())
+    (tmp_path / "car_rear.tir").write_text(Path(sedan.two_track.tyre_rear).read_text())
+    data["two_track"].update(tyre_front="car_front.tir", tyre_rear="car_rear.tir")
+    start = tmp_path / "start.yaml"
+    start.write_text(yaml.safe_dump(data))
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    for out, overwritten in ((start, "start.yaml"), (tmp_path / "car.yaml", "car_front.tir")):
+        with pytest.raises(ConfigError, match=rf"^--out {re.escape(str(out))}: calibrate would "
+                           rf"write {overwritten} over its own input "):  # fmt: skip
+            truthsim.calibrate(path, start, "gyro_bias_deg_s", out)
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
+    with pytest.raises(ConfigError, match="over its own input"):
+        truthsim.calibrate(path, "paper-sedan", "gyro_bias_deg_s",
+                           REPO / "truthsim/vehicles/paper-sedan.yaml")  # fmt: skip
