@@ -21,8 +21,8 @@ from truthsim.pipeline.runner import case_seeds, simulate_case
 from truthsim.pipeline.simulate import SimulationSettings, simulate
 from truthsim.pipeline.suite import checked_body_disturbance, suite_from_mapping
 from truthsim.study.design import load_study, study_from_mapping
-from truthsim.twin.calibrate import LinearAxles, Twin
-from truthsim.twin.replay import body_disturbance_of, sensor_errors_of
+from truthsim.twin.replay import body_disturbance_of
+from truthsim.twin.residual_models import LinearAxles
 from truthsim.vehicle import load_vehicle
 
 VEHICLE = load_vehicle("paper-sedan")
@@ -76,7 +76,7 @@ def test_a_nearly_constant_disturbance_gives_the_steady_yaw_response_in_simulate
     truth = _run(settings, _step(duration_s=4.0, angle_deg=0.0))
     force, moment = constant.draw(truth[signal_names.TIME].to_numpy(), 9)
     assert np.ptp(force) < 1e-4 * 400.0 and np.ptp(moment) < 1e-4 * 300.0
-    axles = LinearAxles.of(Twin(VEHICLE, sensor_errors_of(VEHICLE)))
+    axles = LinearAxles.of(make_truth_model("two-track-7dof", VEHICLE))
     k, length, speed = axles.understeer_gradient, axles.wheelbase, 20.0
     linear = speed * (
         force[0] * k / VEHICLE.mass

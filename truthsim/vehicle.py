@@ -87,9 +87,11 @@ class TwoTrackData:
     replay_lateral_force_disturbance_std_n [N], replay_lateral_force_disturbance_time_s [s],
     replay_yaw_moment_disturbance_std_n_m [N m], replay_yaw_moment_disturbance_time_s [s]
     (optional, 0 = none): an unmodelled body disturbance of a calibrated twin, used only by a
-    replay's twin log: two independent first-order Gauss-Markov processes of these standard
-    deviations and correlation times, a lateral force F_d at the CG and a yaw moment M_d, added
-    to the 7-DOF body equations (:func:`truthsim.twin.replay.body_disturbance_of`,
+    replay's twin log (a simulation takes its own from a suite's or a study's
+    ``body_disturbance`` or ``simulate --body-disturbance``): two independent first-order
+    Gauss-Markov processes of these standard deviations and correlation times, a lateral
+    force F_d at the CG and a yaw moment M_d, added to the 7-DOF body equations
+    (:func:`truthsim.twin.replay.body_disturbance_of`,
     :func:`truthsim.models.two_track_equations.body_rates`; docs/guide/twin.md).
     """
 

@@ -29,8 +29,8 @@ Pacejka, *Tyre and Vehicle Dynamics*, 2nd ed., §1.3)::
     I_w,i ω̇_i      = T_i − R_e F_x,wheel,i − M_roll,i
     Ẋ = v_x cos ψ − v_y sin ψ,   Ẏ = v_x sin ψ + v_y cos ψ,   ψ̇ = r
 
-with F_d, M_d an external body disturbance, 0 but in a calibrated twin's replay
-(:func:`~truthsim.models.two_track_equations.body_rates`), F_x,i, F_y,i the tyre forces
+with F_d, M_d an external body disturbance, 0 by default (:mod:`truthsim.pipeline.body_disturbance`,
+:func:`~truthsim.models.two_track_equations.body_rates`), F_x,i, F_y,i the tyre forces
 rotated from wheel to body axes by the wheel's steer angle, wheel centres at
 x_i = (a, a, −b, −b), y_i = (t_f/2, −t_f/2, t_r/2, −t_r/2) and R_e the effective rolling
 radius (``two_track.wheel_radius``). Tyre aligning moments, camber, roll steer and compliance

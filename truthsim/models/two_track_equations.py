@@ -247,8 +247,8 @@ def body_rates(  # noqa: ANN201
     a_y = (Σ F_y + F_d) / M [m/s^2] last.
 
     F_d = ``lateral_force_disturbance`` [N] at the CG and M_d = ``yaw_moment_disturbance``
-    [N m] are an external body disturbance (0.0 but in a calibrated twin's replay,
-    :func:`truthsim.twin.replay.body_disturbance_of`)::
+    [N m] are an external body disturbance (0.0 by default; drawn by
+    :mod:`truthsim.pipeline.body_disturbance` for a simulation or a twin's replay)::
 
         M (v̇_y + v_x r) = Σ F_y,i + F_d,     I_z ṙ = Σ (x_i F_y,i − y_i F_x,i) + M_d
 
