@@ -209,3 +209,18 @@ def test_the_shipped_disturbed_study_loads_and_the_undisturbed_one_is_unchanged(
         disturbed, name=plain.name, description=plain.description, body_disturbance=None
     )
     assert undisturbed.fingerprint() == plain.fingerprint()
+
+
+def test_the_api_takes_the_suite_mapping() -> None:
+    """truthsim.simulate(..., body_disturbance=MAPPING) is the pipeline's run with that
+    disturbance; a bad mapping is a one-line error naming the function."""
+    import truthsim
+
+    spec = {"speed_kph": 72, "steering_wheel_angle_deg": 20, "duration_s": 2.0}
+    truth = truthsim.simulate("step-steer", truth="two-track-7dof", seed=4,
+                              body_disturbance=MAPPING, **spec)  # fmt: skip
+    expected = _run(SimulationSettings(seed=4, body_disturbance=DISTURBANCE))
+    pd.testing.assert_frame_equal(truth, expected, check_exact=True)
+    with pytest.raises(ConfigError, match=r"^simulate: body_disturbance\.yaw_moment_time_s = 0"):
+        truthsim.simulate("step-steer", truth="two-track-7dof",
+                          body_disturbance={"yaw_moment_std_n_m": 1.0}, **spec)  # fmt: skip

@@ -84,6 +84,7 @@ from truthsim.pipeline.simulate import SimulationResult, SimulationSettings
 from truthsim.pipeline.simulate import simulate_with_outcome as simulate_truth
 from truthsim.pipeline.suite import (
     Suite,
+    checked_body_disturbance,
     load_suite,
     road_bank_from,
     sampling_warnings,
@@ -130,6 +131,7 @@ def simulate(
     road_friction: float = 1.0,
     road_bank_angle_deg: float | None = None,
     road_bank_trace: str | Path | None = None,
+    body_disturbance: Mapping[str, float] | None = None,
     **maneuver_keys: Any,
 ) -> pd.DataFrame:
     """Drive a manoeuvre on a truth model; the ground truth at ``sample_rate_hz`` (up to the
@@ -146,15 +148,18 @@ def simulate(
     the tyre data (> 0; the 7-DOF truth scales its tyres' λμx, λμy, a linear truth takes only
     1); road_bank_angle_deg (a constant) or road_bank_trace (a CSV file of ``t [s]`` and
     ``road_bank_angle [deg]``, relative to base_dir): the road's bank, positive with the road's
-    right side lower (the 7-DOF truth only; its frame then has ``road_bank_angle [rad]``).
-    Columns: the truth model's declared columns, then the steering-wheel angle, the
+    right side lower (the 7-DOF truth only; its frame then has ``road_bank_angle [rad]``);
+    body_disturbance: the 7-DOF truth's unmodelled lateral force and yaw moment, a mapping
+    as a suite's ``body_disturbance`` (``lateral_force_std_n``, ``lateral_force_time_s``,
+    ``yaw_moment_std_n_m``, ``yaw_moment_time_s``; :mod:`truthsim.pipeline.body_disturbance`),
+    None for none. Columns: the truth model's declared columns, then the steering-wheel angle, the
     commanded road-wheel angle and the target speed (:mod:`truthsim.models.base`).
     """
     return _simulate(
         "simulate", maneuver, vehicle=vehicle, truth=truth, seed=seed,
         sample_rate_hz=sample_rate_hz, steer_noise_std_deg=steer_noise_std_deg,
         base_dir=base_dir, road_friction=road_friction, road_bank_angle_deg=road_bank_angle_deg,
-        road_bank_trace=road_bank_trace, **maneuver_keys,
+        road_bank_trace=road_bank_trace, body_disturbance=body_disturbance, **maneuver_keys,
     ).truth  # fmt: skip
 
 
@@ -170,6 +175,7 @@ def simulate_with_outcome(
     road_friction: float = 1.0,
     road_bank_angle_deg: float | None = None,
     road_bank_trace: str | Path | None = None,
+    body_disturbance: Mapping[str, float] | None = None,
     **maneuver_keys: Any,
 ) -> SimulationResult:
     """As :func:`simulate`, returning the truth with the run's outcome
@@ -187,6 +193,7 @@ def simulate_with_outcome(
         road_friction=road_friction,
         road_bank_angle_deg=road_bank_angle_deg,
         road_bank_trace=road_bank_trace,
+        body_disturbance=body_disturbance,
         **maneuver_keys,
     )
 
@@ -204,6 +211,7 @@ def _simulate(
     road_friction: Any,
     road_bank_angle_deg: Any,
     road_bank_trace: Any,
+    body_disturbance: Any,
     **maneuver_keys: Any,
 ) -> SimulationResult:
     require(
@@ -235,10 +243,12 @@ def _simulate(
         spec = {"type": maneuver} if isinstance(maneuver, str) else dict(maneuver)
         spec.update(maneuver_keys)
         built = build_maneuver(spec, car, Path(base_dir) if base_dir else Path.cwd())
+    disturbance = checked_body_disturbance(body_disturbance, f"{function}: body_disturbance")
     settings = SimulationSettings(
         sample_rate=sample_rate_hz,
         steer_noise_std=math.radians(steer_noise_std_deg),
         seed=seed,
+        body_disturbance=disturbance,
     )
     bank_dir = Path(base_dir) if base_dir else Path.cwd()
     road_bank = road_bank_from(road_bank_angle_deg, road_bank_trace, "simulate", bank_dir)
