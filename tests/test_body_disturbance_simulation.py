@@ -209,6 +209,10 @@ def test_the_shipped_disturbed_study_loads_and_the_undisturbed_one_is_unchanged(
         disturbed, name=plain.name, description=plain.description, body_disturbance=None
     )
     assert undisturbed.fingerprint() == plain.fingerprint()
+    from truthsim.study.report_files import _body_disturbance_sentence
+
+    assert _body_disturbance_sentence(plain) == ""  # study.md as before
+    assert "lateral force σ 493.286 N, τ 0.27704 s" in _body_disturbance_sentence(disturbed)
 
 
 def test_the_api_takes_the_suite_mapping() -> None:

@@ -31,6 +31,7 @@ from truthsim.study.analysis import (
     mismatch_matrix,
     regime_bands,
 )
+from truthsim.study.design import Study
 from truthsim.study.execute import StudyResult
 from truthsim.study.run import point_truth_model, point_vehicle
 from truthsim.study.store import STORE_FILES
@@ -112,6 +113,19 @@ def _breakdown_cell(row: pd.Series) -> str:
     return f"{_fmt(row['breakdown'])}{interval}"
 
 
+def _body_disturbance_sentence(study: Study) -> str:
+    """The study's body disturbance in words (:mod:`truthsim.pipeline.body_disturbance`), ""
+    without one (``study.md`` then reads as before)."""
+    disturbance = study.body_disturbance
+    if disturbance is None:
+        return ""
+    return (
+        f" Body disturbance in the truth: lateral force σ {disturbance.lateral_force_std_n:g} N,"
+        f" τ {disturbance.lateral_force_time_s:g} s; yaw moment σ "
+        f"{disturbance.yaw_moment_std_n_m:g} N m, τ {disturbance.yaw_moment_time_s:g} s."
+    )
+
+
 def study_markdown(result: StudyResult, breakdown: pd.DataFrame, bands: RegimeBands | None) -> str:
     """``study.md`` (module docstring)."""
     study, results = result.study, result.results
@@ -134,7 +148,8 @@ def study_markdown(result: StudyResult, breakdown: pd.DataFrame, bands: RegimeBa
         "",
         f"Truth `{study.truth}`, vehicle `{study.vehicle}`, design {study.design.kind}{drawn}: "
         f"{len(points)} points × {len(study.seeds)} seeds = {runs} truth runs, each "
-        f"observed by {', '.join(f'`{o.label}`' for o in study.observers)}.",
+        f"observed by {', '.join(f'`{o.label}`' for o in study.observers)}."
+        + _body_disturbance_sentence(study),
         f"Run rows: {', '.join(f'{n} {s}' for s, n in sorted(status.items()))}; rows of runs "
         f"that lost control: {lost} (scored up to the loss).",
         f"This run: {result.ran} points in {result.seconds:.0f} s on {result.executor}"
