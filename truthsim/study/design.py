@@ -226,7 +226,8 @@ class Point:
 
 @dataclass(frozen=True)
 class Study:
-    """A validated study file (module docstring); ``base_dir`` resolves relative paths."""
+    """A validated study file (module docstring); ``base_dir`` resolves relative paths;
+    ``body_disturbance`` the truth's (:mod:`truthsim.pipeline.body_disturbance`), None: none."""
 
     name: str
     description: str
@@ -243,7 +244,6 @@ class Study:
     adaptation_window: float = 1.0
     sensors: dict[str, Any] = field(default_factory=dict)
     base_dir: Path = Path(".")
-    #: the truth's body disturbance (:mod:`truthsim.pipeline.body_disturbance`), None: none
     body_disturbance: BodyDisturbance | None = None
 
     def points(self) -> list[Point]:
@@ -320,8 +320,7 @@ class Study:
 _STUDY_KEYS = {
     "name", "description", "truth", "vehicle", "sample_rate_hz", "steer_noise_std_deg",
     "adaptation_window_s", "sensors", "body_disturbance", "maneuver", "maneuvers", "observers",
-    "seeds",
-    "factors", "design", "report",
+    "seeds", "factors", "design", "report",
 }  # fmt: skip
 _DESIGN_KEYS = {"type", "points", "seed"}
 _REPORT_KEYS = {"breakdown_beta_rmse_deg", "mismatch", "bootstrap_samples"}
@@ -371,13 +370,12 @@ def study_from_mapping(data: Any, path: Path | str = Path("study.yaml")) -> Stud
     if body_disturbance is not None:
         check_truth_takes_body_disturbance(truth_name(data["truth"], "the study"), "the study")
     seeds = data.get("seeds", 1)
-    if isinstance(seeds, int) and not isinstance(seeds, bool) and seeds > MAX_SEEDS:
-        raise ConfigError(f"seeds = {seeds!r}: expected a count of at most {MAX_SEEDS:,}")
-    if isinstance(seeds, int) and not isinstance(seeds, bool) and seeds > 0:
-        seeds = range(1, seeds + 1)  # a count: seeds 1..N, nothing to check one by one
-    elif isinstance(seeds, int) and not isinstance(seeds, bool):
-        raise ConfigError(f"seeds = {seeds!r}: expected a count >= 1 or a list of seeds")
-    study = Study(
+    if isinstance(seeds, int) and not isinstance(seeds, bool):  # a count: seeds 1..N
+        if not 0 < seeds <= MAX_SEEDS:
+            expected = f"of at most {MAX_SEEDS:,}" if seeds > 0 else ">= 1 or a list of seeds"
+            raise ConfigError(f"seeds = {seeds!r}: expected a count {expected}")
+        seeds = range(1, seeds + 1)  # nothing to check one by one
+    return Study(
         name=path_part(data.get("name", path.stem), "name"),
         description=str(data.get("description", "")),
         truth=truth_name(data["truth"], "the study"),
@@ -395,7 +393,6 @@ def study_from_mapping(data: Any, path: Path | str = Path("study.yaml")) -> Stud
         base_dir=path.parent,
         body_disturbance=body_disturbance,
     )
-    return study
 
 
 def _maneuvers(data: dict) -> dict[str, dict[str, Any]]:
@@ -547,11 +544,8 @@ def _report(data: Any, factors: dict) -> ReportSettings:
         if not value > 0:
             raise ConfigError(f"report.breakdown_beta_rmse_deg[{i}] = {value!r}: expected > 0")
     samples = data.get("bootstrap_samples", 1000)
-    if (
-        not isinstance(samples, int)
-        or isinstance(samples, bool)
-        or not 100 <= samples <= MAX_BOOTSTRAP_SAMPLES
-    ):
+    if not (isinstance(samples, int) and not isinstance(samples, bool)
+            and 100 <= samples <= MAX_BOOTSTRAP_SAMPLES):  # fmt: skip
         raise ConfigError(
             f"report.bootstrap_samples = {samples!r}: expected a whole number from 100 to "
             f"{MAX_BOOTSTRAP_SAMPLES:,} (a 95 % interval needs about 1000)"
