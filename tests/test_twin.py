@@ -1021,3 +1021,24 @@ def test_calibrate_refuses_to_write_over_its_own_input(tmp_path, sedan_log):
     with pytest.raises(ConfigError, match="over its own input"):
         truthsim.calibrate(path, "paper-sedan", "gyro_bias_deg_s",
                            REPO / "truthsim/vehicles/paper-sedan.yaml")  # fmt: skip
+
+
+def test_replay_seed_sets_the_twin_logs_draws(tmp_path, sedan_log):
+    """``truthsim replay --seed N`` (API ``seed=``) draws the twin log's sensor noise with
+    seed N, as ``transfer --seed`` does; the truth does not depend on it, the readings do,
+    and the default is seed 1."""
+    path, _ = sedan_log
+    default = truthsim.replay(path, "paper-sedan").log
+    assert main(["replay", "--log", str(path), "--vehicle", "paper-sedan", "--seed", "2",
+                 "--out", str(tmp_path / "two"), "--no-figures"]) == 0  # fmt: skip
+    written = pd.read_csv(tmp_path / "two" / "twin.csv")
+    second = truthsim.replay(path, "paper-sedan", seed=2).log
+    np.testing.assert_allclose(written[signal_names.YAW_RATE], second[signal_names.YAW_RATE],
+                               rtol=1e-9, atol=1e-12)  # fmt: skip
+    truth_column = signal_names.TRUE_PREFIX + signal_names.SIDESLIP
+    np.testing.assert_array_equal(second[truth_column], default[truth_column])
+    assert not np.allclose(second[signal_names.YAW_RATE], default[signal_names.YAW_RATE])
+    one = truthsim.replay(path, "paper-sedan", seed=1).log
+    np.testing.assert_array_equal(one[signal_names.YAW_RATE], default[signal_names.YAW_RATE])
+    with pytest.raises(ConfigError, match=r"^replay: seed = -1: expected an integer >= 0$"):
+        truthsim.replay(path, "paper-sedan", seed=-1)

@@ -152,21 +152,25 @@ def replay(
     to_s: float | None = None,
     out: str | Path | None = None,
     force: bool = False,
+    seed: int = 1,
 ):
     """Replay a log on the vehicle's 7-DOF twin (``truthsim replay``,
     :mod:`truthsim.twin.replay`); returns a ReplayResult (.truth, .log, .fit); with ``out``
-    also writes twin.csv, fit.csv, fit.md and replay.png there."""
+    also writes twin.csv, fit.csv, fit.md and replay.png there. ``seed``: the twin log's
+    noise and disturbance draws."""
     from truthsim.twin.commands import replay_to_folder
     from truthsim.twin.replay import run_replay
 
     _check_log_command("replay", log, vehicle, channels)
     check_path_or_none("replay", "out", out)
     check_flag("replay", "force", force)
+    seed = seed_of("replay", seed)
     channel_map = _channel_map(channels)
     if out is not None:
         return replay_to_folder(log, vehicle, out, channels=channel_map, from_s=from_s,
-                                to_s=to_s, force=force)  # fmt: skip
-    return run_replay(log, vehicle_of(vehicle), channel_map, from_s=from_s, to_s=to_s)
+                                to_s=to_s, force=force, seed=seed)  # fmt: skip
+    return run_replay(log, vehicle_of(vehicle), channel_map, from_s=from_s, to_s=to_s,
+                      seed=seed)  # fmt: skip
 
 
 def calibrate(

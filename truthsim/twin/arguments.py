@@ -38,6 +38,9 @@ def add_commands(sub, finite_number: Callable[[str], float], seed: Callable[[str
         p.add_argument("--vehicle", required=True, help="built-in name or YAML file")
         p.add_argument("--from-s", type=finite_number, help="span start [s, log time]")
         p.add_argument("--to-s", type=finite_number, help="span end [s, log time]")
+        if command in ("replay", "transfer"):
+            p.add_argument("--seed", type=seed, default=1, help="seed of the twin log's noise "
+                           "and disturbance draws (default 1)")  # fmt: skip
         if command == "transfer":
             p.add_argument("--observer", action="extend", type=_names,
                            help="observer, repeated or comma-separated (default: every one "
@@ -45,8 +48,6 @@ def add_commands(sub, finite_number: Callable[[str], float], seed: Callable[[str
             p.add_argument("--out", required=True, help="output folder")
             p.add_argument("--force", action="store_true", help="replace --out even if "
                            "truthsim did not write it")  # fmt: skip
-            p.add_argument("--seed", type=seed, default=1, help="seed of the twin log's noise "
-                           "and disturbance draws (default 1)")  # fmt: skip
             p.set_defaults(func=_run("cmd_transfer"))
         elif command == "replay":
             p.add_argument(

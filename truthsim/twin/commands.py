@@ -78,16 +78,18 @@ def replay_to_folder(
     to_s: float | None = None,
     force: bool = False,
     figures: bool = True,
+    seed: int = 1,
 ) -> ReplayResult:
     """Replay ``log`` on ``vehicle``'s twin and write ``out/twin.csv``, ``fit.csv``,
-    ``fit.md`` and ``replay.png`` (:mod:`truthsim.twin.replay`)."""
+    ``fit.md`` and ``replay.png`` (:mod:`truthsim.twin.replay`); ``seed``: the twin log's
+    noise and disturbance draws."""
     if truth != TRUTH:
         raise ConfigError(f"--truth {truth}: a replay drives {TRUTH} only (two front wheels, a "
                           "speed hold)")  # fmt: skip
     inputs = estimate_inputs(log, channels, vehicle)
     check_output_folder(Path(out), kind="replay", force=force, inputs=inputs)  # before the run
     vehicle = _vehicle(vehicle)
-    result = run_replay(log, vehicle, channels, from_s=from_s, to_s=to_s)
+    result = run_replay(log, vehicle, channels, from_s=from_s, to_s=to_s, seed=seed)
     lines = (f"Log: {Path(str(log)).name}, t = {result.inputs.time[0]:g}-"
              f"{result.inputs.time[-1]:g} s; vehicle {vehicle.name}; truth {TRUTH} (open loop).",
              "", *(f"- {line}" for line in result.inputs.described),
@@ -214,6 +216,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
     result = replay_to_folder(
         args.log, args.vehicle, args.out, channels=args.channels, truth=args.truth,
         from_s=args.from_s, to_s=args.to_s, force=args.force, figures=not args.no_figures,
+        seed=args.seed,
     )  # fmt: skip
     overall = result.fit[result.fit.band == "all"]
     for row in overall.itertuples():
