@@ -223,16 +223,15 @@ def with_markov_errors(
     """``gyro`` and ``accelerometer`` (arrays on ``time``) plus their Gauss-Markov errors
     (:func:`gauss_markov`) of ``settings``, drawn from ``rng`` (n standard normals per
     channel, the gyro's first, each only when its error is on); unchanged when both are off."""
-    for channel in ("gyro", "accelerometer"):
-        std = getattr(settings, f"{channel}_error_markov_std")
-        if std == 0.0:
-            continue
-        error = gauss_markov(time, std, getattr(settings, f"{channel}_error_markov_time"),
-                             rng.standard_normal(time.size))  # fmt: skip
-        if channel == "gyro":
-            gyro = gyro + error
-        else:
-            accelerometer = accelerometer + error
+    if settings.gyro_error_markov_std != 0.0:
+        gyro = gyro + gauss_markov(time, settings.gyro_error_markov_std,
+                                   settings.gyro_error_markov_time,
+                                   rng.standard_normal(time.size))  # fmt: skip
+    if settings.accelerometer_error_markov_std != 0.0:
+        accelerometer = accelerometer + gauss_markov(
+            time, settings.accelerometer_error_markov_std,
+            settings.accelerometer_error_markov_time, rng.standard_normal(time.size),
+        )  # fmt: skip
     return gyro, accelerometer
 
 
