@@ -789,6 +789,38 @@ def test_a_gap_inside_the_span_is_refused_and_a_span_beside_it_is_not(tmp_path, 
     assert inputs.span(3.5, 6.0).time[0] == pytest.approx(3.5)
 
 
+def test_a_stop_inside_the_span_is_refused_with_its_time(tmp_path, sedan_log, capsys):
+    """A log that slows to 0.5 m/s (a pit lane): the replay's speed hold and brakes would take
+    the twin through zero speed into reversing (it then "lost control" at 179 deg of sideslip);
+    replay, calibrate and transfer refuse the span up front, naming the time and the flags,
+    nothing written; a span that ends before the stop replays."""
+    path, _ = sedan_log
+    log = pd.read_csv(path)
+    time = log[signal_names.TIME]
+    log.loc[(time > 4.0) & (time < 4.5), signal_names.SPEED] = 0.5
+    stopping = tmp_path / "stopping.csv"
+    log.to_csv(stopping, index=False)
+    message = (r"stopping\.csv: the speed falls to 1 m/s or below at t = 4\.01 s \(0\.5 m/s\), "
+               r"inside the span 0-6 s; a replay follows a moving car \(> 1 m/s\) and cannot "
+               r"take it through a stop: end the span before it \(--to-s\) or start it after "
+               r"\(--from-s\)$")  # fmt: skip
+    with pytest.raises(ConfigError, match=message):
+        truthsim.replay(stopping, "paper-sedan", out=tmp_path / "replay")
+    with pytest.raises(ConfigError, match=message.replace("--", "--validate-").replace(
+            "0-6 s", "3-6 s")):  # fmt: skip
+        truthsim.calibrate(stopping, "paper-sedan", "cg_height", tmp_path / "car.yaml",
+                           from_s=0.0, to_s=3.0, validate_from_s=3.0)  # fmt: skip
+    assert main(["transfer", "--log", str(stopping), "--vehicle", "paper-sedan",
+                 "--out", str(tmp_path / "transfer")]) == 2  # fmt: skip
+    assert "the speed falls to 1 m/s or below at t = 4.01 s" in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["stopping.csv"]
+    inputs = read_replay_inputs(stopping).span(0.0, 4.0)
+    assert inputs.speed.min() > 1.0
+    with pytest.raises(ConfigError, match=r"the speed at t = 4\.01 s is 0\.50 m/s; a replay "
+                                          r"starts from a moving car \(> 1 m/s\): choose --from-s"):
+        read_replay_inputs(stopping).span(4.01, 6.0)
+
+
 @pytest.mark.parametrize(
     "call, message",
     [

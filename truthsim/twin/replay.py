@@ -141,6 +141,7 @@ class ReplayInputs:
                     "s; a replay needs every sample of steer, speed, yaw rate and lateral "
                     "acceleration: choose --from-s and --to-s on one side of the gap"
                 )
+        require_a_moving_car(self.time[keep], self.speed[keep], self.source, flags)
         return replace(
             self,
             time=self.time[keep],
@@ -179,6 +180,35 @@ def span_mask(
             f"({source})"
         )
     return (time >= low - 1e-9) & (time <= high + 1e-9)
+
+
+#: the slowest measured speed a replay follows [m/s]: at or below it the speed hold and the
+#: brakes of the replay can take the twin through zero speed into reversing
+REPLAY_MIN_SPEED = 1.0
+
+
+def require_a_moving_car(
+    time: np.ndarray, speed: np.ndarray, source: str, flags: tuple[str, str] = SPAN_FLAGS
+) -> None:
+    """ConfigError, naming the time and the span ``flags``, when the measured speed [m/s] is
+    not above :data:`REPLAY_MIN_SPEED` at every sample: a replay starts from a moving car and
+    cannot follow one through a stop (a log of a whole drive, with the pit lane, has them)."""
+    slow = np.flatnonzero(~(speed > REPLAY_MIN_SPEED))
+    if slow.size == 0:
+        return
+    first = int(slow[0])
+    if first == 0:
+        raise ConfigError(
+            f"{source}: the speed at t = {time[0]:g} s is {speed[0]:.2f} m/s; a replay starts "
+            f"from a moving car (> {REPLAY_MIN_SPEED:g} m/s): choose {flags[0]} where it drives"
+        )
+    raise ConfigError(
+        f"{source}: the speed falls to {REPLAY_MIN_SPEED:g} m/s or below at t = {time[first]:g} "
+        f"s ({speed[first]:.3g} m/s), inside the span {time[0]:g}-{time[-1]:g} s; a replay "
+        f"follows a moving car (> {REPLAY_MIN_SPEED:g} m/s) and cannot take it through a stop: "
+        "end the span before it "
+        f"({flags[1]}) or start it after ({flags[0]})"
+    )
 
 
 def read_replay_inputs(
@@ -280,12 +310,8 @@ def replay_controls(
 def initial_state(model: TwoTrackModel, inputs: ReplayInputs) -> np.ndarray:
     """The truth's state at the first sample from the log (module docstring)."""
     vehicle = model.vehicle
+    require_a_moving_car(inputs.time, inputs.speed, inputs.source)
     speed = float(inputs.speed[0])
-    if not speed > 1.0:
-        raise ConfigError(
-            f"{inputs.source}: the speed at t = {inputs.time[0]:g} s is {speed:.2f} m/s; a replay "
-            "starts from a moving car (> 1 m/s): choose --from-s where it drives"
-        )
     state = model.initial_state(speed)
     yaw_rate = float(inputs.yaw_rate[0])
     a, b, length = vehicle.cg_to_front_axle, vehicle.cg_to_rear_axle, vehicle.wheelbase
