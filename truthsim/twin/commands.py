@@ -19,7 +19,11 @@ import shlex
 import sys
 from pathlib import Path
 
+import numpy as np
+import pandas as pd
+
 from observers.logs.channels import ChannelMap
+from truthsim.core import signal_names
 from truthsim.errors import ConfigError
 from truthsim.output.files import (
     atomic_write,
@@ -32,6 +36,11 @@ from truthsim.output.plotting import save_figure
 from truthsim.pipeline.inputs import estimate_inputs
 from truthsim.twin.calibrate import CalibrationResult, calibrate, parse_fit_names
 from truthsim.twin.calibration_files import report_markdown, scaled_tir_text, vehicle_yaml
+from truthsim.twin.frequency_fit import (
+    frequency_markdown,
+    residual_by_frequency,
+    steer_to_yaw_rate,
+)
 from truthsim.twin.replay import (
     TRUTH,
     ReplayResult,
@@ -97,16 +106,39 @@ def replay_to_folder(
              "from the steady-state single-track relation (the sideslip channel is not used)",
              "", "Twin readings (deterministic sensor errors of the vehicle) against the "
              "measured signals; β: the twin's truth against the sideslip channel.")  # fmt: skip
+    bands, response = frequency_tables(result)
     with output_folder(Path(out), kind="replay", force=force, inputs=inputs) as folder:
         write_frame(result.log, folder / "twin.csv")
         write_frame(result.fit, folder / "fit.csv")
-        write_text(fit_markdown(result.fit, "Replay fit", lines), folder / "fit.md")
+        write_frame(bands, folder / "fit_by_frequency.csv")
+        write_frame(response, folder / "steer_to_yaw_rate.csv")
+        write_text(fit_markdown(result.fit, "Replay fit", lines)
+                   + frequency_markdown(bands, response), folder / "fit.md")  # fmt: skip
         if figures:
             figure = overlay_figure(
                 result.inputs, result.truth, result.yaw_rate, result.lateral_acceleration
             )
             save_figure(figure, folder / "replay.png")
     return result
+
+
+def frequency_tables(result: ReplayResult) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """The replay's residual by frequency band (yaw rate [deg/s], a_y [m/s^2], β [deg] when
+    the log has a sideslip channel) and the steer-to-yaw-rate response of car and twin
+    (:mod:`truthsim.twin.frequency_fit`)."""
+    inputs = result.inputs
+    signals = {
+        "yaw_rate [deg/s]": (np.degrees(result.yaw_rate), np.degrees(inputs.yaw_rate)),
+        "lateral_acceleration [m/s^2]": (result.lateral_acceleration,
+                                         inputs.lateral_acceleration),
+    }  # fmt: skip
+    if inputs.sideslip is not None:
+        sideslip = result.truth[signal_names.SIDESLIP].to_numpy()
+        signals["sideslip [deg]"] = (np.degrees(sideslip), np.degrees(inputs.sideslip))
+    interval = inputs.sample_interval
+    bands = residual_by_frequency(signals, interval)
+    response = steer_to_yaw_rate(inputs.steer_angle, inputs.yaw_rate, result.yaw_rate, interval)
+    return bands, response
 
 
 def calibrate_to_file(
