@@ -90,8 +90,9 @@ def replay_to_folder(
     seed: int = 1,
 ) -> ReplayResult:
     """Replay ``log`` on ``vehicle``'s twin and write ``out/twin.csv``, ``fit.csv``,
-    ``fit.md`` and ``replay.png`` (:mod:`truthsim.twin.replay`); ``seed``: the twin log's
-    noise and disturbance draws."""
+    ``fit_by_frequency.csv``, ``steer_to_yaw_rate.csv``, ``fit.md`` and ``replay.png``
+    (:mod:`truthsim.twin.replay`, :mod:`truthsim.twin.frequency_fit`); ``seed``: the twin
+    log's noise and disturbance draws."""
     if truth != TRUTH:
         raise ConfigError(f"--truth {truth}: a replay drives {TRUTH} only (two front wheels, a "
                           "speed hold)")  # fmt: skip
@@ -253,7 +254,8 @@ def cmd_replay(args: argparse.Namespace) -> int:
     overall = result.fit[result.fit.band == "all"]
     for row in overall.itertuples():
         print(f"{row.signal}: RMSE {row.rmse:.3f}, bias {row.bias:+.3f}, R² {row.r2:.3f}")
-    print(f"{len(result.log)} samples written to {args.out}/twin.csv (fit.csv, fit.md)")
+    print(f"{len(result.log)} samples written to {args.out}/twin.csv (fit.csv, fit.md; by "
+          "frequency: fit_by_frequency.csv, steer_to_yaw_rate.csv)")
     return 0
 
 
