@@ -126,6 +126,37 @@ def test_steer_offset_is_added_to_the_commanded_angle():
     )
 
 
+def test_braking_offset_shifts_the_steer_reading_by_the_deceleration():
+    """k_b = −0.04 deg per m/s²: the reading is δ + k_b max(−a_x, 0) to round-off, with a_x
+    the truth's longitudinal_acceleration (a sine of ±6 m/s²: the shift only while braking),
+    after gain and offset; replay's inverse gives δ back; a truth without the column (a
+    constant-speed linear truth) reads δ unchanged."""
+    from truthsim.models.two_track_truth import LONGITUDINAL_ACCELERATION
+    from truthsim.pipeline.sensors import steer_angle_from_reading
+
+    truth = synthetic_truth()
+    longitudinal = 6.0 * np.sin(0.7 * truth[TIME].to_numpy())
+    braking = truth.assign(**{LONGITUDINAL_ACCELERATION: longitudinal})
+    k_b = math.radians(-0.04)
+    settings = SensorSettings(steer_angle_braking_offset=k_b, steer_angle_gain=1.1,
+                              steer_angle_offset=math.radians(0.2))  # fmt: skip
+    log = measure(braking, settings, seed=1)
+    expected = (1.1 * truth[STEER_ANGLE] + math.radians(0.2)
+                + k_b * np.maximum(-longitudinal, 0.0))  # fmt: skip
+    np.testing.assert_allclose(log[STEER_ANGLE], expected, rtol=0, atol=1e-15)
+    shift = log[STEER_ANGLE] - (1.1 * truth[STEER_ANGLE] + math.radians(0.2))
+    assert shift[longitudinal > 0].abs().max() < 1e-15
+    assert math.degrees(shift.min()) == pytest.approx(-0.04 * 6.0, rel=1e-3)
+    back = steer_angle_from_reading(log[STEER_ANGLE].to_numpy(), longitudinal, 1.1,
+                                    math.radians(0.2), k_b)  # fmt: skip
+    np.testing.assert_allclose(back, truth[STEER_ANGLE], rtol=0, atol=1e-15)
+    constant_speed = measure(truth, settings, seed=1)
+    unshifted = 1.1 * truth[STEER_ANGLE] + math.radians(0.2)
+    np.testing.assert_allclose(constant_speed[STEER_ANGLE], unshifted, rtol=0, atol=1e-15)
+    key = "steer_angle_braking_offset_deg_per_m_s2"
+    assert sensor_settings_from_mapping({key: -0.04}).steer_angle_braking_offset == k_b
+
+
 def test_latency_shifts_a_sine_by_omega_times_the_latency():
     omega = 2.0
     truth = synthetic_truth(omega=omega)
@@ -301,8 +332,9 @@ def test_every_key_maps_to_its_field_in_si_units():
     for key, (name, _) in SENSOR_KEYS.items():
         expected = math.radians(2.0) if "_deg" in key else 2.0
         assert getattr(settings, name) == pytest.approx(expected), key
-    # the 17 of issue #14, steer_angle_gain, the two channels' Gauss-Markov std and time
-    assert len(SENSOR_KEYS) == 22
+    # the 17 of issue #14, steer_angle_gain, the two channels' Gauss-Markov std and time,
+    # the steer reading's braking offset
+    assert len(SENSOR_KEYS) == 23
 
 
 @pytest.mark.parametrize(

@@ -253,6 +253,39 @@ def test_calibrate_recovers_known_parameters(sedan_log):
     assert np.allclose(np.diag(result.correlation), 1.0)
 
 
+def test_calibrate_recovers_a_braking_steer_offset(sedan_log):
+    """The sine passing's inputs with a measured deceleration of 4 m/s² from 2 to 4 s (while
+    it steers): a log made by the twin with the steer reading's braking offset k_b = −0.1 deg
+    per m/s² (the truth steered by δ_meas − k_b · 4 m/s² there: +0.4 deg) and a gyro bias;
+    the fit recovers both within 4 standard errors (k_b only because its Jacobian column
+    reruns the truth: it changes the steer the truth gets)."""
+    path, _ = sedan_log
+    vehicle = load_vehicle("paper-sedan")
+    base = read_replay_inputs(path)
+    speed_rate = np.where((base.time >= 2.0) & (base.time <= 4.0), -4.0, 0.0)
+    braking = dataclasses.replace(base, speed_rate=speed_rate)
+    known = {"steer_angle_braking_offset_deg_per_m_s2": -0.1, "gyro_bias_deg_s": 0.3}
+    twin = Twin(vehicle, SensorErrors()).with_values(known)
+    assert twin.errors.steer_angle_braking_offset == pytest.approx(math.radians(-0.1))
+    truth = fast_truth(twin, braking)
+    plain = fast_truth(Twin(vehicle, SensorErrors()), braking)
+    assert np.degrees(np.abs(truth["yaw_rate"] - plain["yaw_rate"]).max()) > 1.0
+    gyro, accelerometer = sensor_readings(braking.time, truth["yaw_rate"],
+                                          truth["lateral_acceleration"],
+                                          truth["yaw_acceleration"], twin.errors)  # fmt: skip
+    rng = np.random.default_rng(8)
+    n = base.time.size
+    inputs = dataclasses.replace(
+        braking, yaw_rate=gyro + rng.normal(0.0, math.radians(0.2), n),
+        lateral_acceleration=accelerometer + rng.normal(0.0, 0.1, n), sideslip=None,
+    )  # fmt: skip
+    result = calibrate(vehicle, inputs, tuple(known))
+    for name, value, error in zip(result.names, result.values, result.standard_errors,
+                                  strict=True):  # fmt: skip
+        assert error > 0.0
+        assert abs(value - known[name]) < 4.0 * error + 1e-9, (name, value, error)
+
+
 # ----------------------------------------------------------------------------- bad input
 
 

@@ -39,6 +39,9 @@ class SensorSettings:
     the sideslip the observers are scored against (the true sideslip stays in the truth).
     steer_angle_gain [-] (default 1: none): the steer sensor reads gain × δ + offset (a
     steering ratio that differs from the one the angle was converted with).
+    steer_angle_braking_offset [rad per m/s^2]: the steer reading shifts by this much per
+    m/s² of the car's deceleration, max(−a_x, 0) (brake steer: under braking the road
+    wheels point elsewhere than the steering system reads).
     gyro_error_markov_std [rad/s], gyro_error_markov_time [s], accelerometer_error_markov_std
     [m/s^2], accelerometer_error_markov_time [s]: a coloured error on the channel, a
     stationary first-order Gauss-Markov process of that standard deviation and correlation
@@ -67,6 +70,7 @@ class SensorSettings:
     gyro_error_markov_time: float = 0.0
     accelerometer_error_markov_std: float = 0.0
     accelerometer_error_markov_time: float = 0.0
+    steer_angle_braking_offset: float = 0.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -125,6 +129,7 @@ SENSOR_KEYS: dict[str, tuple[str, Callable[[float], float]]] = {
     "gyro_error_markov_time_s": ("gyro_error_markov_time", _identity),
     "accelerometer_error_markov_std_m_s2": ("accelerometer_error_markov_std", _identity),
     "accelerometer_error_markov_time_s": ("accelerometer_error_markov_time", _identity),
+    "steer_angle_braking_offset_deg_per_m_s2": ("steer_angle_braking_offset", math.radians),
 }
 
 

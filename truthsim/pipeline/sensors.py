@@ -8,7 +8,7 @@ car's logger would give an observer. The error model (:class:`SensorSettings`, e
 but the two noise levels off by default; equations, units and keys on the docs page
 ``docs/models/sensor-errors.md``), channel by channel, with t the sample time::
 
-    steer(t) = g_δ δ(t − τ_δ) + δ_offset + n_δ
+    steer(t) = g_δ δ(t − τ_δ) + δ_offset + k_b d(t − τ_δ) + n_δ,  d = max(−a_x, 0)
     speed(t) = v_x(t − τ_v) + n_v
     gyro(t)  = r(t − τ_r) + b_r(t) + n_r
     accel(t) = f_y(t − τ_a) + b_a(t) + n_a
@@ -18,7 +18,11 @@ but the two noise levels off by default; equations, units and keys on the docs p
                E[M(t) M(t + Δt)] = σ_m² exp(−|Δt|/τ_m); :func:`gauss_markov`)
 
 n: white Gaussian noise per sample; g_δ: the steer sensor's gain (1 unless set: a steering
-ratio other than the one the angle was converted with); τ: latency (linear interpolation on
+ratio other than the one the angle was converted with); k_b: the steer reading's shift per
+m/s² of the car's deceleration d (a_x its longitudinal acceleration, the truth's
+``longitudinal_acceleration`` column; 0 for a truth without one, which runs at constant
+speed): brake steer, the road wheels' angle under braking other than the steering system
+reads (:func:`steer_angle_reading`); τ: latency (linear interpolation on
 the truth grid, the first sample held before the start); a_y = v̇_y + v_x r the CG's lateral
 acceleration in the road plane; (x_s, y_s) the accelerometer's position relative to the CG
 in body axes and ṙ the truth's yaw acceleration (central differences of r on the grid when
@@ -60,6 +64,7 @@ import pandas as pd
 from observers.logs.tables import with_truth
 from truthsim.core import signal_names
 from truthsim.models.base import ROAD_BANK_ANGLE, ROLL_ANGLE, STEER_ANGLE_COMMAND
+from truthsim.models.two_track_truth import LONGITUDINAL_ACCELERATION
 from truthsim.sensor_settings import (
     SENSOR_KEYS,
     SensorSettings,
@@ -110,10 +115,15 @@ def measure(truth: pd.DataFrame, settings: SensorSettings, seed: int | tuple) ->
         else truth[signal_names.STEER_ANGLE]
     )
     steer = delayed(time, steer.to_numpy(), settings.steer_angle_latency)
-    if settings.steer_angle_gain != 1.0:
-        steer = settings.steer_angle_gain * steer
-    if settings.steer_angle_offset != 0.0:
-        steer = steer + settings.steer_angle_offset
+    longitudinal_acceleration = 0.0
+    if settings.steer_angle_braking_offset != 0.0 and LONGITUDINAL_ACCELERATION in truth:
+        longitudinal_acceleration = delayed(
+            time, truth[LONGITUDINAL_ACCELERATION].to_numpy(), settings.steer_angle_latency
+        )
+    steer = steer_angle_reading(
+        steer, longitudinal_acceleration, settings.steer_angle_gain,
+        settings.steer_angle_offset, settings.steer_angle_braking_offset,
+    )  # fmt: skip
     speed = delayed(time, truth[signal_names.SPEED].to_numpy(), settings.speed_latency)
     yaw_rate = delayed(time, truth[signal_names.YAW_RATE].to_numpy(), settings.gyro_latency)
     gyro_bias = settings.gyro_bias + random_walk(
@@ -139,6 +149,46 @@ def measure(truth: pd.DataFrame, settings: SensorSettings, seed: int | tuple) ->
             + accelerometer_noise,
         }
     )
+
+
+def steer_angle_reading(
+    steer: np.ndarray,
+    longitudinal_acceleration: np.ndarray | float,
+    gain: float,
+    offset: float,
+    braking_offset: float,
+) -> np.ndarray:
+    """The steer sensor's deterministic reading [rad] of the road-wheel angle δ [rad] (module
+    docstring): g_δ δ + δ_offset + k_b max(−a_x, 0), with a_x [m/s^2] the car's longitudinal
+    acceleration, ``gain`` g_δ, ``offset`` δ_offset [rad] and ``braking_offset`` k_b [rad per
+    m/s^2 of deceleration]. A term whose setting is off is not computed (bit-identical logs
+    without it). :func:`steer_angle_from_reading` is its inverse."""
+    reading = steer
+    if gain != 1.0:
+        reading = gain * reading
+    if offset != 0.0:
+        reading = reading + offset
+    if braking_offset != 0.0:
+        reading = reading + braking_offset * np.maximum(-np.asarray(longitudinal_acceleration), 0.0)
+    return reading
+
+
+def steer_angle_from_reading(
+    reading: np.ndarray,
+    longitudinal_acceleration: np.ndarray | float,
+    gain: float,
+    offset: float,
+    braking_offset: float,
+) -> np.ndarray:
+    """The road-wheel angle [rad] that gives the steer sensor's ``reading`` [rad]: the inverse
+    of :func:`steer_angle_reading`, (reading − δ_offset − k_b max(−a_x, 0)) / g_δ (what a
+    replay steers the twin with, from a log's steer and longitudinal acceleration)."""
+    steer = reading - offset
+    if braking_offset != 0.0:
+        steer = steer - braking_offset * np.maximum(-np.asarray(longitudinal_acceleration), 0.0)
+    if gain != 1.0:
+        steer = steer / gain
+    return steer
 
 
 def lateral_specific_force(truth: pd.DataFrame, settings: SensorSettings) -> np.ndarray:

@@ -16,8 +16,10 @@ of :mod:`truthsim.twin.replay`
 replay of the span, integrated here by the compiled fixed-step RK4 path
 (:func:`truthsim.models.two_track_kernel.integrate_held_controls`, 4 steps per 10 ms) rather
 than the adaptive solver (the final fit is checked by the adaptive replay). The Jacobian is a
-forward difference; the sensor parameters need no new truth run (only their readings
-change), so a Jacobian costs one truth run per vehicle parameter.
+forward difference; the gyro's and the accelerometer's parameters need no new truth run
+(only their readings change), so a Jacobian costs one truth run per vehicle parameter and
+per steer sensor parameter (:data:`STEER_INPUTS`: they change what the truth is steered
+with).
 
 Uncertainty: the covariance s² (JᵀJ)⁻¹ at the solution, s² = Σe² / (m − p) (the
 Gauss-Newton approximation; e.g. Seber & Wild, *Nonlinear Regression*, §2.1). The
@@ -67,6 +69,12 @@ from tyres.magic_formula import MagicFormulaTyre
 #: residual scales: yaw rate [rad/s] and lateral acceleration [m/s^2]
 YAW_RATE_SCALE = math.radians(1.0)
 LATERAL_ACCELERATION_SCALE = 0.5
+#: the sensor parameters that change what the truth is steered with (a new truth run each)
+STEER_INPUTS = (
+    "steer_angle_offset_deg",
+    "steer_angle_gain",
+    "steer_angle_braking_offset_deg_per_m_s2",
+)
 #: RK4 steps per sample interval in the calibration's truth runs
 SUBSTEPS = 4
 
@@ -121,6 +129,9 @@ PARAMETERS: dict[str, Parameter] = {
                   math.pi / 180.0, "steer sensor offset (reads δ + offset)"),
         Parameter("steer_angle_gain", "-", "sensor", "steer_angle_gain", (0.5, 2.0), 1.0,
                   "steer sensor gain (reads gain × δ + offset)"),
+        Parameter("steer_angle_braking_offset_deg_per_m_s2", "deg/(m/s^2)", "sensor",
+                  "steer_angle_braking_offset", (-0.3, 0.3), math.pi / 180.0,
+                  "steer reading's shift per m/s² of deceleration (brake steer)"),
         Parameter("roll_gradient_deg_per_g", "deg/g", "sensor", "roll_gradient", (-3.0, 8.0),
                   math.pi / 180.0, "body roll gradient (gravity share in a_y)"),
         Parameter("gyro_bias_deg_s", "deg/s", "sensor", "gyro_bias", (-5.0, 5.0),
@@ -397,8 +408,7 @@ def calibrate(
                 f"--fit {name}: the vehicle's value {value:g} is outside the fit's bounds "
                 f"{bounds}; give a start value inside them with --start {name}=VALUE"
             )
-    truth_names = [n for n in names if PARAMETERS[n].home != "sensor" or
-                   n in ("steer_angle_offset_deg", "steer_angle_gain")]  # fmt: skip
+    truth_names = [n for n in names if PARAMETERS[n].home != "sensor" or n in STEER_INPUTS]
     yaw_rate_scale, lateral_acceleration_scale = YAW_RATE_SCALE, LATERAL_ACCELERATION_SCALE
     runs = [0]
     cache: dict[tuple, dict[str, np.ndarray]] = {}

@@ -82,6 +82,7 @@ from truthsim.pipeline.sensors import (
     random_walk,
     scoring_reference,
     sensor_settings_for,
+    steer_angle_from_reading,
     with_markov_errors,
 )
 from truthsim.twin.sensor_errors import SensorErrors, sensor_errors_of, twin_readings
@@ -297,12 +298,17 @@ def twin_model(vehicle: VehicleParameters, **options) -> TwoTrackModel:
 def replay_controls(
     model: TwoTrackModel, inputs: ReplayInputs, errors: SensorErrors
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Per sample: the road-wheel angle the truth gets (measured minus the steer offset),
-    δ_FL − δ_FR, and the speed hold's set point with its feed-forward [rad, rad, m/s]."""
-    steer = inputs.steer_angle - errors.steer_angle_offset
+    """Per sample: the road-wheel angle the truth gets (the measured angle through the steer
+    sensor's inverse, :func:`truthsim.pipeline.sensors.steer_angle_from_reading`, with the
+    measured speed rate as a_x), δ_FL − δ_FR, and the speed hold's set point with its
+    feed-forward [rad, rad, m/s]."""
+    steer = steer_angle_from_reading(
+        inputs.steer_angle, inputs.speed_rate, errors.steer_angle_gain,
+        errors.steer_angle_offset, errors.steer_angle_braking_offset,
+    )  # fmt: skip
     difference = inputs.steer_angle_difference
     if errors.steer_angle_gain != 1.0:
-        steer, difference = steer / errors.steer_angle_gain, difference / errors.steer_angle_gain
+        difference = difference / errors.steer_angle_gain
     target = inputs.speed + inputs.speed_rate / model.speed_hold.proportional
     return steer, difference, np.maximum(target, 0.0)
 

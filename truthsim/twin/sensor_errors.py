@@ -7,8 +7,10 @@ of the body's quasi-static roll, late by the latency plus its bias,
     a_y,meas(t) = a_y(t − τ) + x_s ṙ(t − τ) − y_s r²(t − τ) + g sin(φ(t − τ)) + b_a,
     φ = k_φ a_y / g,
 
-and the steer sensor reads gain × δ + offset. The section of a vehicle file that holds them
-(:func:`sensors_section`) and the errors a vehicle file gives (:func:`sensor_errors_of`).
+and the steer sensor reads gain × δ + offset + k_b max(−a_x, 0) (brake steer,
+:func:`truthsim.pipeline.sensors.steer_angle_reading`). The section of a vehicle file that
+holds them (:func:`sensors_section`) and the errors a vehicle file gives
+(:func:`sensor_errors_of`).
 """
 
 from __future__ import annotations
@@ -35,7 +37,8 @@ class SensorErrors:
     the accelerometer behind the steer and speed channels (negative: ahead of them);
     steer_angle_gain [-]: the steer sensor's gain (1: none; the measured angle over the
     gain is the road-wheel angle, docs/models/sensor-errors.md); accelerometer_position_y
-    [m]: left of the CG (reads − y_s r²).
+    [m]: left of the CG (reads − y_s r²); steer_angle_braking_offset [rad per m/s^2]: the
+    steer reading's shift per m/s² of deceleration (brake steer).
     """
 
     gyro_bias: float = 0.0
@@ -46,6 +49,7 @@ class SensorErrors:
     latency: float = 0.0
     steer_angle_gain: float = 1.0
     accelerometer_position_y: float = 0.0
+    steer_angle_braking_offset: float = 0.0
 
     def __post_init__(self) -> None:
         for name in self.__dataclass_fields__:
@@ -111,6 +115,7 @@ def sensor_errors_of(vehicle: VehicleParameters) -> SensorErrors:
         latency=settings.gyro_latency - settings.steer_angle_latency,
         steer_angle_gain=settings.steer_angle_gain,
         accelerometer_position_y=settings.accelerometer_position_y,
+        steer_angle_braking_offset=settings.steer_angle_braking_offset,
     )
 
 
@@ -128,6 +133,9 @@ def sensors_section(errors: SensorErrors, noise: dict[str, float]) -> dict[str, 
            if errors.accelerometer_position_y != 0.0 else {}),
         **({"steer_angle_gain": errors.steer_angle_gain}
            if errors.steer_angle_gain != 1.0 else {}),
+        **({"steer_angle_braking_offset_deg_per_m_s2":
+            math.degrees(errors.steer_angle_braking_offset)}
+           if errors.steer_angle_braking_offset != 0.0 else {}),
         "gyro_latency_s": max(errors.latency, 0.0),
         "accelerometer_latency_s": max(errors.latency, 0.0),
         "steer_angle_latency_s": max(-errors.latency, 0.0),
