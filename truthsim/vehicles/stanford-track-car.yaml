@@ -7,21 +7,22 @@
 #   truthsim calibrate --log examples/real-log/data/stanford_track_20140222_part1.csv \
 #     --channels examples/real-log/stanford-track.channels.yaml \
 #     --vehicle examples/real-log/stanford-track-car-initial.yaml --stiffness-from-vehicle \
-#     --fit friction_scale,roll_stiffness_front_share,cornering_stiffness_factor_front,steer_angle_offset_deg,gyro_bias_deg_s,accelerometer_bias_m_s2,latency_s,roll_gradient_deg_per_g \
+#     --fit friction_scale,roll_stiffness_front_share,cornering_stiffness_factor_front,steer_angle_offset_deg,gyro_bias_deg_s,accelerometer_bias_m_s2,latency_s,roll_gradient_deg_per_g,steer_angle_braking_offset_deg_per_m_s2 \
 #     --start friction_scale=1.1,roll_gradient_deg_per_g=1.0 \
 #     --from-s 150 --to-s 400 --name stanford-track-car --out truthsim/vehicles/stanford-track-car.yaml
 #
 # Not fitted: the rear axle's tyre cornering stiffness is the published one (120 000 N/rad at
 # static load: λKyα rear 0.68848 of the paper sedan's PAC2002 rear file, --stiffness-from-vehicle),
-# the front axle's is the published 70 000 N/rad times a fitted factor (1.207: 84.5 kN/rad,
-# λKyα front 0.74053); the steer sensor gain is 1: the log's steer channel is the road-wheel
+# the front axle's is the published 70 000 N/rad times a fitted factor (1.237: 86.6 kN/rad,
+# λKyα front 0.75895); the steer sensor gain is 1: the log's steer channel is the road-wheel
 # angle as logged. Also not fitted: the published yaw inertia, and the starting file's typical
 # CG height, track, wheel radius and inertia. Fitted to the measured yaw rate and lateral
-# acceleration only (never the sideslip channel), 8 parameters: λμ of all four tyres
+# acceleration only (never the sideslip channel), 9 parameters: λμ of all four tyres
 # (LMUY = LMUX), the roll stiffness front share, the front stiffness factor, the steer sensor
-# offset, gyro and accelerometer bias, latency, the roll gradient; 63 truth runs, 122 s (360 s
-# with the 2-core machine's load average at 7). Fit on 150-400 s: r RMSE 1.62 deg/s, a_y RMSE 1.27 m/s^2 (beta against
-# the INS sideslip, not fitted: 0.52 deg). How it predicts the half it was not calibrated on:
+# offset, gyro and accelerometer bias, latency, the roll gradient, and the steer reading's
+# braking offset (brake steer: -0.034 deg per m/s^2 of deceleration, docs/guide/twin.md);
+# 43 truth runs, 25 s. Fit on 150-400 s: r RMSE 1.50 deg/s, a_y RMSE 1.21 m/s^2 (beta against
+# the INS sideslip, not fitted: 0.505 deg). How it predicts the half it was not calibrated on:
 # docs/guide/twin.md. The sensors section's white-noise levels are the measured channels' own
 # noise (RMS of each minus its 0.21 s moving average on 150-400 s).
 name: stanford-track-car
@@ -43,20 +44,21 @@ two_track:
   wheel_radius: 0.31
   wheel_inertia_front: 1.0
   wheel_inertia_rear: 1.2
-  roll_stiffness_front_share: 0.78062
+  roll_stiffness_front_share: 0.80343
   tyre_front: stanford-track-car_front.tir
   tyre_rear: stanford-track-car_rear.tir
-  roll_gradient_deg_per_g: 1.55884
+  roll_gradient_deg_per_g: 1.56732
 sensors:
   gyro_noise_std_deg_s: 0.459193
   accelerometer_noise_std_m_s2: 1.063676
-  gyro_bias_deg_s: -0.400908
-  accelerometer_bias_m_s2: -0.137153
-  steer_angle_offset_deg: -0.104886
+  gyro_bias_deg_s: -0.275335
+  accelerometer_bias_m_s2: -0.05388
+  steer_angle_offset_deg: -0.021853
   accelerometer_position_x_m: 0.0
-  gyro_latency_s: 0.004243
-  accelerometer_latency_s: 0.004243
-  steer_angle_latency_s: 0.0
+  steer_angle_braking_offset_deg_per_m_s2: -0.034296
+  gyro_latency_s: 0.0
+  accelerometer_latency_s: 0.0
+  steer_angle_latency_s: 0.001063
 sources:
   two_track: typical values (not published); the calibration fits the tyres, inertia
     and sensors
@@ -72,14 +74,15 @@ sources:
     channels
   body: length from examples/real-log/data/README.md; width 1.7 m as in the source's
     inertia estimate
-  calibration: friction_scale = 1.0744 ± 0.0022 -, roll_stiffness_front_share = 0.78062
-    ± 0.0044 -, cornering_stiffness_factor_front = 1.2066 ± 0.0022 -, steer_angle_offset_deg
-    = -0.10489 ± 0.0023 deg, gyro_bias_deg_s = -0.40091 ± 0.019 deg/s, accelerometer_bias_m_s2
-    = -0.13715 ± 0.011 m/s^2, latency_s = 0.0042426 ± 0.00078 s, roll_gradient_deg_per_g
-    = 1.5588 ± 0.089 deg/g
+  calibration: friction_scale = 1.0597 ± 0.0018 -, roll_stiffness_front_share = 0.80343
+    ± 0.0045 -, cornering_stiffness_factor_front = 1.2366 ± 0.0022 -, steer_angle_offset_deg
+    = -0.021853 ± 0.0022 deg, gyro_bias_deg_s = -0.27534 ± 0.018 deg/s, accelerometer_bias_m_s2
+    = -0.05388 ± 0.0099 m/s^2, latency_s = -0.0010627 ± 0.00069 s, roll_gradient_deg_per_g
+    = 1.5673 ± 0.083 deg/g, steer_angle_braking_offset_deg_per_m_s2 = -0.034296 ±
+    0.00042 deg/(m/s^2)
   tyre_stiffness: 'truthsim calibrate --stiffness-from-vehicle: λKyα front 0.61375,
     rear 0.68848 set so that each axle''s cornering stiffness at static load is cornering_stiffness_front
-    / _rear above; front × 1.2066 fitted (λKyα 0.74053, 84.5 kN/rad)'
+    / _rear above; front × 1.2366 fitted (λKyα 0.75895, 86.6 kN/rad)'
   sensors: 'truthsim calibrate: biases, steer offset, lever arm and latency as fitted
     (or the vehicle''s); white-noise levels = the calibration span''s measured yaw
     rate and a_y minus their 0.21 s moving average (RMS)'
