@@ -553,6 +553,47 @@ def test_calibrate_writes_a_vehicle_every_command_reads(tmp_path, sedan_log):
     )
 
 
+def test_calibrate_recovers_and_writes_the_rear_longitudinal_stiffness(tmp_path, sedan_log):
+    """The sine passing's log with the speed raised at 3 m/s² from 1.5 to 4.5 s (the rear
+    wheels drive while the car turns), its yaw rate and a_y made by the twin with the rear
+    tyres' λKxκ (LKX) at 0.4: a softer rear needs more slip ratio for its drive force, and
+    combined slip takes more of its lateral force. The fit recovers 0.4 within 4 standard
+    errors; the written rear tyre file has the fitted LKX, the front file keeps its own."""
+    from truthsim.twin.commands import calibrate_to_file
+
+    path, _ = sedan_log
+    log = pd.read_csv(path)
+    time = log[signal_names.TIME].to_numpy()
+    rate = np.where((time >= 1.5) & (time <= 4.5), 3.0, 0.0)
+    gained = np.concatenate([[0.0], np.cumsum(0.5 * (rate[1:] + rate[:-1]) * np.diff(time))])
+    log[signal_names.SPEED] = log[signal_names.SPEED] + gained
+    accelerating = tmp_path / "accelerating.csv"
+    log.to_csv(accelerating, index=False)
+    vehicle = load_vehicle("paper-sedan")
+    inputs = read_replay_inputs(accelerating)
+    twin = Twin(vehicle, SensorErrors()).with_values({"longitudinal_stiffness_scale_rear": 0.4})
+    truth = fast_truth(twin, inputs)
+    plain = fast_truth(Twin(vehicle, SensorErrors()), inputs)
+    assert np.degrees(np.abs(truth["yaw_rate"] - plain["yaw_rate"]).max()) > 0.3
+    rng = np.random.default_rng(9)
+    log[signal_names.YAW_RATE] = truth["yaw_rate"] + rng.normal(0.0, math.radians(0.05), time.size)
+    log[signal_names.LATERAL_ACCELERATION] = (truth["lateral_acceleration"]
+                                              + rng.normal(0.0, 0.05, time.size))  # fmt: skip
+    log.to_csv(accelerating, index=False)
+    out = tmp_path / "car" / "twin.yaml"
+    result = calibrate_to_file(accelerating, vehicle, "longitudinal_stiffness_scale_rear", out)
+    assert abs(result.values[0] - 0.4) < 4.0 * result.standard_errors[0] + 1e-3
+    lkx = re.compile(r"^LKX\s*=\s*(\S+)", re.MULTILINE)
+    written = float(lkx.search((out.parent / "twin_rear.tir").read_text()).group(1))
+    assert written == pytest.approx(result.values[0], rel=1e-5)
+    front_base = lkx.search(vehicle.two_track.tyre_front.read_text()).group(1)
+    assert lkx.search((out.parent / "twin_front.tir").read_text()).group(1) == front_base
+    from tyres.magic_formula import MagicFormulaTyre
+
+    rear = MagicFormulaTyre.from_tir(load_vehicle(out).two_track.tyre_rear)  # as every command
+    assert rear.coefficients.LKX == pytest.approx(result.values[0], rel=1e-5)
+
+
 BODY_DISTURBANCE_FIELDS = (
     "replay_lateral_force_disturbance_std_n", "replay_lateral_force_disturbance_time_s",
     "replay_yaw_moment_disturbance_std_n_m", "replay_yaw_moment_disturbance_time_s",

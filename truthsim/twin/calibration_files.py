@@ -17,8 +17,8 @@ from truthsim.twin.sensor_errors import sensors_section
 
 
 def scaled_tir_text(path: Path, scales: dict[str, float]) -> str:
-    """The text of the .tir file at ``path`` with the given scaling factors (LKY, LMUY)
-    set; ConfigError when the file has no such line."""
+    """The text of the .tir file at ``path`` with the given scaling factors (LKY, LMUY,
+    LMUX, LKX) set; ConfigError when the file has no such line."""
     text = Path(path).read_text(encoding="utf-8", errors="replace")
     for key, value in scales.items():
         pattern = re.compile(rf"^(\s*{key}\s*=\s*)([^\s$]+)", re.MULTILINE | re.IGNORECASE)

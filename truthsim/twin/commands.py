@@ -34,7 +34,7 @@ from truthsim.output.files import (
 )
 from truthsim.output.plotting import save_figure
 from truthsim.pipeline.inputs import estimate_inputs
-from truthsim.twin.calibrate import CalibrationResult, calibrate, parse_fit_names
+from truthsim.twin.calibrate import PARAMETERS, CalibrationResult, calibrate, parse_fit_names
 from truthsim.twin.calibration_files import report_markdown, scaled_tir_text, vehicle_yaml
 from truthsim.twin.frequency_fit import (
     frequency_markdown,
@@ -195,10 +195,15 @@ def calibrate_to_file(
                        steer_disturbance=steer_disturbance,
                        body_disturbance=body_disturbance)  # fmt: skip
     tyres = []
+    fitted_keys = {PARAMETERS[n].field.partition(".")[2] for n in names
+                   if PARAMETERS[n].home == "tyre"}  # fmt: skip
     for axle, tyre in (("front", result.twin.tyre_front), ("rear", result.twin.tyre_rear)):
         source = vehicle.two_track.tyre_front if axle == "front" else vehicle.two_track.tyre_rear
         c = tyre.coefficients
-        tyres.append(scaled_tir_text(source, {"LKY": c.LKY, "LMUY": c.LMUY, "LMUX": c.LMUX}))
+        scales = {"LKY": c.LKY, "LMUY": c.LMUY, "LMUX": c.LMUX}
+        if "LKX" in fitted_keys:  # set only when fitted: other files keep their text
+            scales["LKX"] = c.LKX
+        tyres.append(scaled_tir_text(source, scales))
     header = (
         f"# Calibrated by truthsim calibrate (docs/guide/twin.md):\n#   {command}\n"
         f"# Fitted to the measured yaw rate and lateral acceleration only: "
