@@ -594,6 +594,36 @@ def test_calibrate_recovers_and_writes_the_rear_longitudinal_stiffness(tmp_path,
     assert rear.coefficients.LKX == pytest.approx(result.values[0], rel=1e-5)
 
 
+def test_a_fitted_yaw_inertia_is_the_truths_and_the_observers_keep_the_vehicles(tmp_path,
+                                                                                sedan_log):
+    """A log made by the twin with I_z = 2000 kg m² (the sedan's file: 1776): calibrate writes
+    the fitted value to two_track.yaw_inertia, which the 7-DOF truth uses, and keeps the
+    vehicle's yaw_inertia, which the observers' single-track model uses."""
+    from truthsim.models.two_track_parameters import parameter_values
+    from truthsim.twin.commands import calibrate_to_file
+
+    path, _ = sedan_log
+    log = pd.read_csv(path)
+    vehicle = load_vehicle("paper-sedan")
+    inputs = read_replay_inputs(path)
+    truth = fast_truth(Twin(vehicle, SensorErrors()).with_values({"yaw_inertia": 2000.0}), inputs)
+    log[signal_names.YAW_RATE] = truth["yaw_rate"]
+    log[signal_names.LATERAL_ACCELERATION] = truth["lateral_acceleration"]
+    made = tmp_path / "made.csv"
+    log.to_csv(made, index=False)
+    out = tmp_path / "car" / "twin.yaml"
+    result = calibrate_to_file(made, vehicle, "yaw_inertia", out)
+    assert result.values[0] == pytest.approx(2000.0, rel=1e-3)
+    car = load_vehicle(out)
+    assert car.two_track.yaw_inertia == pytest.approx(result.values[0], abs=1e-3)
+    assert car.yaw_inertia == vehicle.yaw_inertia
+    assert car.single_track().yaw_inertia == vehicle.yaw_inertia
+    assert parameter_values(TwoTrackModel(car))["yaw_inertia"] == car.two_track.yaw_inertia
+    assert parameter_values(TwoTrackModel(vehicle))["yaw_inertia"] == vehicle.yaw_inertia
+    with pytest.raises(ConfigError, match="two_track.yaw_inertia"):
+        dataclasses.replace(vehicle.two_track, yaw_inertia=-1.0)
+
+
 BODY_DISTURBANCE_FIELDS = (
     "replay_lateral_force_disturbance_std_n", "replay_lateral_force_disturbance_time_s",
     "replay_yaw_moment_disturbance_std_n_m", "replay_yaw_moment_disturbance_time_s",

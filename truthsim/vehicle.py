@@ -93,6 +93,10 @@ class TwoTrackData:
     force F_d at the CG and a yaw moment M_d, added to the 7-DOF body equations
     (:func:`truthsim.twin.replay.body_disturbance_of`,
     :func:`truthsim.models.two_track_equations.body_rates`; docs/guide/twin.md).
+
+    yaw_inertia [kg m^2] (optional, None = the vehicle's ``yaw_inertia``): the 7-DOF truth's own
+    yaw inertia, a calibrated twin's (``truthsim calibrate --fit yaw_inertia``); the observers
+    keep the vehicle's single-track ``yaw_inertia``, the car's published data.
     """
 
     cg_height: float
@@ -114,8 +118,13 @@ class TwoTrackData:
     replay_lateral_force_disturbance_time_s: float = 0.0
     replay_yaw_moment_disturbance_std_n_m: float = 0.0
     replay_yaw_moment_disturbance_time_s: float = 0.0
+    yaw_inertia: float | None = None
 
     def __post_init__(self) -> None:
+        if self.yaw_inertia is not None:
+            inertia = positive("two_track.yaw_inertia", self.yaw_inertia, "kg m^2",
+                               error=ConfigError)  # fmt: skip
+            object.__setattr__(self, "yaw_inertia", inertia)
         # the replay disturbances (off by default): a standard deviation and, with it, a
         # correlation time > 0 each
         for std_name, time_name in REPLAY_DISTURBANCE_FIELDS:

@@ -138,7 +138,8 @@ def parameter_values(model: TruthModel) -> dict[str, float]:
     front_axle_load, _ = vehicle.static_axle_loads()
     values = {
         "mass": vehicle.mass,
-        "yaw_inertia": vehicle.yaw_inertia,
+        # the truth's own yaw inertia when the two_track section gives one (a twin's)
+        "yaw_inertia": vehicle.yaw_inertia if data.yaw_inertia is None else data.yaw_inertia,
         "wheelbase": vehicle.wheelbase,
         "cg_to_front_axle": vehicle.cg_to_front_axle,
         "cg_to_rear_axle": vehicle.cg_to_rear_axle,

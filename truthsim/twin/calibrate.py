@@ -121,8 +121,9 @@ PARAMETERS: dict[str, Parameter] = {
                   1.0, "λKxκ of the front tyres (LKX)"),
         Parameter("longitudinal_stiffness_scale_rear", "-", "tyre", "rear.LKX", (0.2, 4.0), 1.0,
                   "λKxκ of the rear tyres (LKX)"),
-        Parameter("yaw_inertia", "kg m^2", "vehicle", "yaw_inertia", (300.0, 5000.0), 1.0,
-                  "yaw inertia I_z"),
+        Parameter("yaw_inertia", "kg m^2", "two_track", "yaw_inertia", (300.0, 5000.0), 1.0,
+                  "the truth's yaw inertia I_z (two_track.yaw_inertia; the observers keep the "
+                  "vehicle's)"),
         Parameter("cg_height", "m", "two_track", "cg_height", (0.15, 0.8), 1.0,
                   "CG height h"),
         Parameter("roll_stiffness_front_share", "-", "two_track", "roll_stiffness_front_share",
@@ -215,7 +216,9 @@ class Twin:
         if p.home == "vehicle":
             return float(getattr(self.vehicle, p.field))
         if p.home == "two_track":
-            return float(getattr(self.vehicle.two_track, p.field))
+            value = getattr(self.vehicle.two_track, p.field)
+            # an optional truth value (two_track.yaw_inertia) falls back to the vehicle's
+            return float(getattr(self.vehicle, p.field) if value is None else value)
         return float(getattr(self.errors, p.field)) / p.to_si
 
     def with_values(self, values: dict[str, float]) -> Twin:

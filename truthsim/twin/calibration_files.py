@@ -59,6 +59,8 @@ def vehicle_yaml(result: CalibrationResult, name: str, tyre_files: tuple[str, st
         "tyre_rear": tyre_files[1],
     }
     e = result.errors
+    if t.yaw_inertia is not None:
+        data["two_track"]["yaw_inertia"] = round(t.yaw_inertia, 3)
     if t.downforce_area > 0.0:
         data["two_track"]["downforce_area"] = round(t.downforce_area, 5)
         data["two_track"]["downforce_front_share"] = round(t.downforce_front_share, 5)
