@@ -33,10 +33,10 @@ DISTURBANCE = BodyDisturbance(
 MAPPING = {"lateral_force_std_n": 400.0, "lateral_force_time_s": 1.2,
            "yaw_moment_std_n_m": 300.0, "yaw_moment_time_s": 0.5}  # fmt: skip
 #: the fingerprint of the shipped regimes-stanford study (its design and the shipped twin's
-#: vehicle file, recalibrated with the steer reading's braking offset and the rear tyres'
-#: longitudinal slip stiffness); the body disturbance
+#: vehicle file, recalibrated with the steer reading's braking offset, the rear tyres'
+#: longitudinal slip stiffness and the truth's yaw inertia); the body disturbance
 #: option must leave it as it is (a study store's earlier runs resume unchanged)
-REGIMES_STANFORD_FINGERPRINT = "324caa68bfdd0d10"
+REGIMES_STANFORD_FINGERPRINT = "8878a2553d466d64"
 
 
 def _step(duration_s: float = 2.0, angle_deg: float = 20.0) -> maneuvers.Maneuver:
@@ -203,7 +203,7 @@ def test_a_suite_case_runs_with_the_suites_disturbance() -> None:
 def test_the_shipped_disturbed_study_loads_and_the_undisturbed_one_is_unchanged() -> None:
     disturbed = load_study("regimes-stanford-disturbed")
     plain = load_study("regimes-stanford")
-    assert disturbed.body_disturbance == BodyDisturbance(413.92768, 0.29088, 282.63992, 0.66854)
+    assert disturbed.body_disturbance == BodyDisturbance(393.35256, 0.35677, 273.62274, 0.66588)
     assert plain.body_disturbance is None
     assert plain.fingerprint() == REGIMES_STANFORD_FINGERPRINT
     assert disturbed.points() == plain.points()
@@ -214,7 +214,7 @@ def test_the_shipped_disturbed_study_loads_and_the_undisturbed_one_is_unchanged(
     from truthsim.study.report_files import _body_disturbance_sentence
 
     assert _body_disturbance_sentence(plain) == ""  # study.md as before
-    assert "lateral force σ 413.928 N, τ 0.29088 s" in _body_disturbance_sentence(disturbed)
+    assert "lateral force σ 393.353 N, τ 0.35677 s" in _body_disturbance_sentence(disturbed)
 
 
 def test_the_api_takes_the_suite_mapping() -> None:

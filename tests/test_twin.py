@@ -719,20 +719,21 @@ def test_a_fit_at_its_bound_is_refused(tmp_path, sedan_log):
 
 @pytest.mark.slow
 def test_shipped_twin_replays_the_real_log():
-    """The shipped twin on 25 s of the real log (regression values: r 1.20 deg/s, a_y
-    1.18 m/s^2, β 0.28 deg with the steer reading's braking offset and the rear tyres'
-    longitudinal slip stiffness fitted; with the braking offset alone 1.54, 1.21, 0.40; with
-    neither, the steer gain 1 and the front stiffness factor fitted, 1.63, 1.26, 0.43; the twin
-    with the published stiffness and a fitted steer gain had 1.66, 1.27, 0.45; the first twin,
-    stiff tyres fitted freely, had β 1.0 deg over 150-400 s)."""
+    """The shipped twin on 25 s of the real log (regression values: r 1.07 deg/s, a_y
+    1.16 m/s^2, β 0.26 deg with the steer reading's braking offset, the rear tyres'
+    longitudinal slip stiffness and the truth's yaw inertia fitted; without the last 1.20,
+    1.18, 0.28; with the braking offset alone 1.54, 1.21, 0.40; with none of them, the steer
+    gain 1 and the front stiffness factor fitted, 1.63, 1.26, 0.43; the twin with the
+    published stiffness and a fitted steer gain had 1.66, 1.27, 0.45; the first twin, stiff
+    tyres fitted freely, had β 1.0 deg over 150-400 s)."""
     from truthsim.twin.replay import run_replay
 
     result = run_replay(REAL_LOG, load_vehicle("stanford-track-car"), REAL_MAP,
                         from_s=275.0, to_s=300.0)  # fmt: skip
     fit = result.fit[result.fit.band == "all"].set_index("signal").rmse
-    assert fit["yaw_rate [deg/s]"] == pytest.approx(1.20, abs=0.03)
-    assert fit["lateral_acceleration [m/s^2]"] == pytest.approx(1.18, abs=0.03)
-    assert fit["sideslip [deg]"] == pytest.approx(0.28, abs=0.02)
+    assert fit["yaw_rate [deg/s]"] == pytest.approx(1.07, abs=0.03)
+    assert fit["lateral_acceleration [m/s^2]"] == pytest.approx(1.16, abs=0.03)
+    assert fit["sideslip [deg]"] == pytest.approx(0.26, abs=0.02)
     assert result.inputs.described[0].startswith("steer: each front wheel")
 
 

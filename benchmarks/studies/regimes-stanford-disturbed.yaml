@@ -8,7 +8,7 @@
 #   truthsim calibrate --log examples/real-log/data/stanford_track_20140222_part1.csv \
 #     --channels examples/real-log/stanford-track.channels.yaml \
 #     --vehicle examples/real-log/stanford-track-car-initial.yaml --stiffness-from-vehicle \
-#     --fit friction_scale,roll_stiffness_front_share,cornering_stiffness_factor_front,steer_angle_offset_deg,gyro_bias_deg_s,accelerometer_bias_m_s2,latency_s,roll_gradient_deg_per_g,steer_angle_braking_offset_deg_per_m_s2,longitudinal_stiffness_scale_rear \
+#     --fit friction_scale,roll_stiffness_front_share,cornering_stiffness_factor_front,steer_angle_offset_deg,gyro_bias_deg_s,accelerometer_bias_m_s2,latency_s,roll_gradient_deg_per_g,steer_angle_braking_offset_deg_per_m_s2,longitudinal_stiffness_scale_rear,yaw_inertia \
 #     --start friction_scale=1.1,roll_gradient_deg_per_g=1.0 \
 #     --from-s 150 --to-s 400 --name stanford-track-car --body-disturbance --out twin.yaml
 #
@@ -18,7 +18,7 @@
 name: regimes-stanford-disturbed
 description: >-
   7-DOF twin of stanford-track-car with the body disturbance estimated on the real log
-  (F_d 414 N, 0.29 s; M_d 283 N m, 0.67 s): step steers and sine passing at 40-120 km/h, target
+  (F_d 393 N, 0.36 s; M_d 274 N m, 0.67 s): step steers and sine passing at 40-120 km/h, target
   peak a_y from 0.1 to 1.0 μg, road friction 1.0 / 0.6 / 0.35, 5 seeds; the five built-in
   observers with their default settings, the twin's calibrated sensor errors.
 truth: two-track-7dof
@@ -27,10 +27,10 @@ sample_rate_hz: 100
 steer_noise_std_deg: 0.03
 adaptation_window_s: 1.0
 body_disturbance:
-  lateral_force_std_n: 413.92768
-  lateral_force_time_s: 0.29088
-  yaw_moment_std_n_m: 282.63992
-  yaw_moment_time_s: 0.66854
+  lateral_force_std_n: 393.35256
+  lateral_force_time_s: 0.35677
+  yaw_moment_std_n_m: 273.62274
+  yaw_moment_time_s: 0.66588
 maneuvers:
   step-steer: {type: step-steer, duration_s: 6}
   sine-passing: {type: sine-passing, duration_s: 6}
