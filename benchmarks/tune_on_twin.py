@@ -37,7 +37,8 @@ from tune_real_log import CHANNELS, FIRST_HALF, LOG, OBSERVERS, ROOT, SECOND_HAL
 FIT = (
     "friction_scale,roll_stiffness_front_share,cornering_stiffness_factor_front,"
     "steer_angle_offset_deg,gyro_bias_deg_s,accelerometer_bias_m_s2,latency_s,"
-    "roll_gradient_deg_per_g"
+    "roll_gradient_deg_per_g,steer_angle_braking_offset_deg_per_m_s2,"
+    "longitudinal_stiffness_scale_rear,yaw_inertia"
 )
 START_VEHICLE = "examples/real-log/stanford-track-car-initial.yaml"
 

@@ -19,7 +19,6 @@ import shlex
 import sys
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
 from observers.logs.channels import ChannelMap
@@ -44,6 +43,7 @@ from truthsim.twin.frequency_fit import (
 from truthsim.twin.replay import (
     TRUTH,
     ReplayResult,
+    compared_signals,
     fit_markdown,
     overlay_figure,
     read_replay_inputs,
@@ -128,14 +128,8 @@ def frequency_tables(result: ReplayResult) -> tuple[pd.DataFrame, pd.DataFrame]:
     the log has a sideslip channel) and the steer-to-yaw-rate response of car and twin
     (:mod:`truthsim.twin.frequency_fit`)."""
     inputs = result.inputs
-    signals = {
-        "yaw_rate [deg/s]": (np.degrees(result.yaw_rate), np.degrees(inputs.yaw_rate)),
-        "lateral_acceleration [m/s^2]": (result.lateral_acceleration,
-                                         inputs.lateral_acceleration),
-    }  # fmt: skip
-    if inputs.sideslip is not None:
-        sideslip = result.truth[signal_names.SIDESLIP].to_numpy()
-        signals["sideslip [deg]"] = (np.degrees(sideslip), np.degrees(inputs.sideslip))
+    signals = compared_signals(inputs, result.yaw_rate, result.lateral_acceleration,
+                               result.truth[signal_names.SIDESLIP].to_numpy())  # fmt: skip
     interval = inputs.sample_interval
     bands = residual_by_frequency(signals, interval)
     response = steer_to_yaw_rate(inputs.steer_angle, inputs.yaw_rate, result.yaw_rate, interval)

@@ -183,8 +183,7 @@ def span_mask(
     return (time >= low - 1e-9) & (time <= high + 1e-9)
 
 
-#: the slowest measured speed a replay follows [m/s]: at or below it the speed hold and the
-#: brakes of the replay can take the twin through zero speed into reversing
+#: the slowest measured speed a replay follows [m/s] (at or below it the twin can reverse)
 REPLAY_MIN_SPEED = 1.0
 
 
@@ -192,8 +191,7 @@ def require_a_moving_car(
     time: np.ndarray, speed: np.ndarray, source: str, flags: tuple[str, str] = SPAN_FLAGS
 ) -> None:
     """ConfigError, naming the time and the span ``flags``, when the measured speed [m/s] is
-    not above :data:`REPLAY_MIN_SPEED` at every sample: a replay starts from a moving car and
-    cannot follow one through a stop (a log of a whole drive, with the pit lane, has them)."""
+    not above :data:`REPLAY_MIN_SPEED` at every sample (a stop: a pit lane)."""
     slow = np.flatnonzero(~(speed > REPLAY_MIN_SPEED))
     if slow.size == 0:
         return
@@ -439,20 +437,25 @@ def fit_table(
     sideslip: np.ndarray,
 ) -> pd.DataFrame:
     """RMSE, bias, R² of the twin against the log (module docstring), one row per signal
-    and |a_y| band; angles in deg, deg/s; a_y in m/s^2."""
+    (:func:`compared_signals`) and |a_y| band."""
     band_of = np.abs(inputs.lateral_acceleration)
-    pairs = [
-        ("yaw_rate [deg/s]", np.degrees(yaw_rate), np.degrees(inputs.yaw_rate)),
-        ("lateral_acceleration [m/s^2]", lateral_acceleration, inputs.lateral_acceleration),
-    ]
-    if inputs.sideslip is not None:
-        pairs.append(("sideslip [deg]", np.degrees(sideslip), np.degrees(inputs.sideslip)))
     rows = []
-    for signal, twin, measured in pairs:
+    pairs = compared_signals(inputs, yaw_rate, lateral_acceleration, sideslip)
+    for signal, (twin, measured) in pairs.items():
         for band, low, high in BANDS:
             keep = (band_of >= low) & (band_of < high) & np.isfinite(measured) & np.isfinite(twin)
             rows.append({"signal": signal, "band": band, **_fit(twin[keep], measured[keep])})
     return pd.DataFrame(rows)
+
+
+def compared_signals(inputs: ReplayInputs, yaw_rate: np.ndarray, lateral_acceleration: np.ndarray,
+                     sideslip: np.ndarray) -> dict[str, tuple[np.ndarray, np.ndarray]]:  # fmt: skip
+    """What a replay's fit compares, name → (twin, log): r [deg/s], a_y [m/s^2], β [deg]."""
+    pairs = {"yaw_rate [deg/s]": (np.degrees(yaw_rate), np.degrees(inputs.yaw_rate)),
+             "lateral_acceleration [m/s^2]": (lateral_acceleration, inputs.lateral_acceleration)}
+    if inputs.sideslip is not None:
+        pairs["sideslip [deg]"] = (np.degrees(sideslip), np.degrees(inputs.sideslip))
+    return pairs  # fmt: skip
 
 
 def _fit(twin: np.ndarray, measured: np.ndarray) -> dict[str, float]:
