@@ -20,7 +20,9 @@ The steps, each a ``truthsim`` command (printed as it runs):
    (``benchmarks/suites/tuned/OBSERVER.beta-rmse.yaml``).
 
 No measured sideslip enters steps 1-3: what a user without an INS can do on their own car.
-Prints the table (Markdown). A tuned setting whose run diverges on the second half scores NaN.
+Prints the table (Markdown). A tuned setting whose run diverges on the second half scores NaN,
+and so does every observer of a seed whose disturbed replay leaves the drive (the twin loses
+control: the replay's message says where).
 """
 
 from __future__ import annotations
@@ -80,9 +82,16 @@ def main() -> int:
     scores: dict[str, list[float]] = {observer: [] for observer in args.observers}
     for seed in args.seeds:
         replay = work / f"replay-seed-{seed}"
-        run(["truthsim", "replay", "--log", LOG, "--channels", CHANNELS, "--vehicle", str(twin),
-             "--from-s", FIRST_HALF[0], "--to-s", FIRST_HALF[1], "--seed", str(seed),
-             "--no-figures", "--force", "--out", str(replay)])  # fmt: skip
+        try:
+            run(["truthsim", "replay", "--log", LOG, "--channels", CHANNELS, "--vehicle",
+                 str(twin), "--from-s", FIRST_HALF[0], "--to-s", FIRST_HALF[1], "--seed",
+                 str(seed), "--no-figures", "--force", "--out", str(replay)])  # fmt: skip
+        except subprocess.CalledProcessError:  # the disturbed twin left the drive: no log
+            print(f"seed {seed}: the replay stopped (its message above); no tuning",
+                  file=sys.stderr)  # fmt: skip
+            for observer in args.observers:
+                scores[observer].append(math.nan)
+            continue
         for observer in args.observers:
             out = work / f"{observer}.seed-{seed}"
             run(["truthsim", "tune", observer, "--on", str(replay / "twin.csv"), "--vehicle",
