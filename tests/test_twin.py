@@ -624,6 +624,26 @@ def test_a_fitted_yaw_inertia_is_the_truths_and_the_observers_keep_the_vehicles(
         dataclasses.replace(vehicle.two_track, yaw_inertia=-1.0)
 
 
+def test_a_twin_that_spins_only_with_its_random_disturbance_says_so(sedan_log):
+    """A yaw moment disturbance of 20 kN m spins the sedan's twin; the undisturbed replay (the
+    fit's) follows the log, so the error names the seed and the way out instead of saying the
+    parameters do not describe the drive."""
+    from truthsim.errors import SimulationError
+    from truthsim.twin.replay import run_replay
+
+    path, _ = sedan_log
+    vehicle = load_vehicle("paper-sedan")
+    spinning = dataclasses.replace(vehicle, two_track=dataclasses.replace(
+        vehicle.two_track, replay_yaw_moment_disturbance_std_n_m=20000.0,
+        replay_yaw_moment_disturbance_time_s=1.0))  # fmt: skip
+    with pytest.raises(SimulationError, match=r"the twin lost control at t = .*; with its random "
+                       r"disturbance of seed 2; without it the twin follows the drive: try "
+                       r"another --seed, or a smaller disturbance$"):  # fmt: skip
+        run_replay(path, spinning, seed=2)
+    fit = run_replay(path, vehicle, seed=2).fit
+    assert fit[fit.band == "all"].rmse.max() < 0.05  # undisturbed: deg/s, m/s^2, deg
+
+
 BODY_DISTURBANCE_FIELDS = (
     "replay_lateral_force_disturbance_std_n", "replay_lateral_force_disturbance_time_s",
     "replay_yaw_moment_disturbance_std_n_m", "replay_yaw_moment_disturbance_time_s",

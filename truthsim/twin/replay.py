@@ -205,8 +205,7 @@ def require_a_moving_car(
         f"{source}: the speed falls to {REPLAY_MIN_SPEED:g} m/s or below at t = {time[first]:g} "
         f"s ({speed[first]:.3g} m/s), inside the span {time[0]:g}-{time[-1]:g} s; a replay "
         f"follows a moving car (> {REPLAY_MIN_SPEED:g} m/s) and cannot take it through a stop: "
-        "end the span before it "
-        f"({flags[1]}) or start it after ({flags[0]})"
+        f"end the span before it ({flags[1]}) or start it after ({flags[0]})"
     )
 
 
@@ -340,15 +339,15 @@ def replay_truth(
     model: TwoTrackModel | None = None,
     steer_disturbance: np.ndarray | None = None,
     body_disturbance: tuple[np.ndarray, np.ndarray] | None = None,
+    why: str = "its parameters do not describe this drive",
 ) -> pd.DataFrame:
     """The twin's truth frame on the inputs' grid, integrated by the truth's own solver
     (:class:`~truthsim.pipeline.held_control.HeldControlIntegrator`, controls held over each
     sample), with the loop's input columns as :func:`truthsim.pipeline.simulate.simulate`;
-    ``steer_disturbance`` [rad] per sample, when given, is added to both front wheels'
-    road-wheel angle (:func:`steer_disturbance_of`); ``body_disturbance``, when given, the
-    lateral force F_d [N] and yaw moment M_d [N m] per sample, held over each sample, enters
-    the body equations (:func:`body_disturbance_of`). SimulationError when the twin loses
-    control (it has left the drive)."""
+    ``steer_disturbance`` [rad] per sample is added to both front wheels' angle
+    (:func:`steer_disturbance_of`); ``body_disturbance``, F_d [N] and M_d [N m] per sample,
+    enters the body equations (:func:`body_disturbance_of`). SimulationError when the twin
+    loses control (it has left the drive; ``why`` ends the message)."""
     model = model or twin_model(vehicle)
     steer, difference, target = replay_controls(model, inputs, errors)
     if steer_disturbance is not None:
@@ -370,7 +369,7 @@ def replay_truth(
             if reason is not None:
                 raise SimulationError(
                     f"replay of {inputs.source}: the twin lost control at t = {time[k]:.2f} s "
-                    f"({reason}); its parameters do not describe this drive"
+                    f"({reason}); {why}"
                 )
         if k < time.size - 1:
             state = integrator.advance(float(time[k]), state, control, float(time[k + 1]))
@@ -550,15 +549,16 @@ def run_replay(
     )
     steer_disturbance = steer_disturbance_of(vehicle, inputs.time, seed)
     body_disturbance = body_disturbance_of(vehicle, inputs.time, seed)
-    if steer_disturbance is not None or body_disturbance is not None:
+    if steer_disturbance is not None or body_disturbance is not None:  # the fit's run got through
+        why = (f"with its random disturbance of seed {seed}; without it the twin follows the "
+               "drive: try another --seed, or a smaller disturbance")
         truth = replay_truth(vehicle, inputs, errors, steer_disturbance=steer_disturbance,
-                             body_disturbance=body_disturbance)  # fmt: skip
+                             body_disturbance=body_disturbance, why=why)  # fmt: skip
     twin = twin_log(truth, inputs, errors, noise, seed)
     return ReplayResult(inputs, truth, twin, table, yaw_rate, lateral_acceleration)
 
 
-#: the extra seed entry of the steer disturbance's Generator (its own stream, so it changes
-#: none of the sensor draws of :func:`twin_log`)
+#: the extra seed entry of the steer disturbance's Generator (its own stream)
 DISTURBANCE_STREAM = 3
 
 
