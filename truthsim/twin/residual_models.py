@@ -20,6 +20,11 @@ from truthsim.twin.replay import ReplayInputs
 
 #: samples of the centred moving average that separates a channel's noise (21: 0.21 s at 100 Hz)
 NOISE_WINDOW = 21
+#: [m/s] residual samples at or below this speed are left out of the disturbance estimates
+#: (the steady yaw gains divide by the speed)
+DISTURBANCE_MIN_SPEED = 5.0
+
+
 def noise_level(values: np.ndarray, window: int = NOISE_WINDOW) -> float:
     """RMS of ``values`` minus their centred moving average over ``window`` samples (the
     ends, where the window does not fit, left out): a channel's high-frequency noise."""
@@ -84,11 +89,6 @@ def steer_disturbance_estimate(
     gain = speed / (axles.wheelbase + axles.understeer_gradient * speed**2)
     steer = np.where(moving, yaw_rate_residual / np.where(moving, gain, 1.0), np.nan)
     return markov_error_of(inputs.time, steer)
-
-
-#: [m/s] residual samples at or below this speed are left out of the disturbance estimates
-#: (the steady yaw gains divide by the speed)
-DISTURBANCE_MIN_SPEED = 5.0
 
 
 @dataclass(frozen=True)
