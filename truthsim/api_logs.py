@@ -214,6 +214,7 @@ def calibrate(
         ("stiffness_from_vehicle", stiffness_from_vehicle),
         ("coloured_sensor_error", coloured_sensor_error),
         ("steer_disturbance", steer_disturbance),
+        ("body_disturbance", body_disturbance),
     ):
         check_flag("calibrate", argument, value)
     return calibrate_to_file(
