@@ -313,7 +313,7 @@ def replay_controls(
 def initial_state(model: TwoTrackModel, inputs: ReplayInputs) -> np.ndarray:
     """The truth's state at the first sample from the log (module docstring)."""
     vehicle = model.vehicle
-    require_a_moving_car(inputs.time, inputs.speed, inputs.source)
+    require_a_moving_car(inputs.time[:1], inputs.speed[:1], inputs.source)  # span(): the rest
     speed = float(inputs.speed[0])
     state = model.initial_state(speed)
     yaw_rate = float(inputs.yaw_rate[0])
