@@ -166,7 +166,8 @@ def calibrate_to_file(
     stem = out.stem
     tyre_names = (f"{stem}_front.tir", f"{stem}_rear.tir")
     report_path = out.parent / f"{stem}.calibration.md"
-    for target in (out, report_path, *(out.parent / tyre_name for tyre_name in tyre_names)):
+    targets = (out, report_path, *(out.parent / tyre_name for tyre_name in tyre_names))
+    for target in targets:
         if target.is_dir():
             raise ConfigError(
                 f"--out {out}: {target} is a folder; expected a file name (calibrate writes "
@@ -175,8 +176,7 @@ def calibrate_to_file(
     names = parse_fit_names(fit)
     start_file = None if isinstance(vehicle, VehicleParameters) else vehicle_file(vehicle)
     vehicle = _vehicle(vehicle)
-    _refuse_overwriting_the_input(out, (out, report_path, *(out.parent / n for n in tyre_names)),
-                                  vehicle, start_file)  # fmt: skip
+    _refuse_overwriting_the_input(out, targets, vehicle, start_file)
     inputs = read_replay_inputs(log, channels)
     span = inputs.span(from_s, to_s)
     validation = None
