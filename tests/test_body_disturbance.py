@@ -20,17 +20,15 @@ from truthsim.pipeline.body_disturbance import BODY_DISTURBANCE_STREAM
 from truthsim.pipeline.held_control import HeldControlIntegrator
 from truthsim.pipeline.sensors import gauss_markov
 from truthsim.twin.calibrate import Twin
-from truthsim.twin.replay import (
-    ReplayInputs,
-    body_disturbance_of,
-    sensor_errors_of,
-)
+from truthsim.twin.replay import body_disturbance_of, sensor_errors_of
 from truthsim.twin.residual_models import (
     LinearAxles,
     body_disturbance_estimate,
     body_disturbance_series,
 )
 from truthsim.vehicle import load_vehicle, vehicle_from_mapping
+
+from .replay_inputs import constant_speed_inputs
 
 VEHICLE = load_vehicle("paper-sedan")
 FORCE = 300.0  # F_d [N]
@@ -162,12 +160,7 @@ def test_the_estimate_recovers_sigma_and_tau_from_a_synthetic_residual() -> None
     yaw_rate = moment * speed * (axles.front + axles.rear) / (
         length * axles.front * axles.rear * (length + k * speed**2))  # fmt: skip
     lateral_acceleration = speed * yaw_rate + force / VEHICLE.mass
-    zeros = np.zeros(n)
-    inputs = ReplayInputs(
-        time=time, steer_angle=zeros, steer_angle_difference=zeros, speed=np.full(n, speed),
-        speed_rate=zeros, yaw_rate=zeros, lateral_acceleration=zeros, sideslip=None,
-        source="synthetic",
-    )  # fmt: skip
+    inputs = constant_speed_inputs(time, speed)
     (force_std, force_tau), (moment_std, moment_tau) = body_disturbance_estimate(
         twin.model(), inputs, yaw_rate, lateral_acceleration)  # fmt: skip
     assert force_std == pytest.approx(400.0, rel=0.1)

@@ -40,6 +40,8 @@ from truthsim.twin.replay import (
 from truthsim.twin.sensor_errors import SensorErrors, sensor_readings
 from truthsim.vehicle import GRAVITY, load_vehicle
 
+from .replay_inputs import constant_speed_inputs
+
 REPO = Path(__file__).resolve().parents[1]
 REAL_LOG = REPO / "examples/real-log/data/stanford_track_20140222_part1.csv"
 REAL_MAP = REPO / "examples/real-log/stanford-track.channels.yaml"
@@ -220,34 +222,39 @@ def test_fit_table_rmse_bias_r2():
     assert yaw.rmse == 0.0 and yaw.r2 == 1.0
 
 
+def _recovered_from_a_twin_made_log(vehicle, inputs, known: dict, seed: int):
+    """Readings of the twin with the ``known`` parameters on ``inputs`` (its steer and speed),
+    white noise added (0.2 deg/s, 0.1 m/s², Generator ``seed``), fitted back: each value
+    within 4 standard errors of its known one. Returns the fit and the twin's truth."""
+    twin = Twin(vehicle, SensorErrors()).with_values(known)
+    truth = fast_truth(twin, inputs)
+    gyro, accelerometer = sensor_readings(inputs.time, truth["yaw_rate"],
+                                          truth["lateral_acceleration"],
+                                          truth["yaw_acceleration"], twin.errors)  # fmt: skip
+    rng = np.random.default_rng(seed)
+    n = inputs.time.size
+    made = dataclasses.replace(
+        inputs, yaw_rate=gyro + rng.normal(0.0, math.radians(0.2), n),
+        lateral_acceleration=accelerometer + rng.normal(0.0, 0.1, n), sideslip=None,
+        source="synthetic",
+    )  # fmt: skip
+    result = calibrate(vehicle, made, tuple(known))
+    for name, value, error in zip(result.names, result.values, result.standard_errors,
+                                  strict=True):  # fmt: skip
+        assert error > 0.0
+        assert abs(value - known[name]) < 4.0 * error + 1e-9, (name, value, error)
+    return result, truth
+
+
 @pytest.mark.slow
 def test_calibrate_recovers_known_parameters(sedan_log):
     """A synthetic log made by the twin itself (known λKyα front, yaw inertia, gyro bias,
     lever arm), with white noise: the fit recovers them within 4 standard errors."""
     path, _ = sedan_log
-    vehicle = load_vehicle("paper-sedan")
-    base = read_replay_inputs(path)
     known = {"cornering_stiffness_scale_front": 0.8, "yaw_inertia": 2000.0,
              "gyro_bias_deg_s": 0.4, "accelerometer_position_x_m": 0.6}  # fmt: skip
-    twin = Twin(vehicle, SensorErrors()).with_values(known)
-    truth = fast_truth(twin, base)
-    gyro, accelerometer = sensor_readings(base.time, truth["yaw_rate"],
-                                          truth["lateral_acceleration"],
-                                          truth["yaw_acceleration"], twin.errors)  # fmt: skip
-    rng = np.random.default_rng(7)
-    n = base.time.size
-    inputs = ReplayInputs(
-        time=base.time, steer_angle=base.steer_angle,
-        steer_angle_difference=base.steer_angle_difference, speed=base.speed,
-        speed_rate=base.speed_rate, yaw_rate=gyro + rng.normal(0.0, math.radians(0.2), n),
-        lateral_acceleration=accelerometer + rng.normal(0.0, 0.1, n), sideslip=None,
-        source="synthetic",
-    )  # fmt: skip
-    result = calibrate(vehicle, inputs, tuple(known))
-    for name, value, error in zip(result.names, result.values, result.standard_errors,
-                                  strict=True):  # fmt: skip
-        assert error > 0.0
-        assert abs(value - known[name]) < 4.0 * error + 1e-9, (name, value, error)
+    inputs = read_replay_inputs(path)
+    result, _ = _recovered_from_a_twin_made_log(load_vehicle("paper-sedan"), inputs, known, 7)
     assert result.fit["yaw_rate_rmse_deg_s"] < 0.3
     assert result.correlation.shape == (4, 4)
     assert np.allclose(np.diag(result.correlation), 1.0)
@@ -267,23 +274,9 @@ def test_calibrate_recovers_a_braking_steer_offset(sedan_log):
     known = {"steer_angle_braking_offset_deg_per_m_s2": -0.1, "gyro_bias_deg_s": 0.3}
     twin = Twin(vehicle, SensorErrors()).with_values(known)
     assert twin.errors.steer_angle_braking_offset == pytest.approx(math.radians(-0.1))
-    truth = fast_truth(twin, braking)
+    _, truth = _recovered_from_a_twin_made_log(vehicle, braking, known, seed=8)
     plain = fast_truth(Twin(vehicle, SensorErrors()), braking)
     assert np.degrees(np.abs(truth["yaw_rate"] - plain["yaw_rate"]).max()) > 1.0
-    gyro, accelerometer = sensor_readings(braking.time, truth["yaw_rate"],
-                                          truth["lateral_acceleration"],
-                                          truth["yaw_acceleration"], twin.errors)  # fmt: skip
-    rng = np.random.default_rng(8)
-    n = base.time.size
-    inputs = dataclasses.replace(
-        braking, yaw_rate=gyro + rng.normal(0.0, math.radians(0.2), n),
-        lateral_acceleration=accelerometer + rng.normal(0.0, 0.1, n), sideslip=None,
-    )  # fmt: skip
-    result = calibrate(vehicle, inputs, tuple(known))
-    for name, value, error in zip(result.names, result.values, result.standard_errors,
-                                  strict=True):  # fmt: skip
-        assert error > 0.0
-        assert abs(value - known[name]) < 4.0 * error + 1e-9, (name, value, error)
 
 
 # ----------------------------------------------------------------------------- bad input
@@ -419,12 +412,7 @@ def test_steer_disturbance_estimate_inverts_the_steady_state_yaw_gain():
     time = np.arange(n) * 0.01
     steer = gauss_markov(time, 0.01, 1.0, np.random.default_rng(5).standard_normal(n))
     residual = steer * speed / (length + understeer * speed**2)
-    zeros = np.zeros(n)
-    inputs = ReplayInputs(
-        time=time, steer_angle=zeros, steer_angle_difference=zeros, speed=np.full(n, speed),
-        speed_rate=zeros, yaw_rate=zeros, lateral_acceleration=zeros, sideslip=None,
-        source="synthetic",
-    )  # fmt: skip
+    inputs = constant_speed_inputs(time, speed)
     std, tau = steer_disturbance_estimate(twin.model(), inputs, residual)
     assert std == pytest.approx(0.01, rel=0.1)
     assert tau == pytest.approx(1.0, rel=0.1)
